@@ -1,0 +1,158 @@
+"""One typed, validated configuration: ``params.yaml``.
+
+Each stage owns one section, modelled by a ``Config`` class in ``pipeline/<stage>/config.py``
+(defaults and a description for every option). :func:`load_params` validates the whole file:
+an unknown or misspelt key, or a value of the wrong type, is an error naming the key.
+A stage receives only its own section (:func:`stage_params`), which is also the list of keys
+its DVC stage declares under ``params:`` so that changing an option re-runs only the stages
+that read it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from pipeline.errors import PipelineError
+
+DEFAULT_PARAMS = Path("params.yaml")
+
+
+class StageConfig(BaseModel):
+    """Base of every stage section: unknown keys are errors, values are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def _sections() -> dict[str, type[StageConfig]]:
+    # Imported here so that a stage's config module can import StageConfig from this module.
+    from pipeline.classify.config import Config as ClassifyConfig
+    from pipeline.hcr.config import Config as HcrConfig
+    from pipeline.ingest.config import Config as IngestConfig
+    from pipeline.metrics.config import Config as MetricsConfig
+    from pipeline.objective.config import Config as ObjectiveConfig
+    from pipeline.report.config import Config as ReportConfig
+    from pipeline.road.config import Config as RoadConfig
+    from pipeline.segment.config import Config as SegmentConfig
+    from pipeline.sim.config import Config as SimConfig
+    from pipeline.stats.config import Config as StatsConfig
+    from pipeline.subjective.config import Config as SubjectiveConfig
+    from pipeline.synth.config import Config as SynthConfig
+
+    return {
+        "road": RoadConfig,
+        "ingest": IngestConfig,
+        "segment": SegmentConfig,
+        "classify": ClassifyConfig,
+        "hcr": HcrConfig,
+        "metrics": MetricsConfig,
+        "stats": StatsConfig,
+        "objective": ObjectiveConfig,
+        "subjective": SubjectiveConfig,
+        "sim": SimConfig,
+        "synth": SynthConfig,
+        "report": ReportConfig,
+    }
+
+
+def section_models() -> dict[str, type[StageConfig]]:
+    """The section name -> config model mapping (for documentation and tests)."""
+    return _sections()
+
+
+class Params:
+    """All sections of params.yaml, validated. Access a section as an attribute."""
+
+    def __init__(self, sections: dict[str, StageConfig], source: Path | None = None) -> None:
+        self._sections = sections
+        self.source = source
+
+    def __getattr__(self, name: str) -> StageConfig:
+        try:
+            return self.__dict__["_sections"][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: v.model_dump(mode="json") for k, v in self._sections.items()}
+
+
+def _format_validation_error(err: ValidationError, section: str, source: str) -> str:
+    lines = []
+    for e in err.errors():
+        loc = ".".join([section, *(str(p) for p in e["loc"])])
+        if e["type"] == "extra_forbidden":
+            lines.append(f"unknown option '{loc}' (misspelt or removed?)")
+        else:
+            lines.append(f"'{loc}': {e['msg']} (got {e.get('input')!r})")
+    return f"{source}: invalid parameters: " + "; ".join(lines)
+
+
+def parse_params(raw: dict[str, Any] | None, source: str = "params") -> Params:
+    """Validate a params mapping (as read from YAML) into :class:`Params`."""
+    raw = raw or {}
+    if not isinstance(raw, dict):
+        raise PipelineError("the top level must be a mapping of section names", file=source)
+    models = _sections()
+    unknown = sorted(set(raw) - set(models))
+    if unknown:
+        raise PipelineError(
+            f"unknown section(s) {', '.join(unknown)}",
+            file=source,
+            hint=f"valid sections are: {', '.join(models)}",
+        )
+    sections = {}
+    for name, model in models.items():
+        value = raw.get(name) or {}
+        try:
+            sections[name] = model.model_validate(value)
+        except ValidationError as err:
+            raise PipelineError(_format_validation_error(err, name, source)) from None
+    return Params(sections)
+
+
+def load_params(path: str | Path | None = None) -> Params:
+    """Read and validate ``params.yaml`` (defaults for absent sections or keys)."""
+    path = Path(path) if path is not None else DEFAULT_PARAMS
+    if not path.exists():
+        if path == DEFAULT_PARAMS:
+            return parse_params({}, "defaults")
+        raise PipelineError("parameter file not found", file=path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as err:
+        raise PipelineError(f"not valid YAML: {err}", file=path) from None
+    params = parse_params(raw, str(path))
+    params.source = path
+    return params
+
+
+def stage_params(stage: str, path: str | Path | None = None) -> StageConfig:
+    """Only the section of ``stage`` (what a stage function should receive)."""
+    return getattr(load_params(path), stage)
+
+
+def defaults_yaml() -> str:
+    """params.yaml text with every option at its default, each preceded by its description."""
+    out = []
+    for name, model in _sections().items():
+        doc = (model.__doc__ or "").strip().splitlines()
+        out.append(f"# {doc[0]}" if doc else f"# {name}")
+        out.append(f"{name}:")
+        values = model().model_dump(mode="json")
+        if not values:
+            out[-1] = f"{name}: {{}}"
+        for key, field in model.model_fields.items():
+            if field.description:
+                out.append(f"  # {field.description}")
+            value = values[key]
+            text = yaml.safe_dump(value, default_flow_style=True, width=10_000).strip()
+            if text.endswith("\n..."):
+                text = text[: -len("\n...")]
+            text = text.removesuffix("...").strip()
+            out.append(f"  {key}: {text}")
+        out.append("")
+    return "\n".join(out)

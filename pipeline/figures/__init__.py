@@ -1,0 +1,1 @@
+"""Shared figure style: one colour per condition and group everywhere, publication defaults."""

@@ -1,0 +1,85 @@
+"""File output that never leaves partial results behind.
+
+All stage outputs are written through these helpers: the content goes to a temporary file in
+the destination folder and is renamed into place only once complete, so a crash or an error
+leaves either the previous file or nothing, never half a table.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from collections.abc import Iterator
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, path)
+    finally:
+        if tmp_path.exists():
+            tmp_path.unlink()
+
+
+def write_csv(df: pd.DataFrame, path: str | Path, **kwargs: Any) -> Path:
+    """Write ``df`` as CSV atomically (no index unless asked)."""
+    kwargs.setdefault("index", False)
+    with atomic_path(path) as tmp:
+        df.to_csv(tmp, **kwargs)
+    return Path(path)
+
+
+def write_parquet(df: pd.DataFrame, path: str | Path, **kwargs: Any) -> Path:
+    """Write ``df`` as Parquet atomically."""
+    kwargs.setdefault("index", False)
+    with atomic_path(path) as tmp:
+        df.to_parquet(tmp, **kwargs)
+    return Path(path)
+
+
+def write_text(text: str, path: str | Path) -> Path:
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def write_json(obj: Any, path: str | Path) -> Path:
+    return write_text(json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n", path)
+
+
+def save_figure(fig: Any, stem: str | Path, formats: tuple[str, ...] = ("png", "pdf"), dpi: int = 200) -> list[Path]:
+    """Save a matplotlib figure as ``stem.png`` and ``stem.pdf`` (atomically) and close it."""
+    import matplotlib.pyplot as plt
+
+    stem = Path(stem)
+    written = []
+    for fmt in formats:
+        target = stem.with_suffix(f".{fmt}")
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
+        written.append(target)
+    plt.close(fig)
+    return written
+
+
+def provenance(inputs: list[str | Path], **extra: Any) -> dict[str, Any]:
+    """Describe when and from what an output was computed (shown in the report)."""
+    return {
+        "computed_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "inputs": [str(p) for p in inputs],
+        **extra,
+    }

@@ -1,0 +1,160 @@
+"""The canonical log format (METHOD.md section 2): channels, units, sign conventions, run files.
+
+Sign conventions, stated once: ``lateral`` is positive to the LEFT of the road centreline,
+``curvature`` is positive in a LEFT curve, ``psi`` is counter-clockwise positive, and
+``steer`` and every torque are positive when steering/turning LEFT.
+
+A canonical run is one Parquet file holding the channels as columns and the run's
+:class:`RunMeta` as JSON under the schema metadata key ``hsc_run``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from pipeline.errors import PipelineError
+from pipeline.io import atomic_path
+
+
+@dataclass(frozen=True)
+class Channel:
+    name: str
+    unit: str
+    meaning: str
+
+
+CHANNELS: dict[str, Channel] = {
+    c.name: c
+    for c in [
+        Channel("t", "s", "time since run start, strictly increasing"),
+        Channel("station", "m", "distance travelled along the road centreline"),
+        Channel("x", "m", "car centre of gravity, world frame"),
+        Channel("y", "m", "car centre of gravity, world frame"),
+        Channel("psi", "rad", "car heading, world frame, counter-clockwise positive"),
+        Channel("lateral", "m", "signed lateral offset of the COG from the centreline, positive left"),
+        Channel("curvature", "1/m", "road curvature at the car's station, positive for a left curve"),
+        Channel("steer", "rad", "steering-wheel angle, positive = steering left"),
+        Channel("torque_driver", "Nm", "torque the driver applies to the wheel, positive = left"),
+        Channel("torque_hsc", "Nm", "total controller torque (feedforward + feedback + authority)"),
+        Channel("torque_ff", "Nm", "feedforward (LoHS) part of the controller torque"),
+        Channel("torque_fb", "Nm", "feedback (SoHF) part of the controller torque"),
+    ]
+}
+
+#: Channels every manual (day-1) run must provide (station, lateral, curvature may be derived).
+MANUAL_REQUIRED = ("t", "station", "lateral", "curvature", "steer", "torque_driver")
+#: Extra channels of a haptic (day-2) run.
+HAPTIC_REQUIRED = ("torque_hsc", "torque_ff", "torque_fb")
+#: Channels derivable from x, y and the road when a log lacks them.
+DERIVABLE = ("station", "lateral", "curvature")
+#: Channels kept in float64 whatever the storage precision (their magnitude needs it).
+FLOAT64_CHANNELS = ("t", "station", "x", "y")
+
+META_KEY = b"hsc_run"
+
+
+@dataclass(frozen=True)
+class RunMeta:
+    """What a run is: who drove, which day and condition, which trial."""
+
+    participant: str
+    day: int
+    trial: int
+    hcr: str | None = None  # reference trajectory of a haptic run; None on day 1
+    ff: float | None = None  # feedforward gain K_LoHS of a haptic run; None on day 1
+    training: bool = False
+    synthetic: bool = False
+    group: str | None = None
+    source_file: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def haptic(self) -> bool:
+        return self.hcr is not None
+
+    @property
+    def run_id(self) -> str:
+        """A file-name-safe identifier, unique per (participant, day, condition, trial)."""
+        cond = "manual" if self.hcr is None else f"{self.hcr}-{self.ff:g}"
+        tr = "train" if self.training else "t"
+        return f"p{self.participant}_d{self.day}_{cond}_{tr}{self.trial}"
+
+    def to_json(self) -> str:
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str | bytes) -> RunMeta:
+        data = json.loads(text)
+        known = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in known})
+
+    @classmethod
+    def from_record(cls, rec: dict[str, Any], **overrides: Any) -> RunMeta:
+        """From a manifest row (``participant, day, hcr, ff, trial, training``...)."""
+
+        def blank(v: Any) -> bool:
+            return v is None or (isinstance(v, float) and math.isnan(v)) or (isinstance(v, str) and not v.strip())
+
+        hcr = None if blank(rec.get("hcr")) else str(rec["hcr"])
+        ff = None if blank(rec.get("ff")) else float(rec["ff"])
+        training = rec.get("training", False)
+        if isinstance(training, str):
+            training = training.strip().lower() in ("1", "true", "yes", "y")
+        values = dict(
+            participant=str(rec["participant"]),
+            day=int(rec["day"]),
+            trial=int(rec["trial"]),
+            hcr=hcr,
+            ff=ff,
+            training=bool(training),
+            synthetic=bool(rec.get("synthetic", False)) and str(rec.get("synthetic")).lower() not in ("false", "0"),
+            group=None if blank(rec.get("group")) else str(rec["group"]),
+        )
+        values.update(overrides)
+        return cls(**values)
+
+
+def write_run(df: pd.DataFrame, meta: RunMeta, path: str | Path, float32: bool = True) -> Path:
+    """Write a canonical run atomically; channels in float32 unless in FLOAT64_CHANNELS."""
+    unknown = [c for c in df.columns if c not in CHANNELS]
+    if unknown:
+        raise PipelineError(f"not canonical channels: {unknown}", file=path, hint=f"canonical channels are {list(CHANNELS)}")
+    out = df.copy()
+    for c in out.columns:
+        out[c] = out[c].astype("float32" if float32 and c not in FLOAT64_CHANNELS else "float64")
+    table = pa.Table.from_pandas(out, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), META_KEY: meta.to_json().encode()})
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+    return Path(path)
+
+
+def read_run(path: str | Path, columns: list[str] | None = None) -> tuple[pd.DataFrame, RunMeta]:
+    """Read a canonical run: its channels as float64 columns and its metadata."""
+    path = Path(path)
+    try:
+        table = pq.read_table(path, columns=columns)
+    except (OSError, pa.ArrowInvalid) as err:
+        raise PipelineError(f"cannot read canonical run: {err}", file=path, hint="re-run `hsc ingest`") from None
+    meta_raw = (pq.read_schema(path).metadata or {}).get(META_KEY)
+    if meta_raw is None:
+        raise PipelineError("no run metadata (not written by hsc ingest)", file=path, hint="re-run `hsc ingest`")
+    df = table.to_pandas().astype("float64")
+    return df, RunMeta.from_json(meta_raw)
+
+
+def read_run_meta(path: str | Path) -> RunMeta:
+    """Only the metadata of a canonical run (cheap: reads the footer)."""
+    meta_raw = (pq.read_schema(path).metadata or {}).get(META_KEY)
+    if meta_raw is None:
+        raise PipelineError("no run metadata (not written by hsc ingest)", file=path, hint="re-run `hsc ingest`")
+    return RunMeta.from_json(meta_raw)
