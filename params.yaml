@@ -105,4 +105,3 @@ synth:
 report:
   # title of reports/index.html
   title: hsc-pipeline report
-

@@ -156,3 +156,19 @@ def defaults_yaml() -> str:
             out.append(f"  {key}: {text}")
         out.append("")
     return "\n".join(out)
+
+
+def write_defaults(path: str | Path = DEFAULT_PARAMS) -> Path:
+    """Regenerate params.yaml from the stage config models (atomically)."""
+    from pipeline.io import write_text
+
+    return write_text(defaults_yaml(), path)
+
+
+if __name__ == "__main__":  # python -m pipeline.config --write
+    import sys
+
+    if "--write" in sys.argv:
+        print(f"wrote {write_defaults()}")
+    else:
+        print(defaults_yaml())
