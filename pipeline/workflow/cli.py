@@ -4,6 +4,7 @@ from __future__ import annotations
 
 
 def register(sub) -> None:
+    register_run(sub)
     p = sub.add_parser("schedule", help="counterbalanced condition order for new participants (CSV for the experimenter)")
     p.add_argument("--participants", required=True,
                    help="a number N (participants 1..N) or a comma-separated list of ids")
@@ -50,4 +51,48 @@ def _schedule(args, params) -> int:
     else:
         write_csv(table, args.out)
         print(f"wrote {args.out}: {len(ids)} participant(s), {len(table)} runs")
+    return 0
+
+
+def register_run(sub) -> None:
+    p = sub.add_parser("run", help="run the whole pipeline (or some stages), skipping what is up to date; like `dvc repro` without DVC")
+    p.add_argument("stages", nargs="*", help="stage names (default: all): " )
+    p.add_argument("--force", action="store_true", help="re-run even up-to-date stages")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address for per-run stages (default: local processes)")
+    p.set_defaults(handler=_run)
+
+    p = sub.add_parser("dvc-yaml", help="write dvc.yaml from the stage declarations in pipeline/workflow/stages.py")
+    p.add_argument("--out", default="dvc.yaml")
+    p.add_argument("--check", action="store_true", help="exit 1 if the file differs instead of writing it")
+    p.set_defaults(handler=_dvc_yaml)
+
+
+def _run(args, params) -> int:
+    from pipeline import parallel
+    from pipeline.workflow.stages import STAGES, run_pipeline, stage_by_name
+
+    for name in args.stages:
+        stage_by_name(name)  # unknown names are an error before anything runs
+    if args.scheduler:
+        parallel.set_scheduler(args.scheduler)
+    ran = run_pipeline(params, args.params, only=args.stages or None, force=args.force)
+    print(f"hsc run: {len(ran)} of {len(args.stages) or len(STAGES)} stage(s) ran: {', '.join(ran) or 'nothing to do'}")
+    return 0
+
+
+def _dvc_yaml(args, params) -> int:
+    from pathlib import Path
+
+    from pipeline.io import write_text
+    from pipeline.workflow.stages import dvc_yaml
+
+    text = dvc_yaml()
+    if args.check:
+        current = Path(args.out).read_text() if Path(args.out).exists() else ""
+        if current != text:
+            print(f"{args.out} is out of date: run `hsc dvc-yaml`")
+            return 1
+        return 0
+    write_text(text, args.out)
+    print(f"wrote {args.out}")
     return 0

@@ -1,0 +1,26 @@
+"""``hsc report``."""
+
+from __future__ import annotations
+
+
+def register(sub) -> None:
+    p = sub.add_parser("report", help="assemble reports/index.html from the tables and figures")
+    p.add_argument("--out", default="reports/index.html")
+    p.add_argument("--root", default=".", help="project folder (default: current)")
+    p.set_defaults(handler=_report)
+
+
+def _report(args, params) -> int:
+    from pathlib import Path
+
+    from pipeline.io import write_text
+    from pipeline.report.build import build_report
+
+    root = Path(args.root)
+    manifest = Path(params.ingest.runs_manifest)
+    dirs = [root / manifest.parent] + sorted(p for p in (root / "data/raw/added").glob("*") if p.is_dir())
+    out = root / args.out
+    text = build_report(root, params.report, params.as_dict(), dirs, out)
+    write_text(text, out)
+    print(f"wrote {out} ({len(text) / 1e6:.1f} MB)")
+    return 0
