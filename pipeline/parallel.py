@@ -71,7 +71,7 @@ def _map_dask(func: Callable[..., T], items: list[Any], address: str, desc: str,
     except ImportError:
         raise PipelineError("--scheduler needs dask.distributed", hint="pip install 'hsc-pipeline[dask]'") from None
     try:
-        client = Client(address, timeout="10s")
+        client = Client(address, timeout="4s")
     except (OSError, TimeoutError) as err:
         raise PipelineError(f"cannot reach the Dask scheduler at {address}: {err}",
                             hint="start one with `dask scheduler` and workers with `dask worker ADDRESS`") from None
