@@ -37,6 +37,12 @@ ingest:
   float32: true
   # parallel worker processes; 0 = number of cores
   workers: 0
+  # field separator of CSV logs
+  csv_delimiter: ','
+  # a steering-wheel angle declared in rad whose 99th percentile of |steer| exceeds this is taken to be in degrees (an error) [rad]
+  max_steer_rad: 3.1416
+  # a heading declared in rad whose 99th percentile of |d psi/dt| exceeds this is taken to be in degrees (an error) [rad/s]
+  max_yaw_rate_rad_s: 1.5
 
 # Segmentation of each curve into prepositioning and curve phase (METHOD.md section 3).
 segment:
@@ -50,11 +56,23 @@ segment:
   curvature_threshold: 0.0001
   # shortest stretch above the threshold that counts as a curve (curvature source) [m]
   min_curve_length_m: 50.0
+  # curvature source: curve start/end where the straight-line fit of |curvature| on the clothoid edge reaches 0 (extrapolate), or at the threshold crossing itself (threshold)
+  onset: extrapolate
+  # curvature source, extrapolate: fit the edge on samples from the threshold up to this fraction of the curve's peak |curvature|
+  onset_fit_fraction: 0.9
 
 # Rule-based 7-class trajectory classifier (METHOD.md section 4).
 classify:
   # half-width of the centreline band [m]
   band_m: 0.1
+  # width of the hysteresis zone centred on each band edge: the car is on a side once |lateral| > band_m + hysteresis_m/2 and back in the band once |lateral| < band_m - hysteresis_m/2 (0 = plain thresholds) [m]
+  hysteresis_m: 0.01
+  # seconds before curve start over which the band state is tracked, so that the hysteresis state at curve start is known (0 = from the curve-start sample alone) [s]
+  lead_in_s: 1.0
+  # off road when |lateral| > lane_width_m/2 + off_road_car_fraction * car_width_m (0.5 = the whole car outside the lane, -0.5 = a wheel on the lane edge)
+  off_road_car_fraction: 0.5
+  # a time step between samples of the curve phase longer than this means missing samples: the curve is unclassified [s]
+  max_sample_gap_s: 0.05
 
 # Reference trajectories (HCR) from day-1 driving (METHOD.md section 5).
 hcr:
@@ -62,6 +80,16 @@ hcr:
   grid_step_m: 0.5
   # steering ratio R_s from road-wheel to steering-wheel angle
   steering_ratio: 16.0
+  # class pairs R<right>L<left> whose class-average HCR is built
+  class_pairs: [R4L4, R3L5, R2L1]
+  # a direction of class 4 (centreline) uses the zero-offset centreline instead of the average of class-4 drivers (the thesis's R4L4 is the centreline)
+  class4_is_centreline: true
+  # length of the raised-cosine blend outside each curve window: the profile's edge value and slope are faded to zero over this distance on the straight [m]
+  taper_m: 30.0
+  # length of the Savitzky-Golay window (cubic) for the lateral slope and second derivative used for heading and path curvature (0 = plain finite differences) [m]
+  derivative_window_m: 5.0
+  # psi of the reference: the offset path's tangent (tangent, METHOD.md section 5) or the yaw angle a car holds on it in steady state, tangent minus the steady-state side-slip of the bicycle model (yaw; the FDCA heading feedback then does not fight the side-slip)
+  reference_heading: tangent
 
 # Torque, conflict and driving metrics per curve and phase (METHOD.md section 7).
 metrics:
@@ -71,6 +99,16 @@ metrics:
   weber_fraction: 0.1
   # aggregation of curves per participant x condition x direction x phase
   aggregate: median
+  # appendix_e_threshold: in the curve phase |T_driver| must exceed (1 + this) * mean |T_driver| of the prepositioning phase
+  curve_threshold_fraction: 0.2
+  # steering reversal rate: smallest steering-wheel angle change that counts as a reversal [deg]
+  srr_gap_deg: 2.0
+  # steering reversal rate: cut-off of the 2nd-order zero-phase Butterworth low-pass [Hz]
+  srr_cutoff_hz: 0.6
+  # time-to-line-crossing values above this (or no crossing at all) are reported as this value [s]
+  tlc_cap_s: 20.0
+  # parallel worker processes over runs; 0 = number of cores, 1 = no parallelism
+  workers: 0
 
 # Statistics engine: mixed ANOVA and sphericity corrections (METHOD.md section 8).
 stats:
@@ -83,16 +121,80 @@ stats:
 objective:
   # columns of condition_metrics.csv analysed, each per direction and phase
   measures: [driver_torque_nm, conflict_time_pct, conflict_torque_nm, feedback_torque_nm]
+  # participant of the per-driver time-series and trajectory figures; null = the first participant of the data
+  figure_participant: null
+  # error bars of the overview figures: interquartile range around the median (iqr) or standard error around the mean (sem)
+  interval: iqr
+  # driver labels (driver_labels.csv) compared in the conflict sub-group figure
+  subgroups: [R2L1, R2L2]
 
 # Analysis of the CARS and Van der Laan questionnaires (METHOD.md section 8).
 subjective:
   # long-format questionnaire answers, one row per participant and condition
   questionnaires: data/raw/questionnaires.csv
+  # the two driver groups compared by Kruskal-Wallis (values of the 'group' column), in table and figure order
+  groups: [curve_cutters, R3L5]
+  # participants each group had in the experiment; a group with fewer in the file is labelled incomplete in the figures
+  participants_per_group: {R3L5: 16, curve_cutters: 16}
+  # reference trajectories (values of the 'hcr' column): the within factor of the Friedman tests, in table and figure order
+  hcrs: [R4L4, R3L5, R2L1, Personalised]
+  # feedforward gains K_LoHS (values of the 'ff' column), in table and figure order
+  ff_gains: [0.5, 0.92]
+  # Van der Laan items averaged into usefulness (only complete item sets are scored)
+  usefulness_items: [q1, q3, q5, q7, q9]
+  # Van der Laan items averaged into satisfaction (only complete item sets are scored)
+  satisfaction_items: [q2, q4, q6, q8]
+  # numpy quantile method of the quartiles and IQR ('linear' = R type 7, the R/pandas default)
+  quantile_method: linear
+  # p below this is marked '**'
+  significance_strong: 0.01
+  # p up to and including this is marked '*'
+  significance_weak: 0.05
+  # CARS figure: equal ratings of a group and condition are spread side by side over at most this half-width (condition spacing = 1)
+  jitter_width: 0.15
 
 # Offline simulation of driver + FDCA controller + steering wheel (METHOD.md section 10).
 sim:
-  # simulation time step [s]
+  # simulation time step [s] (100 Hz)
   dt_s: 0.01
+  # how exogenous inputs (curvature, reference) vary within a step of the exact discretisation: zero-order hold (constant) or first-order hold (linear, exact for the piecewise-linear clothoid curvature)
+  input_hold: zoh
+  # linear bicycle model parameters
+  vehicle: {J: 1810.0, M: 1476.0, R_s: 16.0, V: 22.22, c_f: 65000.0, c_r: 57000.0, l_f: 1.127, l_r: 1.485, l_s: 5.0}
+  # Saleh et al. (2011) driver model and its tunings
+  driver: {far_point_delta_m: 1.8, far_point_radius_m: 204.0, neuromuscular_s: 0.1, tau_p_s: 0.04, tunings: {centreline: {K_c: 18.0, K_p: 1.5, T_L: 3.0, T_l: 1.0}, counter_curve_cutting: {K_c: 5.0, K_p: 1.4, T_L: 3.0, T_l: 1.0}, curve_cutting: {K_c: 15.0, K_p: 2.7, T_L: 3.0, T_l: 1.0}}}
+  # named steering-wheel parameter sets: thesis simulation and re-identified for the experiment
+  wheel_sets: {experiment: {B_w: 0.1114, J_w: 0.0258, K_w: 0.4984}, thesis_simulation: {B_w: 0.03, J_w: 0.005, K_w: 1.0}}
+  # name of the wheel parameter set (a key of wheel_sets) used by the simulation
+  wheel: thesis_simulation
+  # corner of the filter s/(s/w + 1) on each derivative of the angle -> torque wheel dynamics [rad/s]
+  derivative_filter_rad_s: 20.0
+  # FDCA controller and torque sharing
+  controller: {K_LoHA: 0.0, K_LoHS: 0.92, K_SoHF: 1.5, K_psi_per_deg: 0.03, K_s: 0.08, feedforward: identity, ff_lowpass_rad_s: 20.0, sharing: complement, thesis_k_co_dr: 0.37, thesis_k_co_fdc: 0.63}
+  # direction of the single curve of the scenario grid
+  curve_direction: left
+  # radius of the scenario curve's arc [m] (as the road section's radius_m)
+  curve_radius_m: 204.0
+  # length of the scenario curve's entry and exit clothoids [m]
+  curve_clothoid_m: 40.0
+  # length of the scenario curve's arc [m] (40 + 53.3 + 40 m = 6 s at 80 km/h)
+  curve_arc_m: 53.3
+  # straight driven before the scenario curve [s] (choice)
+  pre_straight_s: 1.0
+  # straight driven after the scenario curve [s] (choice)
+  post_straight_s: 3.0
+  # HCR of the grid from the driver-alone run: its recorded lateral, heading and wheel angle (recorded), or its lateral only with heading and wheel angle derived from the path (derived, as METHOD section 5)
+  hcr_reference: recorded
+  # driver tunings of the grid (names of driver.tunings)
+  grid_drivers: [centreline, curve_cutting, counter_curve_cutting]
+  # HCR tunings of the grid: the driver-alone run of these tunings
+  grid_hcrs: [centreline, curve_cutting, counter_curve_cutting]
+  # feedforward gains K_LoHS of the grid
+  grid_k_lohs: [0.5, 0.92]
+  # w of the thesis conflict definition, max |T_hsc| over the whole scenario window
+  weber_fraction: 0.1
+  # |lateral| beyond which a simulation counts as diverged (unstable configuration) and raises an error [m]
+  divergence_lateral_m: 20.0
 
 # Synthetic thesis-scale experiment generated with the simulation (labelled synthetic).
 synth:
@@ -100,8 +202,52 @@ synth:
   seed: 2020
   # folder of the synthetic raw logs, runs.csv and participants.csv
   out_dir: data/raw/synthetic
+  # default size (a key of scales)
+  scale: full
+  # named sizes: full = the thesis (85 day-1 drivers, 16 + 16 on day 2, 12 curves); small = for tests (12 drivers, 4 + 4, 4 curves, all 8 conditions)
+  scales: {full: {class_mix: {R1L1: 0.03, R2L1: 0.12, R2L2: 0.12, R2L3: 0.04, R2L5: 0.12, R3L2: 0.08, R3L3: 0.05, R3L5: 0.33, R3L6: 0.03, R3L7: 0.02, R5L5: 0.02, R6L5: 0.04}, directions: null, n_day1: 85, n_day2_cutters: 16, n_day2_r3l5: 16}, small: {class_mix: {R1L1: 0.08, R2L1: 0.25, R2L2: 0.17, R2L5: 0.1, R3L5: 0.4}, directions: LRRL, n_day1: 12, n_day2_cutters: 4, n_day2_r3l5: 4}}
+  # processes simulating runs in parallel
+  workers: 2
+  # steering-wheel parameter set of the sim section (a key of sim.wheel_sets); the thesis experiment's re-identified wheel
+  wheel: experiment
+  # F(s) of the controller's feedforward (as sim.controller.feedforward); the thesis experiment used the inverse wheel dynamics
+  feedforward: inverse_wheel
+  # share of the driver torque on the wheel; 1 = physical sum (the preview driver pushes through its arm, see docs/synthetic_data.md)
+  k_co_driver: 1.0
+  # share of the controller torque on the wheel; 1 = physical sum
+  k_co_hsc: 1.0
+  # feedforward gains K_LoHS of the day-2 conditions
+  ff_gains: [0.5, 0.92]
+  # day-2 reference trajectories; R4L4 = centreline, R<r>L<l> = class average of day-1 drivers of that label, Personalised = the driver's own day-1 mean
+  hcrs: [R4L4, R3L5, R2L1, Personalised]
+  # HCR of the haptic day-2 training run
+  training_hcr: R4L4
+  # K_LoHS of the haptic day-2 training run
+  training_ff: 0.92
+  # between-driver variation: sd of the log of each driver's scaling of the class offsets (pre, apex, exit) [-]
+  driver_offset_sd: 0.25
+  # curve-to-curve variation: sd of a per-curve shift of each offset knot [m]
+  curve_jitter_m: 0.06
+  # mean share of a driver's curves driven with a neighbouring class's shape (per-driver share ~ Beta with this mean)
+  off_class_mean: 0.22
+  # a + b of the per-driver Beta distribution of that share (larger = drivers more alike)
+  off_class_concentration: 8.0
+  # range of a driver's prepositioning onset before curve start (uniform) [s]
+  onset_range_s: [3.5, 6.5]
+  # sd of the per-curve variation of the onset [s]
+  onset_jitter_s: 0.3
+  # range of the time before curve start at which the prepositioning offset is reached (uniform) [s]
+  pre_hold_range_s: [0.2, 1.0]
+  # relative spread of each driver's steering gains and noise level (uniform +-) [-]
+  gain_spread: 0.15
+  # Beta(a, b) of the drivers' adaptation to the controller's reference (0 = ignores it, 1 = adopts it)
+  adaptation_beta: [2.0, 2.0]
 
-# The HTML report.
+# The HTML report (reports/index.html): tables, figures, provenance, hypotheses.
 report:
   # title of reports/index.html
-  title: hsc-pipeline report
+  title: 'Haptic shared control: driver acceptance of trajectory type'
+  # embed figures as base64 PNG so that index.html is one self-contained file
+  embed_figures: true
+  # rows of a table shown in the report (the CSV keeps all)
+  max_table_rows: 200

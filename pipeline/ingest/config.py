@@ -21,3 +21,6 @@ class Config(StageConfig):
     max_gap_s: float = Field(0.2, gt=0, description="longest run of missing (NaN) samples in a channel that is interpolated; longer is an error [s]")
     float32: bool = Field(True, description="store channels as float32 (time and station stay float64)")
     workers: int = Field(0, ge=0, description="parallel worker processes; 0 = number of cores")
+    csv_delimiter: str = Field(",", min_length=1, max_length=1, description="field separator of CSV logs")
+    max_steer_rad: float = Field(3.1416, gt=0, description="a steering-wheel angle declared in rad whose 99th percentile of |steer| exceeds this is taken to be in degrees (an error) [rad]")
+    max_yaw_rate_rad_s: float = Field(1.5, gt=0, description="a heading declared in rad whose 99th percentile of |d psi/dt| exceeds this is taken to be in degrees (an error) [rad/s]")

@@ -1,0 +1,97 @@
+"""Speed of `hsc ingest` against a plain pyarrow read + write of the same files, in one run.
+
+Generates N runs of 18,000 samples (3 min at 100 Hz) as Parquet with lab-style column names
+and units into a temporary folder, then times
+  1. plain: pyarrow.parquet.read_table + write_table of every file (serial), and
+  2. ingest: pipeline.ingest.ingest_manifest (validation, unit conversion, gap checks,
+     canonical write; in ingest.workers processes).
+Prints both times and their ratio (target: ingest within 1.5x of plain).
+
+    python benchmarks/bench_ingest.py [--runs 300] [--workers 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+
+from pipeline.ingest import ingest_manifest
+from pipeline.ingest.config import Config
+from pipeline.road.config import Config as RoadConfig
+
+N_SAMPLES = 18_000
+LAB = {  # canonical channel -> (lab column, lab unit, SI -> lab factor)
+    "t": ("Time_ms", "ms", 1e3), "station": ("Distance", "m", 1.0), "x": ("PosX", "m", 1.0), "y": ("PosY", "m", 1.0),
+    "psi": ("Heading", "deg", 180 / np.pi), "lateral": ("LatOffset", "m", 1.0), "curvature": ("RoadCurvature", "1/m", 1.0),
+    "steer": ("SteeringWheelAngle", "deg", 180 / np.pi), "torque_driver": ("DriverTorque", "Nm", 1.0),
+    "torque_hsc": ("HSCTorque", "Nm", 1.0), "torque_ff": ("FFTorque", "Nm", 1.0), "torque_fb": ("FBTorque", "Nm", 1.0),
+}
+
+
+def make_runs(folder: Path, n_runs: int) -> Path:
+    from pipeline.road.geometry import default_road
+
+    road = default_road()
+    rng = np.random.default_rng(0)
+    t = np.arange(N_SAMPLES) / 100.0
+    station = 22.22 * t
+    base = dict(t=t, station=station, curvature=road.curvature(station), psi=road.heading(station))
+    for i in range(n_runs):
+        lateral = 0.3 * np.sin(2 * np.pi * station / (500 + i))
+        x, y = road.to_world(station, lateral)
+        noise = rng.normal(0, 0.01, (5, N_SAMPLES))
+        chans = dict(base, x=x, y=y, lateral=lateral, steer=42 * base["curvature"] + noise[0],
+                     torque_driver=noise[1], torque_hsc=noise[2], torque_ff=noise[3], torque_fb=noise[4])
+        pd.DataFrame({LAB[ch][0]: chans[ch] * LAB[ch][2] for ch in LAB}).to_parquet(folder / f"run{i:04d}.parquet", index=False)
+    participants = pd.DataFrame(dict(participant=[str(p) for p in range(1, n_runs // 8 + 2)], group="R3L5"))
+    participants.to_csv(folder / "participants.csv", index=False)
+    runs = pd.DataFrame(dict(file=[f"run{i:04d}.parquet" for i in range(n_runs)],
+                             participant=[str(i // 8 + 1) for i in range(n_runs)], day=2,
+                             hcr=[["R4L4", "R3L5", "R2L1", "Personalised"][i % 4] for i in range(n_runs)],
+                             ff=[[0.5, 0.92][(i // 4) % 2] for i in range(n_runs)], trial=1, training=0))
+    runs.to_csv(folder / "runs.csv", index=False)
+    return folder / "runs.csv"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=300)
+    ap.add_argument("--workers", type=int, default=0, help="ingest.workers (0 = cores)")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        (tmp / "raw").mkdir()
+        t0 = time.perf_counter()
+        runs_csv = make_runs(tmp / "raw", args.runs)
+        print(f"generated {args.runs} runs x {N_SAMPLES} samples in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+        files = sorted((tmp / "raw").glob("*.parquet"))
+
+        (tmp / "plain").mkdir()
+        t0 = time.perf_counter()
+        for f in files:
+            pq.write_table(pq.read_table(f), tmp / "plain" / f.name)
+        plain_s = time.perf_counter() - t0
+
+        cfg = Config(columns={ch: {"column": c, "unit": u} for ch, (c, u, _) in LAB.items()}, workers=args.workers)
+        t0 = time.perf_counter()
+        summary = ingest_manifest(runs_csv, None, tmp / "out", cfg, RoadConfig(), progress=False)
+        ingest_s = time.perf_counter() - t0
+        assert summary.ok, summary.text()
+    workers = args.workers or os.cpu_count()
+    print(f"runs: {args.runs} x {N_SAMPLES} samples, 12 channels; ingest workers: {workers}")
+    print(f"plain pyarrow read+write (serial): {plain_s:.2f} s ({1e3 * plain_s / args.runs:.1f} ms/run)")
+    print(f"hsc ingest (ingest_manifest):      {ingest_s:.2f} s ({1e3 * ingest_s / args.runs:.1f} ms/run)")
+    print(f"ratio ingest / plain: {ingest_s / plain_s:.2f} (target <= 1.5)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

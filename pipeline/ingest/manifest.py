@@ -1,0 +1,152 @@
+"""The run manifest (runs.csv) and the participant table (participants.csv).
+
+runs.csv: one row per run, columns ``file, participant, day, hcr, ff, trial, training`` and
+optionally ``synthetic``; ``file`` is relative to runs.csv; ``hcr`` and ``ff`` are empty for a
+manual run (always on day 1). participants.csv: ``participant, group`` and any other columns
+(kept in the run metadata under ``extra``).
+
+A problem with the whole file (missing, unreadable, a missing column) raises. A problem with
+one row (its log missing, a duplicated run, an unknown participant, a bad day / ff / trial /
+training value) is returned with that row, so that the other runs can still be ingested.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from pipeline.errors import PipelineError
+from pipeline.schema import RunMeta
+
+RUN_COLUMNS = ["file", "participant", "day", "hcr", "ff", "trial", "training"]
+PARTICIPANT_COLUMNS = ["participant", "group"]
+DAYS = (1, 2)
+_TRUE = {"1", "true", "yes", "y"}
+_FALSE = {"", "0", "false", "no", "n"}
+
+
+@dataclass
+class ManifestRun:
+    """One row of runs.csv: its metadata, or the error that stops it being ingested."""
+
+    row: int  # 1-based data row of runs.csv
+    file_text: str  # as written in runs.csv
+    path: Path  # resolved against runs.csv's folder
+    meta: RunMeta | None
+    error: PipelineError | None = None
+
+
+def _read_table(path: Path, need: list[str], what: str) -> pd.DataFrame:
+    if not path.is_file():
+        raise PipelineError(f"{what} not found", file=path, hint=f"give the path of {what} (columns {', '.join(need)})")
+    try:
+        table = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as err:
+        raise PipelineError(f"cannot read {what}: {err}", file=path, hint=f"{what} is a CSV with columns {', '.join(need)}") from None
+    table.columns = [c.strip() for c in table.columns]
+    missing = [c for c in need if c not in table.columns]
+    if missing:
+        raise PipelineError(f"missing column(s) {', '.join(missing)}", file=path, hint=f"{what} needs columns {', '.join(need)}")
+    return table.apply(lambda col: col.str.strip())
+
+
+def read_participants(path: str | Path) -> pd.DataFrame:
+    """participants.csv indexed by participant (as text); duplicated participants are an error."""
+    path = Path(path)
+    table = _read_table(path, PARTICIPANT_COLUMNS, "participants.csv")
+    dup = table["participant"].duplicated(keep=False)
+    if dup.any():
+        rows = [int(i) + 1 for i in table.index[dup]]
+        raise PipelineError(f"participant {table['participant'][dup].iloc[0]!r} listed more than once (rows {rows})",
+                            file=path, row=rows[0], column="participant", hint="one row per participant")
+    return table.set_index("participant")
+
+
+def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default: bool) -> RunMeta:
+    """RunMeta of a manifest row; raises PipelineError(column=...) for a bad value."""
+    participant = rec["participant"]
+    if not participant:
+        raise PipelineError("participant is empty", column="participant", hint="give the participant id")
+    if participant not in participants.index:
+        raise PipelineError(f"participant {participant!r} is not in participants.csv", column="participant",
+                            hint="add the participant (with its group) to participants.csv or fix the id")
+    try:
+        day = int(rec["day"])
+    except ValueError:
+        day = None
+    if day not in DAYS:
+        raise PipelineError(f"day {rec['day']!r} is not one of {DAYS}", column="day", hint="day 1 = manual, day 2 = haptic shared control")
+    hcr, ff_text = rec["hcr"], rec["ff"]
+    if bool(hcr) != bool(ff_text):
+        raise PipelineError(f"hcr {hcr!r} and ff {ff_text!r}: give both (haptic run) or neither (manual run)",
+                            column="ff" if hcr else "hcr", hint="a haptic condition is a reference trajectory and a feedforward gain")
+    if day == 1 and hcr:
+        raise PipelineError("day-1 runs are manual: hcr and ff must be empty", column="hcr", hint="clear hcr/ff or set day to 2")
+    ff = None
+    if ff_text:
+        try:
+            ff = float(ff_text)
+        except ValueError:
+            ff = math.nan
+        if not (0 < ff <= 1):
+            raise PipelineError(f"ff {ff_text!r} is not a feedforward gain in (0, 1]", column="ff", hint="e.g. 0.5 or 0.92")
+    try:
+        trial = int(rec["trial"])
+    except ValueError:
+        trial = 0
+    if trial < 1:
+        raise PipelineError(f"trial {rec['trial']!r} is not a positive integer", column="trial", hint="number trials 1, 2, ...")
+    training_text = rec["training"].lower()
+    if training_text not in _TRUE | _FALSE:
+        raise PipelineError(f"training {rec['training']!r} is not true/false", column="training", hint="use 0/1 or true/false")
+    synthetic_text = rec.get("synthetic", "").lower()
+    if synthetic_text not in _TRUE | _FALSE:
+        raise PipelineError(f"synthetic {rec['synthetic']!r} is not true/false", column="synthetic", hint="use 0/1 or true/false")
+    person = participants.loc[participant]
+    extra = {k: v for k, v in person.items() if k != "group" and v != ""}
+    return RunMeta(
+        participant=participant, day=day, trial=trial, hcr=hcr or None, ff=ff,
+        training=training_text in _TRUE,
+        synthetic=synthetic_text in _TRUE if synthetic_text else synthetic_default,
+        group=person["group"] or None, extra=extra,
+    )
+
+
+def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = None) -> list[ManifestRun]:
+    """Every row of runs.csv with its metadata or its error (see the module docstring)."""
+    runs_csv = Path(runs_csv)
+    table = _read_table(runs_csv, RUN_COLUMNS, "runs.csv")
+    participants = read_participants(participants_csv if participants_csv is not None else runs_csv.parent / "participants.csv")
+    base = runs_csv.parent
+    runs: list[ManifestRun] = []
+    for i, rec in enumerate(table.to_dict("records"), start=1):  # one iteration per run, not per sample
+        path = base / rec["file"]
+        try:
+            if not rec["file"]:
+                raise PipelineError("file is empty", column="file", hint="give the log's path relative to runs.csv")
+            meta = _row_meta(rec, participants, synthetic_default=False)
+            meta = dataclasses.replace(meta, source_file=rec["file"])
+            if not path.is_file():
+                raise PipelineError(f"log file {rec['file']!r} not found (looked for {path})", column="file",
+                                    hint="fix the path (relative to runs.csv) or remove the row")
+            runs.append(ManifestRun(i, rec["file"], path, meta))
+        except PipelineError as err:
+            runs.append(ManifestRun(i, rec["file"], path, None, PipelineError(
+                err.message, file=runs_csv, row=i, column=err.column, hint=err.hint)))
+    # duplicated runs: every copy fails, since which one is right cannot be known
+    ids = pd.Series([r.meta.run_id if r.meta else None for r in runs])
+    dup = ids.notna() & ids.duplicated(keep=False)
+    for k in map(int, dup.to_numpy().nonzero()[0]):
+        other = [runs[j].row for j in map(int, (ids == ids[k]).to_numpy().nonzero()[0]) if j != k]
+        m = runs[k].meta
+        runs[k].error = PipelineError(
+            f"duplicated run (participant {m.participant}, day {m.day}, hcr {m.hcr}, ff {m.ff}, trial {m.trial}, "
+            f"training {m.training}) also in row(s) {other}",
+            file=runs_csv, row=runs[k].row, hint="give each repetition its own trial number, or remove the extra row",
+        )
+        runs[k].meta = None
+    return runs

@@ -1,0 +1,32 @@
+"""``hsc segment``: the per-curve table of all canonical runs."""
+
+from __future__ import annotations
+
+import sys
+
+DEFAULT_OUT = "data/processed/segments.csv"
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "segment",
+        help="find each curve's start and its prepositioning / curve phase in every run",
+        description="Segment every canonical run of --runs (default: ingest.out_dir) into curves "
+        "and write one row per run and curve.",
+    )
+    p.add_argument("--runs", default=None, help="folder of canonical runs (default: ingest.out_dir)")
+    p.add_argument("--out", default=DEFAULT_OUT, help=f"per-curve table (CSV, default: {DEFAULT_OUT})")
+    p.set_defaults(handler=handle)
+
+
+def handle(args, params) -> int:
+    from pipeline.road.geometry import road_from_config
+    from pipeline.segment.segment import run_segment
+
+    runs_dir = args.runs or params.ingest.out_dir
+    table = run_segment(runs_dir, args.out, params.segment, road_from_config(params.road))
+    n_runs = table["run_id"].nunique() if len(table) else 0
+    n_incomplete = int((~table["complete"].astype(bool)).sum()) if len(table) else 0
+    print(f"hsc segment: {len(table)} curves from {n_runs} runs -> {args.out}"
+          + (f" ({n_incomplete} incomplete)" if n_incomplete else ""), file=sys.stderr)
+    return 0

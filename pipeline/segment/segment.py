@@ -1,0 +1,251 @@
+"""Curve segmentation (METHOD.md section 3): where each curve starts, and its two phases.
+
+Curve start = start of the entry clothoid, where |curvature| first rises. Each curve gets a
+*prepositioning* phase (the ``prepositioning_s`` seconds before its start) and a *curve* phase
+(the ``curve_s`` seconds from its start). The phases are time windows; their sample rows are
+
+* prepositioning = rows ``[i_prep_start, i_curve_start)``: ``t_prep_start <= t < t_start``
+* curve          = rows ``[i_curve_start, i_curve_end)``: ``t_start <= t < t_curve_end``
+
+Two sources of curve starts:
+
+``road``
+    The road's ``station_start`` of every curve whose start the log reaches; the crossing time
+    is interpolated linearly between the two samples whose logged ``station`` brackets it.
+``curvature``
+    The logged curvature alone: stretches where ``|curvature| > curvature_threshold`` with one
+    sign, at least ``min_curve_length_m`` long; direction from the sign. The threshold is
+    crossed a little after the clothoid starts (0.8 m for 1e-4 1/m on the default road), so by
+    default (``onset: extrapolate``) the start is where a straight line fitted to |curvature|
+    against station on the entry edge (samples from the threshold up to
+    ``onset_fit_fraction`` of the curve's peak) reaches zero: exact for a clothoid, unbiased
+    under noise. The end is found the same way on the exit edge. ``onset: threshold`` uses
+    the threshold crossings themselves.
+
+On the default road both sources give the same starts (tested).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pipeline.errors import PipelineError
+from pipeline.road.geometry import Road, default_road
+
+#: Columns of :func:`segment_run`'s table, in order.
+SEGMENT_COLUMNS = [
+    "curve", "direction", "station_start", "station_end", "t_start", "t_prep_start", "t_curve_end",
+    "i_prep_start", "i_curve_start", "i_curve_end", "complete",
+]
+#: Run metadata columns put in front of the per-curve columns by :func:`segment_runs`.
+META_COLUMNS = ["run_id", "participant", "day", "hcr", "ff", "trial", "training", "group", "synthetic"]
+_FIT_MIN_SAMPLES = 3
+
+
+def segment_run(df: pd.DataFrame, cfg: Any, road: Road | None = None) -> pd.DataFrame:
+    """One row per curve of a canonical run (columns ``t``, ``station``, ``curvature``, ...).
+
+    Parameters
+    ----------
+    df : canonical run; ``t`` strictly increasing.
+    cfg : the ``segment`` section of params (:class:`pipeline.segment.config.Config`).
+    road : road geometry; source ``road`` uses :func:`default_road` when None, source
+        ``curvature`` uses it only to number the curves as on the road.
+
+    Returns
+    -------
+    DataFrame with :data:`SEGMENT_COLUMNS`. Curves whose start lies outside the logged
+    station range are left out; ``complete`` says whether both windows lie inside the log
+    (to half a sample period).
+    """
+    need = ["t", "station"] + (["curvature"] if cfg.source == "curvature" else [])
+    for col in need:
+        if col not in df.columns:
+            raise PipelineError("channel missing for segmentation", column=col, hint="segment canonical runs written by `hsc ingest`")
+    t = df["t"].to_numpy(dtype=float)
+    station = df["station"].to_numpy(dtype=float)
+    if t.size < 2:
+        return _empty()
+
+    if cfg.source == "road":
+        road = road if road is not None else default_road()
+        curves = road.curves
+        reached = (curves["station_start"] >= station[0]) & (curves["station_start"] <= station.max())
+        curves = curves[reached.to_numpy()]
+        number = curves["curve"].to_numpy(dtype=int)
+        direction = curves["direction"].to_numpy(dtype=object)
+        s_start = curves["station_start"].to_numpy(dtype=float)
+        s_end = curves["station_end"].to_numpy(dtype=float)
+    else:
+        curvature = df["curvature"].to_numpy(dtype=float)
+        s_start, s_end, sign = curves_from_curvature(station, curvature, cfg)
+        direction = np.where(sign > 0, "left", "right").astype(object)
+        number = np.arange(1, s_start.size + 1)
+        if road is not None and s_start.size:
+            on_road = road.curve_at((s_start + s_end) / 2)
+            if np.all(on_road > 0) and np.unique(on_road).size == on_road.size:
+                number = on_road.astype(int)
+
+    t_start = time_at_station(t, station, s_start)
+    t_prep_start = t_start - cfg.prepositioning_s
+    t_curve_end = t_start + cfg.curve_s
+    half_dt = 0.5 * float(np.median(np.diff(t)))
+    out = pd.DataFrame({
+        "curve": number.astype(int),
+        "direction": direction,
+        "station_start": s_start,
+        "station_end": s_end,
+        "t_start": t_start,
+        "t_prep_start": t_prep_start,
+        "t_curve_end": t_curve_end,
+        "i_prep_start": np.searchsorted(t, t_prep_start, side="left"),
+        "i_curve_start": np.searchsorted(t, t_start, side="left"),
+        "i_curve_end": np.searchsorted(t, t_curve_end, side="left"),
+        "complete": (t_prep_start >= t[0] - half_dt) & (t_curve_end <= t[-1] + half_dt),
+    })
+    return out.reset_index(drop=True)
+
+
+def phase_slices(row: Any) -> dict[str, slice]:
+    """Row slices of a curve's phases, from a row of :func:`segment_run`'s table.
+
+    ``row`` may be a pandas Series, a mapping or a namedtuple (``itertuples``).
+    """
+    get = row.__getitem__ if isinstance(row, (Mapping, pd.Series)) else lambda k: getattr(row, k)
+    i0, i1, i2 = (int(get(k)) for k in ("i_prep_start", "i_curve_start", "i_curve_end"))
+    return {"prepositioning": slice(i0, i1), "curve": slice(i1, i2)}
+
+
+def time_at_station(t: np.ndarray, station: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Time at which the car first reaches each station in ``s`` (linear between samples).
+
+    ``s`` must lie within ``[station[0], max(station)]``. A backwards step in station (noise
+    when nearly stopped) cannot create an earlier crossing: the first sample whose running
+    maximum reaches ``s`` is used.
+    """
+    s = np.asarray(s, dtype=float)
+    running_max = np.maximum.accumulate(station)
+    i = np.searchsorted(running_max, s, side="left")
+    i = np.clip(i, 1, t.size - 1)
+    s0, s1 = station[i - 1], station[i]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(s1 > s0, (s - s0) / (s1 - s0), 1.0)
+    frac = np.clip(frac, 0.0, 1.0)
+    result = t[i - 1] + frac * (t[i] - t[i - 1])
+    return np.where(s <= station[0], t[0], result)
+
+
+def curves_from_curvature(station: np.ndarray, curvature: np.ndarray, cfg: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Curves found in a curvature signal: start and end stations [m] and sign (+1 left).
+
+    A curve is a run of samples with ``|curvature| > cfg.curvature_threshold`` of one sign
+    spanning at least ``cfg.min_curve_length_m`` of station; a run that begins at the first
+    sample (the log starts inside a curve) is dropped because its start is unknown.
+    """
+    thr = cfg.curvature_threshold
+    label = np.sign(curvature) * (np.abs(curvature) > thr)
+    label = np.nan_to_num(label)
+    bounds = np.flatnonzero(np.diff(label) != 0) + 1
+    starts = np.concatenate([[0], bounds])
+    ends = np.concatenate([bounds, [label.size]])  # exclusive
+    run_sign = label[starts]
+    span_m = station[ends - 1] - station[starts]
+    keep = (run_sign != 0) & (span_m >= cfg.min_curve_length_m) & (starts > 0)
+    starts, ends, run_sign = starts[keep], ends[keep], run_sign[keep]
+
+    abs_k = np.abs(curvature)
+    s_start = np.empty(starts.size)
+    s_end = np.empty(starts.size)
+    lower = station[0]
+    for j, (a, b) in enumerate(zip(starts, ends)):  # one iteration per curve, not per sample
+        seg = abs_k[a:b]
+        peak = float(seg.max())
+        cross_in = _threshold_station(station, abs_k, a - 1, a, thr)
+        cross_out = _threshold_station(station, abs_k, b - 1, b, thr) if b < abs_k.size else station[b - 1]
+        s_start[j], s_end[j] = cross_in, cross_out
+        if cfg.onset == "extrapolate":
+            high = seg >= cfg.onset_fit_fraction * peak
+            p = a + int(np.argmax(high))  # first sample at the top of the entry edge
+            q = a + int(high.size - 1 - np.argmax(high[::-1]))  # last sample before the exit edge
+            s_start[j] = _edge_zero(station[a:p + 1], abs_k[a:p + 1], cross_in, lower, cross_in)
+            if b < abs_k.size:
+                s_end[j] = _edge_zero(station[q:b], abs_k[q:b], cross_out, cross_out, station[-1])
+        lower = s_end[j]
+    return s_start, s_end, run_sign.astype(int)
+
+
+def _threshold_station(station: np.ndarray, abs_k: np.ndarray, i: int, k: int, thr: float) -> float:
+    """Station where |curvature| crosses ``thr`` between samples ``i`` and ``k`` (linear)."""
+    k0, k1 = abs_k[i], abs_k[k]
+    frac = 0.0 if k1 == k0 else float(np.clip((thr - k0) / (k1 - k0), 0.0, 1.0))
+    return float(station[i] + frac * (station[k] - station[i]))
+
+
+def _edge_zero(s: np.ndarray, k: np.ndarray, fallback: float, lo: float, hi: float) -> float:
+    """Station where a straight line fitted to |curvature| on an edge reaches zero."""
+    if s.size < _FIT_MIN_SAMPLES or np.ptp(s) <= 0:
+        return fallback
+    slope, intercept = np.polyfit(s, k, 1)
+    if slope == 0 or not np.isfinite(slope):
+        return fallback
+    return float(np.clip(-intercept / slope, lo, hi))
+
+
+def _empty() -> pd.DataFrame:
+    return pd.DataFrame({c: pd.Series(dtype=d) for c, d in zip(SEGMENT_COLUMNS, [
+        int, object, float, float, float, float, float, int, int, int, bool])})
+
+
+# -- file edge -----------------------------------------------------------------------------
+
+def segment_runs(run_files: list[Path], cfg: Any, road: Road | None = None) -> pd.DataFrame:
+    """Per-curve table of several canonical run files, run metadata columns in front."""
+    from pipeline.schema import read_run
+
+    tables = []
+    columns = ["t", "station"] + (["curvature"] if cfg.source == "curvature" else [])
+    for path in run_files:
+        df, meta = read_run(path, columns=columns)
+        try:
+            seg = segment_run(df, cfg, road)
+        except PipelineError as err:
+            raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
+        values = dict(run_id=meta.run_id, participant=meta.participant, day=meta.day, hcr=meta.hcr,
+                      ff=meta.ff, trial=meta.trial, training=meta.training, group=meta.group,
+                      synthetic=meta.synthetic)
+        for pos, (key, value) in enumerate(values.items()):
+            seg.insert(pos, key, [value] * len(seg))
+        tables.append(seg)
+    if not tables:
+        return pd.DataFrame(columns=META_COLUMNS + SEGMENT_COLUMNS)
+    return pd.concat(tables, ignore_index=True)
+
+
+def run_segment(runs_dir: str | Path, out: str | Path, cfg: Any, road: Road | None = None) -> pd.DataFrame:
+    """Segment the canonical runs of ``runs_dir`` and write the per-curve table to ``out`` (CSV).
+
+    The runs are those listed in ``runs_dir/index.csv`` (written by ``hsc ingest``) or, without
+    an index, every ``runs_dir/*.parquet``.
+    """
+    from pipeline.io import write_csv
+
+    runs_dir = Path(runs_dir)
+    if not runs_dir.is_dir():
+        raise PipelineError("folder of canonical runs not found", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
+    index = runs_dir / "index.csv"
+    if index.exists():
+        # the runs of the last ingest only: a stale file of a run since removed is not used
+        listed = pd.read_csv(index, dtype={"file": str})["file"]
+        files = [runs_dir / name for name in listed]
+    else:
+        files = sorted(runs_dir.glob("*.parquet"))
+    if not files:
+        raise PipelineError("no canonical runs (*.parquet) in the folder", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
+    table = segment_runs(files, cfg, road)
+    write_csv(table, out)
+    return table
