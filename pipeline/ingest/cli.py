@@ -16,15 +16,20 @@ def register(subparsers) -> None:
     p.add_argument("runs", nargs="?", default=None, metavar="RUNS.csv", help="run manifest (default: ingest.runs_manifest)")
     p.add_argument("--participants", default=None, help="participant table (default: participants.csv beside RUNS.csv)")
     p.add_argument("--out", default=None, help="output folder (default: ingest.out_dir)")
+    p.add_argument("--extra-manifests", default=None, metavar="DIR",
+                   help="also ingest DIR/*/runs.csv (participants added with `hsc add-participant`)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(handler=handle)
 
 
 def handle(args, params) -> int:
-    from pipeline.ingest.ingest import ingest_manifest
+    from pipeline.ingest.ingest import find_manifests, ingest_manifest
 
+    manifests = [args.runs or params.ingest.runs_manifest]
+    if args.extra_manifests:
+        manifests += find_manifests(args.extra_manifests)
     summary = ingest_manifest(
-        args.runs or params.ingest.runs_manifest,
+        manifests,
         args.participants,
         args.out or params.ingest.out_dir,
         params.ingest,

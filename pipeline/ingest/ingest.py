@@ -10,9 +10,7 @@ writes nothing; the other runs are still ingested.
 from __future__ import annotations
 
 import dataclasses
-import os
-import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -114,7 +112,8 @@ class IngestSummary:
     n_runs: int
     out_dir: Path
     index: Path
-    ingested: list[str] = field(default_factory=list)  # run ids
+    ingested: list[str] = field(default_factory=list)  # run ids (including cached)
+    cached: list[str] = field(default_factory=list)  # run ids found up to date
     failures: list[Failure] = field(default_factory=list)
 
     @property
@@ -122,7 +121,8 @@ class IngestSummary:
         return not self.failures
 
     def text(self) -> str:
-        lines = [f"hsc ingest: {self.n_runs} run(s): {len(self.ingested)} ingested -> {self.out_dir}"
+        lines = [f"hsc ingest: {self.n_runs} run(s): {len(self.ingested) - len(self.cached)} ingested, "
+                 f"{len(self.cached)} up to date -> {self.out_dir}"
                  + (f", {len(self.failures)} FAILED" if self.failures else "")]
         if self.failures:
             lines.append("failed runs (nothing was written for them):")
@@ -135,25 +135,56 @@ def _where_what(err: PipelineError) -> str:
     return str(PipelineError(err.message, file=err.file, row=err.row, column=err.column))
 
 
-_WORKER: dict[str, Any] = {}
+#: Bump when ingest's output for the same input changes, so cached runs are redone.
+INGEST_VERSION = 1
 
 
-def _init_worker(cfg: Any, road_cfg: Any) -> None:
+def run_key(raw_path: Path, meta: RunMeta, cfg: Any, road_cfg: Any) -> str:
+    """Content key of one run's ingest: the raw file's bytes, its metadata, the parameters."""
+    from pipeline.cache import content_key
+
+    return content_key(Path(raw_path), meta.to_json(), cfg.model_dump(mode="json", exclude={"workers"}),
+                       road_cfg.model_dump(mode="json"), INGEST_VERSION)
+
+
+def _cached_samples(out_path: Path, key: str) -> int | None:
+    """Number of samples of an up-to-date output of this key, None if it must be (re)made."""
+    import pyarrow.parquet as pq
+
+    from pipeline.schema import read_run_meta
+
+    if not out_path.exists():
+        return None
+    try:
+        if read_run_meta(out_path).extra.get("ingest_key") != key:
+            return None
+        return pq.ParquetFile(out_path).metadata.num_rows
+    except Exception:  # unreadable leftovers are simply redone
+        return None
+
+
+@functools.lru_cache(maxsize=4)
+def _road(road_cfg_json: str) -> Road:
+    from pipeline.road.config import Config as RoadConfig
     from pipeline.road.geometry import road_from_config
 
-    _WORKER["cfg"] = cfg
-    _WORKER["road"] = road_from_config(road_cfg)
+    return road_from_config(RoadConfig.model_validate_json(road_cfg_json))
 
 
-def _ingest_task(raw_path: Path, meta: RunMeta, out_path: Path) -> tuple[str, Any, Any]:
-    """Ingest and write one run in a worker; errors come back as text (never raised)."""
-    cfg = _WORKER["cfg"]
+def _ingest_task(task: tuple) -> tuple[str, Any, Any]:
+    """Ingest and write one run (in a worker); errors come back as text, never raised."""
+    raw_path, meta, out_path, cfg, road_cfg = task
     try:
-        df = ingest_run(raw_path, meta, cfg, _WORKER["road"])
+        key = run_key(raw_path, meta, cfg, road_cfg)
+        cached = _cached_samples(out_path, key)
+        if cached is not None:
+            return "cached", cached, None
+        df = ingest_run(raw_path, meta, cfg, _road(road_cfg.model_dump_json()))
+        extra = {**meta.extra, "ingest_key": key}
         derived = df.attrs.get("derived", [])
         if derived:
-            meta = dataclasses.replace(meta, extra={**meta.extra, "derived_channels": list(derived)})
-        write_run(df, meta, out_path, float32=cfg.float32)
+            extra["derived_channels"] = list(derived)
+        write_run(df, dataclasses.replace(meta, extra=extra), out_path, float32=cfg.float32)
         return "ok", len(df), None
     except PipelineError as err:
         return "error", _where_what(err), err.hint
@@ -161,8 +192,14 @@ def _ingest_task(raw_path: Path, meta: RunMeta, out_path: Path) -> tuple[str, An
         return "error", f"{raw_path}: unexpected {type(err).__name__}: {err}", "please report this together with the file"
 
 
+def find_manifests(folder: str | Path) -> list[Path]:
+    """The runs.csv of every participant folder added under ``folder`` (``<folder>/<id>/runs.csv``)."""
+    folder = Path(folder)
+    return sorted(folder.glob("*/runs.csv")) if folder.is_dir() else []
+
+
 def ingest_manifest(
-    runs_csv: str | Path,
+    runs_csv: str | Path | list[str | Path],
     participants_csv: str | Path | None,
     out_dir: str | Path,
     cfg: Any,
@@ -171,48 +208,51 @@ def ingest_manifest(
 ) -> IngestSummary:
     """Validate and convert every run of ``runs_csv``; write ``out_dir/<run_id>.parquet`` and ``index.csv``.
 
-    Runs are processed in ``cfg.workers`` processes (0 = one per core). A run that fails
-    writes nothing and is listed in the summary's ``failures``; the index lists the runs
-    ingested by this call.
+    ``runs_csv`` may be a list of manifests (e.g. the main one plus one per added
+    participant), each with its participants.csv beside it; a run id occurring in two of them
+    is an error for both. Runs are processed in parallel (:func:`pipeline.parallel.map_runs`:
+    ``cfg.workers`` processes, or a Dask cluster). A run whose output already holds the same
+    content key (raw bytes, metadata, parameters) is not redone. A run that fails writes
+    nothing and is listed in the summary's ``failures``; the index lists the runs of this
+    call's manifests that are ingested.
     """
-    from tqdm import tqdm
-
     from pipeline.io import write_csv
+    from pipeline.parallel import map_runs
 
     out_dir = Path(out_dir)
     channel_sources(cfg)  # a mapping error concerns every run: stop before starting
-    runs = read_manifest(runs_csv, participants_csv)
+    manifests = list(runs_csv) if isinstance(runs_csv, (list, tuple)) else [runs_csv]
+    runs: list[ManifestRun] = []
+    for k, manifest in enumerate(manifests):
+        runs += read_manifest(manifest, participants_csv if k == 0 else None)
+    seen: dict[str, ManifestRun] = {}
+    for run in runs:
+        if run.error is None and run.meta is not None:
+            other = seen.get(run.meta.run_id)
+            if other is not None:
+                for r in (run, other):
+                    r.error = PipelineError(f"run {run.meta.run_id} is listed in two manifests ({other.file_text}, {run.file_text})",
+                                            file=r.file_text, hint="remove one of the two rows")
+            else:
+                seen[run.meta.run_id] = run
     summary = IngestSummary(n_runs=len(runs), out_dir=out_dir, index=out_dir / "index.csv")
     todo: list[ManifestRun] = []
     for run in runs:
         if run.error is not None:
-            summary.failures.append(Failure(run.file_text or f"{runs_csv} row {run.row}", _where_what(run.error), run.error.hint))
+            summary.failures.append(Failure(run.file_text or f"row {run.row}", _where_what(run.error), run.error.hint))
         else:
             todo.append(run)
 
-    results: dict[int, tuple[str, Any, Any]] = {}
-    n_workers = min(cfg.workers or os.cpu_count() or 1, len(todo))
-    bar = tqdm(total=len(todo), desc="ingest", unit="run", file=sys.stderr, disable=not progress)
-    if n_workers <= 1:
-        _init_worker(cfg, road_cfg)
-        for k, run in enumerate(todo):
-            results[k] = _ingest_task(run.path, run.meta, out_dir / f"{run.meta.run_id}.parquet")
-            bar.update()
-    else:
-        with ProcessPoolExecutor(max_workers=n_workers, initializer=_init_worker, initargs=(cfg, road_cfg)) as pool:
-            futures = {pool.submit(_ingest_task, run.path, run.meta, out_dir / f"{run.meta.run_id}.parquet"): k
-                       for k, run in enumerate(todo)}
-            for future in as_completed(futures):
-                results[futures[future]] = future.result()
-                bar.update()
-    bar.close()
+    tasks = [(run.path, run.meta, out_dir / f"{run.meta.run_id}.parquet", cfg, road_cfg) for run in todo]
+    results = map_runs(_ingest_task, tasks, workers=cfg.workers, desc="ingest", progress=progress)
 
     index_rows = []
-    for k, run in enumerate(todo):
-        status, value, hint = results[k]
-        if status == "ok":
+    for run, (status, value, hint) in zip(todo, results):
+        if status in ("ok", "cached"):
             m = run.meta
             summary.ingested.append(m.run_id)
+            if status == "cached":
+                summary.cached.append(m.run_id)
             index_rows.append(dict(run_id=m.run_id, file=f"{m.run_id}.parquet", participant=m.participant, day=m.day,
                                    hcr=m.hcr, ff=m.ff, trial=m.trial, training=m.training, group=m.group,
                                    synthetic=m.synthetic, n_samples=value, source_file=m.source_file))

@@ -1,0 +1,252 @@
+"""Rank-based tests for ordinal ratings (METHOD.md section 8, subjective measures).
+
+* :func:`kruskal_wallis`: independent groups (driver group) at one condition.
+* :func:`friedman`: one within factor (HCR) over the same subjects, with Kendall's W.
+* :func:`significance_mark`: the thesis's ``**`` / ``*`` / ``-`` marks.
+
+Both tests take long-format data in the pingouin convention (``data, dv, within, subject,
+between``), drop what cannot be used (missing values; subjects incomplete over the within
+levels) and report how many observations or subjects were used and how many were left out,
+so that a reader of the table sees the effective sample size.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import NamedTuple
+
+import numpy as np
+import pandas as pd
+import scipy.stats
+
+__all__ = ["FriedmanResult", "friedman", "kruskal_wallis", "significance_mark"]
+
+
+def significance_mark(p: float, strong: float = 0.01, weak: float = 0.05) -> str:
+    """Significance mark as printed in the thesis tables.
+
+    Parameters
+    ----------
+    p : float
+        p-value.
+    strong, weak : float
+        Thresholds (default .01 and .05).
+
+    Returns
+    -------
+    mark : str
+        ``'**'`` when ``p < strong``, ``'*'`` when ``strong <= p <= weak`` (the upper bound is
+        inclusive, as in the thesis), ``'-'`` otherwise, including a missing (NaN) p.
+
+    Examples
+    --------
+    >>> [significance_mark(p) for p in (0.001, 0.01, 0.05, 0.051, float("nan"))]
+    ['**', '*', '*', '-', '-']
+    """
+    if p is None or not np.isfinite(p):
+        return "-"
+    if p < strong:
+        return "**"
+    if p <= weak:
+        return "*"
+    return "-"
+
+
+def kruskal_wallis(data: pd.DataFrame, dv: str, between: str) -> pd.DataFrame:
+    """Kruskal-Wallis H test between independent groups.
+
+    Parameters
+    ----------
+    data : :py:class:`pandas.DataFrame`
+        Long-format data, one row per observation.
+    dv : str
+        Column of the dependent variable (ordinal or continuous). Rows where it is NaN are
+        excluded and counted in ``n_missing``.
+    between : str
+        Column of the grouping factor. Groups are taken in order of appearance (or the category
+        order of a categorical column, so that a group with no observation still appears).
+
+    Returns
+    -------
+    stats : :py:class:`pandas.DataFrame`
+        One row (index ``'Kruskal'``):
+
+        * ``'H'``: the H statistic, corrected for ties
+        * ``'df'``: degrees of freedom, number of groups - 1
+        * ``'p'``: p-value from the chi-squared approximation
+        * ``'n'``: observations used; ``'n_missing'``: rows with a NaN ``dv``
+        * ``'n_<group>'``: observations used per group
+        * ``'note'``: why H is NaN, if it is ('' otherwise)
+
+    Notes
+    -----
+    With N observations ranked together (mid-ranks for ties), R_j the rank sum and n_j the size
+    of group j:
+
+    .. math::
+
+        H_0 = \\frac{12}{N(N+1)} \\sum_j \\frac{R_j^2}{n_j} - 3(N+1), \\qquad
+        H = \\frac{H_0}{1 - \\sum_t (t^3 - t) / (N^3 - N)}
+
+    where t runs over the sizes of the groups of tied values. Under the null hypothesis of
+    identical distributions H follows approximately a chi-squared distribution with (groups -
+    1) degrees of freedom (the approximation is rough when a group has fewer than ~5
+    observations). H is NaN, with a note, when a group has no observation or all values are
+    tied.
+
+    Computed with :py:func:`scipy.stats.kruskal`, which matches R ``kruskal.test`` and
+    :py:func:`pingouin.kruskal`.
+
+    References
+    ----------
+    Kruskal, W. H., & Wallis, W. A. (1952). Use of ranks in one-criterion variance analysis.
+    Journal of the American Statistical Association, 47(260), 583-621.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"rating": [1, 2, 3, 4, 5, 6], "group": list("aaabbb")})
+    >>> kruskal_wallis(df, dv="rating", between="group")[["H", "df", "p", "n_a", "n_b"]].round(4)
+                  H  df       p  n_a  n_b
+    Kruskal  3.8571   1  0.0495    3    3
+    """
+    values = pd.to_numeric(data[dv], errors="raise").astype(float)
+    groups = data[between]
+    levels = list(groups.cat.categories) if isinstance(groups.dtype, pd.CategoricalDtype) else list(pd.unique(groups))
+    if len(levels) < 2:
+        raise ValueError(f"kruskal_wallis needs at least two groups in '{between}', got {levels}")
+    usable = values.notna()
+    samples = [values[usable & (groups == level)].to_numpy() for level in levels]
+    sizes = [len(s) for s in samples]
+    note = ""
+    H = p = math.nan
+    if min(sizes) == 0:
+        empty = [str(level) for level, size in zip(levels, sizes) if size == 0]
+        note = f"no observation in group(s) {', '.join(empty)}"
+    elif np.unique(np.concatenate(samples)).size == 1:
+        note = "all values tied"
+    else:
+        H, p = (float(v) for v in scipy.stats.kruskal(*samples))
+    row = {"H": H, "df": len(levels) - 1, "p": p, "n": int(sum(sizes)), "n_missing": int((~usable).sum())}
+    row.update({f"n_{level}": size for level, size in zip(levels, sizes)})
+    row["note"] = note
+    return pd.DataFrame([row], index=["Kruskal"])
+
+
+class _FriedmanFields(NamedTuple):
+    chi2: float
+    df: int
+    p: float
+    kendall_w: float
+    n: int
+
+
+class FriedmanResult(_FriedmanFields):
+    """``(chi2, df, p, kendall_w, n)``; also ``n_excluded``, ``excluded`` and ``note``.
+
+    Unpacks as the five-tuple; the attributes say which subjects were left out and why a
+    statistic is NaN.
+    """
+
+    def __new__(cls, chi2, df, p, kendall_w, n, n_excluded=0, excluded=(), note=""):
+        self = super().__new__(cls, chi2, df, p, kendall_w, n)
+        self.n_excluded = int(n_excluded)
+        self.excluded = tuple(excluded)
+        self.note = note
+        return self
+
+
+def friedman(data: pd.DataFrame, dv: str, within: str, subject: str) -> FriedmanResult:
+    """Friedman test for one within-subject factor, with Kendall's coefficient of concordance.
+
+    Parameters
+    ----------
+    data : :py:class:`pandas.DataFrame`
+        Long-format data, at most one row per subject and level of ``within``.
+    dv : str
+        Column of the dependent variable.
+    within : str
+        Column of the within-subject factor (k >= 3 levels; a categorical column's categories
+        fix the levels, so a level nobody has still makes every subject incomplete).
+    subject : str
+        Column of the subject identifier.
+
+    Returns
+    -------
+    result : :class:`FriedmanResult`
+        ``chi2`` (tie-corrected Friedman statistic), ``df`` = k - 1, ``p`` (chi-squared
+        approximation), ``kendall_w`` (tie-corrected), ``n`` (subjects used); attributes
+        ``n_excluded`` and ``excluded`` (subjects without a value at every level, left out
+        entirely: listwise deletion, as pingouin and JASP) and ``note`` (why the statistics
+        are NaN, if they are).
+
+    Notes
+    -----
+    Each subject's k values are ranked (mid-ranks for ties); R_j is the rank sum of level j
+    over the n subjects, and t runs over the sizes of the tie groups within a subject:
+
+    .. math::
+
+        \\chi^2_F = \\frac{\\frac{12}{n k (k+1)} \\sum_j R_j^2 - 3 n (k+1)}
+                         {1 - \\sum t^3 - t \\,/\\, (n k (k^2 - 1))}, \\qquad
+        W = \\frac{\\chi^2_F}{n (k - 1)}
+
+    W is Kendall's coefficient of concordance corrected for ties, which is the W of
+    :py:func:`pingouin.friedman` (pingouin writes it as
+    (12 S - 3 n^2 k (k+1)^2) / (n^2 k (k^2-1) - n T) with S = sum R_j^2 and T the tie sum,
+    and gets its Q as n (k - 1) W). The statistic is that of
+    :py:func:`scipy.stats.friedmanchisquare` and R ``friedman.test``. NaN (with a note) when
+    fewer than 2 subjects are complete or every subject gives the same value at every level.
+
+    References
+    ----------
+    Friedman, M. (1937). The use of ranks to avoid the assumption of normality implicit in the
+    analysis of variance. Journal of the American Statistical Association, 32(200), 675-701.
+    Kendall, M. G., & Babington Smith, B. (1939). The problem of m rankings. The Annals of
+    Mathematical Statistics, 10(3), 275-287.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"subj": [1, 1, 1, 2, 2, 2, 3, 3, 3],
+    ...                    "hcr": list("abcabcabc"),
+    ...                    "rating": [1, 2, 3, 1, 3, 2, 1, 2, 3]})
+    >>> res = friedman(df, dv="rating", within="hcr", subject="subj")
+    >>> round(res.chi2, 4), res.df, round(res.p, 4), round(res.kendall_w, 4), res.n
+    (4.6667, 2, 0.097, 0.7778, 3)
+    """
+    within_col = data[within]
+    levels = (
+        list(within_col.cat.categories) if isinstance(within_col.dtype, pd.CategoricalDtype) else list(pd.unique(within_col))
+    )
+    k = len(levels)
+    if k < 3:
+        raise ValueError(f"friedman needs at least three levels of '{within}', got {levels}")
+    duplicated = data.duplicated([subject, within], keep=False)
+    if duplicated.any():
+        first = data.loc[duplicated, [subject, within]].iloc[0].tolist()
+        raise ValueError(f"friedman: more than one row for {subject}={first[0]!r}, {within}={first[1]!r}")
+    values = pd.to_numeric(data[dv], errors="raise").astype(float)
+    wide = (
+        pd.DataFrame({"s": data[subject].to_numpy(), "w": within_col.to_numpy(), "v": values.to_numpy()})
+        .pivot(index="s", columns="w", values="v")
+        .reindex(columns=levels)
+    )
+    complete = wide.notna().all(axis=1)
+    used = wide[complete].to_numpy()
+    excluded = tuple(wide.index[~complete])
+    n = used.shape[0]
+    df = k - 1
+    chi2 = p = w = math.nan
+    note = ""
+    if n < 2:
+        note = f"{n} complete subject(s); at least 2 needed"
+    elif all(np.unique(row).size == 1 for row in used):
+        note = "every subject gives the same value at every level"
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            chi2, p = (float(v) for v in scipy.stats.friedmanchisquare(*used.T))
+        w = chi2 / (n * (k - 1))
+    return FriedmanResult(chi2, df, p, w, n, n_excluded=len(excluded), excluded=excluded, note=note)
