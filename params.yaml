@@ -229,11 +229,11 @@ synth:
   # curve-to-curve variation: sd of a per-curve shift of each offset knot [m]
   curve_jitter_m: 0.06
   # mean share of a driver's curves driven with a neighbouring class's shape (per-driver share ~ Beta with this mean)
-  off_class_mean: 0.22
+  off_class_mean: 0.32
   # a + b of the per-driver Beta distribution of that share (larger = drivers more alike)
   off_class_concentration: 8.0
-  # range of a driver's prepositioning onset before curve start (uniform) [s]
-  onset_range_s: [3.5, 6.5]
+  # range of a driver's prepositioning onset (first knot of the desired profile) before curve start (uniform; per-curve values are clipped to it) [s]; the measured onset of the lateral deviation comes 0.3-1 s later (the smooth ramp, the car's lag)
+  onset_range_s: [4.0, 7.0]
   # sd of the per-curve variation of the onset [s]
   onset_jitter_s: 0.3
   # range of the time before curve start at which the prepositioning offset is reached (uniform) [s]

@@ -1,4 +1,6 @@
-from pydantic import Field
+from typing import Literal
+
+from pydantic import Field, field_validator
 
 from pipeline.config import StageConfig
 
@@ -8,3 +10,18 @@ class Config(StageConfig):
 
     grid_step_m: float = Field(0.5, gt=0, description="station step of the resampled lateral profile [m]")
     steering_ratio: float = Field(16.0, gt=0, description="steering ratio R_s from road-wheel to steering-wheel angle")
+    class_pairs: list[str] = Field(default_factory=lambda: ["R4L4", "R3L5", "R2L1"], description="class pairs R<right>L<left> whose class-average HCR is built")
+    class4_is_centreline: bool = Field(True, description="a direction of class 4 (centreline) uses the zero-offset centreline instead of the average of class-4 drivers (the thesis's R4L4 is the centreline)")
+    taper_m: float = Field(30.0, gt=0, description="length of the raised-cosine blend outside each curve window: the profile's edge value and slope are faded to zero over this distance on the straight [m]")
+    derivative_window_m: float = Field(5.0, ge=0, description="length of the Savitzky-Golay window (cubic) for the lateral slope and second derivative used for heading and path curvature (0 = plain finite differences) [m]")
+    reference_heading: Literal["tangent", "yaw"] = Field("tangent", description="psi of the reference: the offset path's tangent (tangent, METHOD.md section 5) or the yaw angle a car holds on it in steady state, tangent minus the steady-state side-slip of the bicycle model (yaw; the FDCA heading feedback then does not fight the side-slip)")
+
+    @field_validator("class_pairs")
+    @classmethod
+    def _pairs_are_labels(cls, pairs: list[str]) -> list[str]:
+        import re
+
+        bad = [p for p in pairs if not re.fullmatch(r"R[1-7]L[1-7]", p)]
+        if bad:
+            raise ValueError(f"class pairs must look like R3L5 (classes 1..7), got {bad}")
+        return pairs

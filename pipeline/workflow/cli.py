@@ -5,6 +5,15 @@ from __future__ import annotations
 
 def register(sub) -> None:
     register_run(sub)
+    p = sub.add_parser("add-participant", help="validate and add one participant's logs, then re-run what changed")
+    p.add_argument("--id", required=True, help="new participant id")
+    p.add_argument("--group", required=True, help="the participant's group (e.g. R3L5, curve_cutters)")
+    p.add_argument("--logs", required=True, help="folder with the participant's logs and a runs.csv (file, day, hcr, ff, trial, training)")
+    p.add_argument("--runs", default=None, help="runs.csv if not in --logs")
+    p.add_argument("--info", action="append", default=[], metavar="KEY=VALUE", help="extra participants.csv column (age=31, gender=f, ...)")
+    p.add_argument("--added-dir", default="data/raw/added", help="where added participants live (default: data/raw/added)")
+    p.add_argument("--no-run", action="store_true", help="only add; run `hsc run` or `dvc repro` yourself")
+    p.set_defaults(handler=_add_participant)
     p = sub.add_parser("schedule", help="counterbalanced condition order for new participants (CSV for the experimenter)")
     p.add_argument("--participants", required=True,
                    help="a number N (participants 1..N) or a comma-separated list of ids")
@@ -95,4 +104,29 @@ def _dvc_yaml(args, params) -> int:
         return 0
     write_text(text, args.out)
     print(f"wrote {args.out}")
+    return 0
+
+
+def _add_participant(args, params) -> int:
+    from pathlib import Path
+
+    from pipeline.errors import PipelineError
+    from pipeline.workflow.add_participant import add_participant
+    from pipeline.workflow.stages import run_pipeline
+
+    info = {}
+    for item in args.info:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise PipelineError(f"--info {item!r} is not KEY=VALUE")
+        info[key.strip()] = value.strip()
+    folder = add_participant(args.id, args.group, args.logs, main_manifest=Path(params.ingest.runs_manifest),
+                             added_dir=Path(args.added_dir), ingest_cfg=params.ingest, road_cfg=params.road,
+                             info=info, runs_file=args.runs)
+    print(f"added participant {args.id} ({args.group}) -> {folder}")
+    if args.no_run:
+        print("run `hsc run` (or `dvc repro`) to process it")
+        return 0
+    ran = run_pipeline(params, args.params)
+    print(f"hsc add-participant: re-ran {', '.join(ran) or 'nothing'}")
     return 0

@@ -1,0 +1,164 @@
+"""Per-driver summaries of the curve classes: dominant class, consistency, label, reclassification.
+
+Only classified curves (class 1..7) count; unclassified ones (class 0) are counted apart in
+``n_unclassified`` so that nothing disappears silently.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import pandas as pd
+
+DIRECTIONS = ("right", "left")
+DRIVER_CLASS_COLUMNS = ["participant", "direction", "dominant_class", "consistency", "n_curves", "tie",
+                        "tie_classes", "n_unclassified"]
+
+
+class Dominant(NamedTuple):
+    dominant_class: int
+    consistency: float
+    n_curves: int
+    tie: bool
+    tie_classes: str  # the tied classes joined by '|', '' without a tie
+
+
+def dominant_class(classes: np.ndarray, runs: np.ndarray | None = None) -> Dominant:
+    """Most frequent class of a driver's curves of one direction, and its share.
+
+    Ties (several classes with the maximum count) go to the class that is more frequent in
+    the later run (``runs`` ordered: larger = later; when still tied, the next-later run,
+    and so on), then to the lower class number (METHOD.md section 4, **choice**).
+    Consistency = count of the dominant class / number of curves. Class 0 (unclassified)
+    is ignored. Without any classified curve: class 0, consistency 0.0, n_curves 0.
+
+    Examples
+    --------
+    >>> dominant_class(np.array([3, 3, 5, 5]), runs=np.array([1, 1, 2, 2]))
+    Dominant(dominant_class=5, consistency=0.5, n_curves=4, tie=True, tie_classes='3|5')
+    """
+    classes = np.asarray(classes, dtype=int)
+    runs = np.zeros(classes.size, dtype=int) if runs is None else np.asarray(runs)
+    ok = classes != 0
+    classes, runs = classes[ok], runs[ok]
+    if classes.size == 0:
+        return Dominant(0, 0.0, 0, False, "")
+    values, counts = np.unique(classes, return_counts=True)
+    top = values[counts == counts.max()]
+    tie = top.size > 1
+    winner = int(top[0])
+    if tie:
+        run_order = np.unique(runs)[::-1]  # latest first
+        # lexsort sorts ascending by the last key first: lower class number as the final tie-break
+        per_run = np.array([[np.sum((classes == c) & (runs == r)) for r in run_order] for c in top])
+        keys = [top] + [-per_run[:, j] for j in range(per_run.shape[1] - 1, -1, -1)]
+        winner = int(top[np.lexsort(keys)[0]])
+    return Dominant(winner, float(counts.max() / classes.size), int(classes.size), bool(tie),
+                    "|".join(str(int(c)) for c in top) if tie else "")
+
+
+def _dominant_table(curves: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    rows = []
+    for key, part in curves.groupby(keys, sort=True, dropna=False):
+        d = dominant_class(part["class"].to_numpy(), part["trial"].to_numpy())
+        rows.append({**dict(zip(keys, key if isinstance(key, tuple) else (key,))), **d._asdict(),
+                     "n_unclassified": int((part["class"] == 0).sum())})
+    return pd.DataFrame(rows, columns=keys + list(Dominant._fields) + ["n_unclassified"])
+
+
+def measured(curves: pd.DataFrame, day: int) -> pd.DataFrame:
+    """The curves of non-training runs of ``day``."""
+    train = curves["training"].astype(str).str.lower().isin(["true", "1"])
+    return curves[(curves["day"].astype(int) == day) & ~train]
+
+
+def driver_classes(curves: pd.DataFrame) -> pd.DataFrame:
+    """Dominant class and consistency per participant and direction over day-1 measured curves."""
+    table = _dominant_table(measured(curves, 1), ["participant", "direction"])
+    return table[DRIVER_CLASS_COLUMNS].reset_index(drop=True)
+
+
+def driver_labels(classes: pd.DataFrame, groups: pd.Series | None = None) -> pd.DataFrame:
+    """``R<right>L<left>`` per participant (class 0 where a direction has no classified curve).
+
+    ``groups`` maps participant -> group (``none`` when unknown).
+    """
+    wide = classes.pivot(index="participant", columns="direction", values="dominant_class")
+    wide = wide.reindex(columns=list(DIRECTIONS)).fillna(0).astype(int)
+    out = pd.DataFrame({
+        "participant": wide.index.astype(str),
+        "label": [f"R{r}L{l}" for r, l in zip(wide["right"], wide["left"])],
+        "right_class": wide["right"].to_numpy(),
+        "left_class": wide["left"].to_numpy(),
+    })
+    group = groups if groups is not None else pd.Series(dtype=object)
+    out["group"] = out["participant"].map(group).fillna("none").astype(str)
+    return out.reset_index(drop=True)
+
+
+def participant_groups(curves: pd.DataFrame) -> pd.Series:
+    """participant -> group, the first group recorded in any of the participant's runs."""
+    known = curves.dropna(subset=["group"])
+    known = known[known["group"].astype(str).str.len() > 0]
+    return known.groupby("participant")["group"].first().astype(str)
+
+
+RECLASS_DRIVER_COLUMNS = ["participant", "group", "direction", "hcr", "ff", "day1_class", "day2_class",
+                          "kept", "day2_consistency", "n_curves", "tie"]
+RECLASS_COLUMNS = ["group", "direction", "hcr", "ff", "n_drivers", "n_kept", "share_kept", "mean_day2_consistency"]
+
+
+def reclassification_by_driver(curves: pd.DataFrame, day1_classes: pd.DataFrame, groups: pd.Series) -> pd.DataFrame:
+    """Per participant, condition (hcr x ff) and direction: day-2 dominant class vs day-1's.
+
+    ``kept`` is True when both are classified and equal. Participants without a day-1
+    dominant class get ``day1_class`` 0 (never kept).
+    """
+    day2 = measured(curves, 2)
+    day2 = day2[day2["hcr"].notna()]
+    if day2.empty:
+        return pd.DataFrame(columns=RECLASS_DRIVER_COLUMNS)
+    table = _dominant_table(day2, ["participant", "hcr", "ff", "direction"])
+    table = table.rename(columns={"dominant_class": "day2_class", "consistency": "day2_consistency"})
+    day1 = day1_classes.set_index(["participant", "direction"])["dominant_class"]
+    idx = pd.MultiIndex.from_arrays([table["participant"], table["direction"]])
+    table["day1_class"] = day1.reindex(idx).fillna(0).astype(int).to_numpy()
+    table["kept"] = (table["day1_class"] == table["day2_class"]) & (table["day2_class"] != 0)
+    table["group"] = table["participant"].map(groups).fillna("none").astype(str)
+    return table[RECLASS_DRIVER_COLUMNS].reset_index(drop=True)
+
+
+def reclassification(by_driver: pd.DataFrame) -> pd.DataFrame:
+    """Share of drivers keeping their day-1 class, per group, direction and condition."""
+    if by_driver.empty:
+        return pd.DataFrame(columns=RECLASS_COLUMNS)
+    g = by_driver.groupby(["group", "direction", "hcr", "ff"], sort=True)
+    out = g.agg(n_drivers=("participant", "nunique"), n_kept=("kept", "sum"),
+                mean_day2_consistency=("day2_consistency", "mean")).reset_index()
+    out["n_kept"] = out["n_kept"].astype(int)
+    out["share_kept"] = out["n_kept"] / out["n_drivers"]
+    return out[RECLASS_COLUMNS]
+
+
+CONSISTENCY_COLUMNS = ["group", "direction", "session", "n_drivers", "mean", "median", "min", "max"]
+
+
+def consistency_by_group(day1_classes: pd.DataFrame, by_driver: pd.DataFrame, groups: pd.Series) -> pd.DataFrame:
+    """Distribution of consistency per group, direction and session.
+
+    Session ``day1`` and one session per day-2 condition ``<hcr>-<ff>`` (e.g. ``R3L5-0.5``). Group ``all`` pools every driver. Drivers without a classified curve
+    (dominant class 0) are left out of the statistics.
+    """
+    d1 = day1_classes[day1_classes["dominant_class"] != 0].assign(
+        session="day1", group=lambda d: d["participant"].map(groups).fillna("none").astype(str))
+    d2 = by_driver[by_driver["day2_class"] != 0].rename(columns={"day2_consistency": "consistency"})
+    d2 = d2.assign(session=lambda d: d["hcr"].astype(str) + "-" + d["ff"].map(lambda v: f"{float(v):g}"))
+    cols = ["participant", "group", "direction", "session", "consistency"]
+    long = pd.concat([d1[cols], d2[cols]], ignore_index=True)
+    if long.empty:
+        return pd.DataFrame(columns=CONSISTENCY_COLUMNS)
+    long = pd.concat([long, long.assign(group="all")], ignore_index=True)
+    g = long.groupby(["group", "direction", "session"], sort=True)["consistency"]
+    out = g.agg(n_drivers="size", mean="mean", median="median", min="min", max="max").reset_index()
+    return out[CONSISTENCY_COLUMNS]

@@ -1,0 +1,46 @@
+"""``hsc hcr``: reference trajectories (class averages, personalised, centreline)."""
+
+from __future__ import annotations
+
+import sys
+
+DEFAULT_CURVES = "data/processed/curves.csv"
+DEFAULT_OUT_DIR = "data/processed/hcr"
+DEFAULT_FIGURES = "reports/figures"
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "hcr",
+        help="build the reference trajectories (HCR) from the day-1 curves",
+        description="Build the centreline, the class-average HCR of every hcr.class_pairs entry and a "
+        "personalised HCR for every participant with day-1 runs; write one reference file per HCR "
+        "(station, lateral, x, y, psi, steer, path_curvature), profiles.csv and index.csv.",
+    )
+    p.add_argument("--curves", default=DEFAULT_CURVES, help=f"per-curve classes from `hsc classify` (default: {DEFAULT_CURVES}); "
+                   "driver_classes.csv is read from the same folder")
+    p.add_argument("--runs", default=None, help="folder of canonical runs (default: ingest.out_dir)")
+    p.add_argument("--out-dir", default=DEFAULT_OUT_DIR, help=f"output folder (default: {DEFAULT_OUT_DIR})")
+    p.add_argument("--figures-dir", default=DEFAULT_FIGURES, help=f"where the figure goes (default: {DEFAULT_FIGURES})")
+    p.add_argument("--no-figures", action="store_true", help="write the references only")
+    p.set_defaults(handler=handle)
+
+
+def handle(args, params) -> int:
+    from pipeline.hcr.run import run_hcr
+    from pipeline.road.geometry import road_from_config
+
+    runs_dir = args.runs or params.ingest.out_dir
+    result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road),
+                     params.road, params.sim.vehicle)
+    index = result["index"]
+    ok = index[index["status"] == "ok"]
+    print(f"hsc hcr: {len(ok)} reference trajectories -> {args.out_dir}", file=sys.stderr)
+    for row in index[index["status"] != "ok"].itertuples():
+        print(f"hsc hcr: warning: {row.hcr} {row.participant}: not built: {row.status}", file=sys.stderr)
+    if not args.no_figures:
+        from pipeline.hcr.figures import write_figures
+
+        profiles = result["profiles"]
+        write_figures(profiles, args.figures_dir, params.classify.band_m, bool(profiles["synthetic"].any()))
+    return 0
