@@ -202,7 +202,7 @@ synth:
   seed: 2020
   # folder of the synthetic raw logs, runs.csv and participants.csv
   out_dir: data/raw/synthetic
-  # default size (a key of scales)
+  # default size: a key of scales (full, small)
   scale: full
   # named sizes: full = the thesis (85 day-1 drivers, 16 + 16 on day 2, 12 curves); small = for tests (12 drivers, 4 + 4, 4 curves, all 8 conditions)
   scales: {full: {class_mix: {R1L1: 0.03, R2L1: 0.12, R2L2: 0.12, R2L3: 0.04, R2L5: 0.12, R3L2: 0.08, R3L3: 0.05, R3L5: 0.33, R3L6: 0.03, R3L7: 0.02, R5L5: 0.02, R6L5: 0.04}, directions: null, n_day1: 85, n_day2_cutters: 16, n_day2_r3l5: 16}, small: {class_mix: {R1L1: 0.08, R2L1: 0.25, R2L2: 0.17, R2L5: 0.1, R3L5: 0.4}, directions: LRRL, n_day1: 12, n_day2_cutters: 4, n_day2_r3l5: 4}}

@@ -1,0 +1,27 @@
+"""``hsc simulate``: the thesis's 18-scenario offline simulation grid (METHOD.md section 10)."""
+
+from __future__ import annotations
+
+import sys
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "simulate",
+        help="offline simulation: driver model x HCR x feedforward gain, conflict per scenario",
+        description="Simulate every driver tuning with the FDCA controller tracking every HCR (the driver-alone "
+        "run of each tuning) at each K_LoHS of sim.grid_k_lohs on one curve; write "
+        "tables/simulation_conflicts.csv, figures/simulation/*.png|pdf and figures/simulation_grid.png|pdf.",
+    )
+    p.add_argument("--out-dir", default="reports", help="folder receiving tables/ and figures/ (default: reports)")
+    p.add_argument("--no-figures", action="store_true", help="write only the table")
+    p.set_defaults(handler=handle)
+
+
+def handle(args, params) -> int:
+    from pipeline.sim.grid import describe_grid, run_simulation_grid
+
+    table = run_simulation_grid(params.sim, args.out_dir, figures=not args.no_figures)
+    print(describe_grid(table))
+    print(f"hsc simulate: {len(table)} scenarios -> {args.out_dir}/tables/simulation_conflicts.csv", file=sys.stderr)
+    return 0
