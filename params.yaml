@@ -88,6 +88,10 @@ hcr:
   taper_m: 30.0
   # length of the Savitzky-Golay window (cubic) for the lateral slope and second derivative used for heading and path curvature (0 = plain finite differences) [m]
   derivative_window_m: 5.0
+  # how the reference steering-wheel angle delta_R follows from the path curvature: steady_state = the steady-state bicycle model R_s (L + K_us V^2) kappa_P (METHOD.md section 5; lags the car's yaw / side-slip response in the clothoids), dynamic = the inverse of the bicycle model's steering-wheel angle -> path curvature dynamics applied along the whole road (non-causally: it anticipates the curvature) behind a zero-phase low-pass of steer_lowpass_hz (pipeline.sim.vehicle.dynamic_steering_wheel_angle)
+  steer_model: steady_state
+  # corner frequency f_c of the zero-phase low-pass 1/(1 + (f/f_c)^4) of steer_model: dynamic [Hz] (choice; for f_c >= 1 Hz it changes the controller-alone tracking of the centreline HCR by < 2 mm)
+  steer_lowpass_hz: 2.0
   # psi of the reference: the offset path's tangent (tangent, METHOD.md section 5) or the yaw angle a car holds on it in steady state, tangent minus the steady-state side-slip of the bicycle model (yaw; the FDCA heading feedback then does not fight the side-slip)
   reference_heading: tangent
 
@@ -185,6 +189,10 @@ sim:
   post_straight_s: 3.0
   # HCR of the grid from the driver-alone run: its recorded lateral, heading and wheel angle (recorded), or its lateral only with heading and wheel angle derived from the path (derived, as METHOD section 5)
   hcr_reference: recorded
+  # wheel angle of a reference without a steer column (e.g. hcr_reference: derived), from its path curvature: steady_state = the steady-state bicycle model (METHOD section 5), dynamic = the inverse bicycle dynamics applied non-causally behind a zero-phase low-pass (as hcr.steer_model)
+  derived_steer_model: steady_state
+  # corner frequency of the zero-phase low-pass 1/(1 + (f/f_c)^4) of derived_steer_model: dynamic [Hz] (as hcr.steer_lowpass_hz)
+  derived_steer_lowpass_hz: 2.0
   # driver tunings of the grid (names of driver.tunings)
   grid_drivers: [centreline, curve_cutting, counter_curve_cutting]
   # HCR tunings of the grid: the driver-alone run of these tunings

@@ -1,3 +1,4 @@
+"""Stage: objective."""
 from pydantic import Field
 
 from pipeline.config import StageConfig
@@ -10,3 +11,6 @@ class Config(StageConfig):
         default_factory=lambda: ["driver_torque_nm", "conflict_time_pct", "conflict_torque_nm", "feedback_torque_nm"],
         description="columns of condition_metrics.csv analysed, each per direction and phase",
     )
+    figure_participant: str | None = Field(None, description="participant of the per-driver time-series and trajectory figures; null = the first participant of the data")
+    interval: str = Field("iqr", pattern="^(iqr|sem)$", description="error bars of the overview figures: interquartile range around the median (iqr) or standard error around the mean (sem)")
+    subgroups: list[str] = Field(default_factory=lambda: ["R2L1", "R2L2"], description="driver labels (driver_labels.csv) compared in the conflict sub-group figure")

@@ -1,0 +1,276 @@
+"""Per-curve, per-phase metrics of one run (METHOD.md section 7).
+
+A run's curves are cut into windows (prepositioning + curve phase, from the segmentation) and
+stacked into 2-D arrays, one row per curve and one column per sample, so that every metric of
+every curve is a handful of numpy reductions over the whole run.
+
+Day-1 (manual) runs have no controller: their HSC-torque columns (``hsc_torque_nm``,
+``feedback_torque_nm``, ``feedforward_torque_nm``) and all conflict columns are NaN, by design;
+their driver-torque and driving metrics are computed as on day 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from pipeline.errors import PipelineError
+from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, WindowTorques, get_definition, phase_conflict
+from pipeline.metrics.driving import frenet_kinematics, steering_reversal_rates, time_to_line_crossing
+
+PHASES = ("prepositioning", "curve")
+
+#: Metric columns of the curve table, in order.
+TORQUE_COLUMNS = ["driver_torque_nm", "hsc_torque_nm", "feedback_torque_nm", "feedforward_torque_nm"]
+CONFLICT_COLUMNS = ["conflict_time_pct", "conflict_torque_nm", "conflict_torque_all_nm"]
+DRIVING_COLUMNS = ["srr_per_min", "tlc_min_s", "sdlp_m", "lat_acc_max_mps2"]
+METRIC_COLUMNS = TORQUE_COLUMNS + CONFLICT_COLUMNS + DRIVING_COLUMNS
+
+_TORQUE_CHANNELS = {"driver_torque_nm": "torque_driver", "hsc_torque_nm": "torque_hsc",
+                    "feedback_torque_nm": "torque_fb", "feedforward_torque_nm": "torque_ff"}
+_NEEDED = ("t", "station", "lateral", "curvature", "steer", "torque_driver")
+#: Every channel the metrics read (the controller torques only on haptic runs).
+CHANNELS_USED = (*_NEEDED, "torque_hsc", "torque_ff", "torque_fb")
+
+
+@dataclass(frozen=True)
+class CurveWindows:
+    """Sample indices of every curve window of a run.
+
+    ``index``: (n_curves, n_cols) sample index into the run (clipped where padded);
+    ``prep`` / ``curve``: which columns belong to which phase; ``prep_start``/``prep_len``,
+    ``curve_start``/``curve_len``: the phases as (start, length) per curve.
+    """
+
+    index: np.ndarray
+    prep: np.ndarray
+    curve: np.ndarray
+    prep_start: np.ndarray
+    prep_len: np.ndarray
+    curve_start: np.ndarray
+    curve_len: np.ndarray
+
+    def take(self, values: np.ndarray) -> np.ndarray:
+        """``values`` laid out as windows, NaN where padded."""
+        out = np.asarray(values, dtype=float)[self.index]
+        out[~(self.prep | self.curve)] = np.nan
+        return out
+
+    def phase_mask(self, phase: str) -> np.ndarray:
+        return self.prep if phase == "prepositioning" else self.curve
+
+
+def _phase_bounds(segments: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    # The segmentation's documented row ranges (pipeline.segment.phase_slices):
+    # prepositioning = [i_prep_start, i_curve_start), curve = [i_curve_start, i_curve_end).
+    # Read as columns, not row by row, because this runs once per run of a large dataset.
+    i0, i1, i2 = (segments[c].to_numpy(dtype=np.int64) for c in ("i_prep_start", "i_curve_start", "i_curve_end"))
+    return i0, i1 - i0, i1, i2 - i1
+
+
+def curve_windows(segments: pd.DataFrame, n_samples: int) -> CurveWindows:
+    """Window layout of the segmented curves of a run with ``n_samples`` samples."""
+    prep_start, prep_len, curve_start, curve_len = _phase_bounds(segments)
+    if len(prep_start) and ((curve_start != prep_start + prep_len).any() or (prep_len < 0).any() or (curve_len < 0).any()):
+        raise PipelineError("segmentation gives non-contiguous phases", hint="the curve phase must start where prepositioning ends")
+    total = prep_len + curve_len
+    n_cols = int(total.max()) if len(total) else 0
+    col = np.arange(n_cols)[None, :]
+    index = np.clip(prep_start[:, None] + col, 0, max(n_samples - 1, 0))
+    prep = col < prep_len[:, None]
+    curve = (col >= prep_len[:, None]) & (col < total[:, None])
+    return CurveWindows(index, prep, curve, prep_start, prep_len, curve_start, curve_len)
+
+
+def _stacked_phase(values: np.ndarray, start: np.ndarray, length: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    return values[start[rows, None] + np.arange(length[rows[0]])[None, :]]
+
+
+def _phase_reversal_rates(steer_deg: np.ndarray, start: np.ndarray, length: np.ndarray, fs_hz: float, gap_deg: float, cutoff_hz: float) -> np.ndarray:
+    """SRR of each curve's phase; phases of equal length are filtered together (one filtfilt)."""
+    out = np.full(len(start), np.nan)
+    for n in np.unique(length):
+        if n < 2:
+            continue
+        rows = np.flatnonzero(length == n)
+        out[rows] = steering_reversal_rates(_stacked_phase(steer_deg, start, length, rows), fs_hz, gap_deg, cutoff_hz)
+    return out
+
+
+def sample_rate_hz(t_s: np.ndarray) -> float:
+    """Sampling rate from the median time step."""
+    dt = np.median(np.diff(np.asarray(t_s, dtype=float)))
+    return float(1.0 / dt)
+
+
+def window_torques(df, windows: CurveWindows) -> WindowTorques:
+    """The run's torques (DataFrame or mapping of arrays) laid out as windows; missing
+    controller channels become NaN."""
+    nan = np.full(len(df["t"]), np.nan)
+
+    def channel(name: str) -> np.ndarray:
+        return windows.take(np.asarray(df[name], dtype=float) if name in df else nan)
+
+    return WindowTorques(channel("torque_driver"), channel("torque_hsc"), channel("torque_ff"), channel("torque_fb"),
+                         windows.prep, windows.curve)
+
+
+def conflict_tables(torques: WindowTorques, params: ConflictParams, definitions: list[str] | None = None) -> dict[str, dict[str, dict[str, np.ndarray]]]:
+    """definition -> phase -> {conflict_time_pct, conflict_torque_nm, conflict_torque_all_nm} per curve."""
+    out = {}
+    haptic = bool(np.isfinite(torques.hsc).any())
+    for name in definitions or list(DEFINITIONS):
+        indicator = get_definition(name)(torques, params)
+        out[name] = {}
+        for phase in PHASES:
+            mask = torques.prep if phase == "prepositioning" else torques.curve
+            values = phase_conflict(indicator, torques.driver, mask)
+            if not haptic:
+                values = {k: np.full_like(v, np.nan) for k, v in values.items()}
+            out[name][phase] = values
+    return out
+
+
+def curve_metrics(
+    df: pd.DataFrame,
+    segments: pd.DataFrame,
+    cfg,
+    lane_width_m: float = 3.6,
+    car_width_m: float = 1.8,
+    definition: str | None = None,
+    all_definitions: bool = False,
+) -> pd.DataFrame | tuple[pd.DataFrame, pd.DataFrame]:
+    """Metrics of every curve and phase of one run.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Canonical run channels (METHOD.md section 2). Needs ``t, station, lateral, curvature,
+        steer, torque_driver``; ``torque_hsc, torque_ff, torque_fb`` on haptic runs.
+    segments : DataFrame
+        ``pipeline.segment.segment_run`` output: one row per curve with ``curve, direction,
+        complete`` and the phase indices.
+    cfg : metrics Config
+        Weber fraction, conflict definition, SRR gap and cut-off, TLC cap.
+    lane_width_m, car_width_m : float
+        From the road section.
+    definition : str, optional
+        Conflict definition (default ``cfg.conflict_definition``).
+    all_definitions : bool
+        Also return the conflict metrics under every definition of ``DEFINITIONS`` (long
+        table: curve, direction, phase, complete, conflict_definition, conflict columns).
+
+    Returns
+    -------
+    DataFrame with one row per curve and phase (prepositioning first): ``curve, direction,
+    phase, complete, n_samples, duration_s``, :data:`METRIC_COLUMNS` (see docs/metrics.md) and
+    ``conflict_definition``.
+
+    Notes
+    -----
+    * torque metrics: mean |T| over the phase's samples.
+    * conflict: the named definition (pipeline.metrics.conflict), window = prepositioning +
+      curve phase of the curve; :func:`~pipeline.metrics.conflict.phase_conflict` per phase.
+    * ``srr_per_min``: :func:`~pipeline.metrics.driving.steering_reversal_rate` of the phase's
+      steering-wheel angle in degrees.
+    * ``tlc_min_s``: minimum over the phase of
+      :func:`~pipeline.metrics.driving.time_to_line_crossing` (kinematics from the whole run).
+    * ``sdlp_m``: sample SD of ``lateral`` over the phase.
+    * ``lat_acc_max_mps2``: max |V psi'| over the phase
+      (:func:`~pipeline.metrics.driving.frenet_kinematics`).
+    """
+    table, long = curve_metric_columns(df, segments, cfg, lane_width_m, car_width_m, definition, all_definitions)
+    if not all_definitions:
+        return pd.DataFrame(table)
+    return pd.DataFrame(table), pd.DataFrame(long)
+
+
+def _interleave(prep: np.ndarray, curve: np.ndarray) -> np.ndarray:
+    """Per-curve values of the two phases as rows (curve 1 prep, curve 1 curve, curve 2 prep, ...)."""
+    return np.stack([np.asarray(prep), np.asarray(curve)], axis=1).reshape(-1)
+
+
+def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_width_m: float = 3.6, car_width_m: float = 1.8,
+                         definition: str | None = None, all_definitions: bool = False) -> tuple[dict, dict | None]:
+    """:func:`curve_metrics` as dicts of column arrays (cheap to concatenate over many runs)."""
+    missing = [c for c in _NEEDED if c not in df.columns]
+    if missing:
+        raise PipelineError(f"run lacks channel(s) {missing}", hint="re-run `hsc ingest` with a column mapping for them")
+    definition = definition or cfg.conflict_definition
+    get_definition(definition)
+    # one conversion per channel: pandas column access costs more than most metrics below
+    ch = {c: df[c].to_numpy(dtype=float) for c in CHANNELS_USED if c in df.columns}
+    n = len(df)
+    windows = curve_windows(segments, n)
+    torques = window_torques(ch, windows)
+    haptic = bool(np.isfinite(torques.hsc).any())
+    params = ConflictParams(cfg.weber_fraction, cfg.curve_threshold_fraction)
+    names = list(DEFINITIONS) if all_definitions else [definition]
+    conflicts = conflict_tables(torques, params, names)
+
+    t = ch["t"]
+    lateral = ch["lateral"]
+    fs = sample_rate_hz(t) if n > 1 else float("nan")
+    kin = frenet_kinematics(t, ch["station"], lateral, ch["curvature"])
+    # TLC only where a window needs it (the kinematics need the whole run for their derivatives)
+    tlc_w = time_to_line_crossing(windows.take(lateral), windows.take(kin.heading_error_rad),
+                                  windows.take(kin.heading_error_rate_radps), windows.take(kin.speed_mps),
+                                  lane_width_m, car_width_m, cfg.tlc_cap_s)
+    lat_w = windows.take(lateral)
+    acc_w = np.abs(windows.take(kin.lateral_acc_mps2))
+    steer_deg = np.degrees(ch["steer"])
+    torque_w = dict(zip(TORQUE_COLUMNS, (torques.driver, torques.hsc, torques.fb, torques.ff)))
+
+    per_phase = {}
+    for phase in PHASES:
+        mask = windows.phase_mask(phase)
+        n_phase = mask.sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cols = {"n_samples": n_phase, "duration_s": n_phase / fs}
+            cols.update({c: np.where(mask, np.abs(w), 0.0).sum(axis=1) / n_phase for c, w in torque_w.items()})
+            if not haptic:
+                cols.update({c: np.full(len(n_phase), np.nan) for c in TORQUE_COLUMNS[1:]})
+            cols.update(conflicts[definition][phase])
+            start, length = (windows.prep_start, windows.prep_len) if phase == "prepositioning" else (windows.curve_start, windows.curve_len)
+            cols["srr_per_min"] = _phase_reversal_rates(steer_deg, start, length, fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz)
+            cols["tlc_min_s"] = np.where(n_phase > 0, np.min(np.where(mask, tlc_w, np.inf), axis=1, initial=np.inf), np.nan)
+            lat_phase = np.where(mask, lat_w, np.nan)
+            sd = np.nanstd(lat_phase, axis=1, ddof=1) if n_phase.size and lat_phase.shape[1] else np.full(n_phase.size, np.nan)
+            cols["sdlp_m"] = np.where(n_phase > 1, sd, np.nan)
+            cols["lat_acc_max_mps2"] = np.where(n_phase > 0, np.max(np.where(mask, acc_w, -np.inf), axis=1, initial=-np.inf), np.nan)
+        per_phase[phase] = cols
+
+    n_curves = len(segments)
+    keys = {
+        "curve": np.repeat(segments["curve"].to_numpy(), 2),
+        "direction": np.repeat(segments["direction"].to_numpy(dtype=object), 2),
+        "phase": np.tile(np.array(PHASES, dtype=object), n_curves),
+        "complete": np.repeat(segments["complete"].to_numpy(bool) if "complete" in segments else np.ones(n_curves, bool), 2),
+    }
+    table = dict(keys)
+    for c in ["n_samples", "duration_s", *METRIC_COLUMNS]:
+        table[c] = _interleave(per_phase["prepositioning"][c], per_phase["curve"][c])
+    table["conflict_definition"] = np.full(2 * n_curves, definition, dtype=object)
+    if not all_definitions:
+        return table, None
+    long = {k: np.tile(v, len(names)) for k, v in keys.items()}
+    long["conflict_definition"] = np.repeat(np.array(names, dtype=object), 2 * n_curves)
+    for c in CONFLICT_COLUMNS:
+        long[c] = np.concatenate([_interleave(conflicts[name]["prepositioning"][c], conflicts[name]["curve"][c]) for name in names])
+    return table, long
+
+
+def conflict_indicator(df: pd.DataFrame, segments: pd.DataFrame, cfg, definition: str | None = None) -> np.ndarray:
+    """Per-sample conflict indicator O(t) of a run (False outside every curve window).
+
+    Each curve's window is evaluated as in :func:`curve_metrics` (window maxima per curve),
+    then written back to the run's samples; for figures of the conflict over a whole run.
+    """
+    windows = curve_windows(segments, len(df))
+    torques = window_torques(df, windows)
+    indicator = get_definition(definition or cfg.conflict_definition)(torques, ConflictParams(cfg.weber_fraction, cfg.curve_threshold_fraction))
+    out = np.zeros(len(df), dtype=bool)
+    out[windows.index[indicator.mask]] = True
+    return out

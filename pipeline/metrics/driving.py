@@ -1,0 +1,296 @@
+"""Driving metrics: steering reversal rate, time-to-line-crossing, SDLP, lateral acceleration.
+
+All functions take plain arrays (one phase of one curve, or a whole run for the kinematics)
+and return numbers or arrays; none reads files. Units are in the names.
+
+Road-relative kinematics (:func:`frenet_kinematics`) are derived from the channels every
+canonical run has (``t``, ``station``, ``lateral``, ``curvature``), so that the driving metrics
+do not depend on an optional ``psi`` channel or on the road file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+__all__ = [
+    "steering_reversal_rate",
+    "steering_reversal_rates",
+    "reversal_count",
+    "FrenetKinematics",
+    "frenet_kinematics",
+    "time_to_line_crossing",
+    "sd_lateral_position",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# Steering-wheel reversal rate
+# --------------------------------------------------------------------------------------------
+@lru_cache(maxsize=32)
+def _butterworth(fs_hz: float, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    return butter(2, cutoff_hz / (fs_hz / 2.0))
+
+
+def _lowpass_zero_phase(angle_deg: np.ndarray, fs_hz: float, cutoff_hz: float | None) -> np.ndarray:
+    if cutoff_hz is None:
+        return angle_deg
+    b, a = _butterworth(float(fs_hz), float(cutoff_hz))
+    # MATLAB's filtfilt pads 3 * (filter order) samples by odd reflection; scipy's default pads
+    # 3 * (order + 1). Matching the reference implementation exactly needs MATLAB's length.
+    padlen = 3 * (max(len(a), len(b)) - 1)
+    return filtfilt(b, a, angle_deg, axis=-1, padlen=min(padlen, angle_deg.shape[-1] - 1))
+
+
+def _stationary_points(filtered: np.ndarray) -> np.ndarray:
+    """Indices of the stationary points of a 1-D signal, as the reference MATLAB code finds them.
+
+    With d = [0, diff(x)], sample k is stationary when the sign of d changes by 2 between k
+    and k + 1 (a strict local extremum), or when d[k] == 0 (the first sample and plateaus).
+    """
+    d = np.concatenate([[0.0], np.diff(filtered)])
+    sign = np.sign(d)
+    return np.flatnonzero((np.abs(sign[:-1] - sign[1:]) == 2) | (d[:-1] == 0))
+
+
+def _upward_reversals(values: list[float], gap: float) -> int:
+    # Sequential by nature (each reversal resets the reference point); runs over the few
+    # stationary points of the low-passed signal, never over samples.
+    n = 0
+    ref = values[0] if values else 0.0
+    for v in values:
+        if v - ref > gap:
+            n += 1
+            ref = v
+        elif v <= ref:
+            ref = v
+    return n
+
+
+def reversal_count(angle_deg: np.ndarray, fs_hz: float, gap_deg: float = 2.0, cutoff_hz: float | None = 0.6) -> int:
+    """Number of steering reversals of at least ``gap_deg`` (upwards plus downwards).
+
+    See :func:`steering_reversal_rate` for the algorithm.
+    """
+    x = np.asarray(angle_deg, dtype=float)
+    if x.size < 2:
+        return 0
+    filtered = _lowpass_zero_phase(x, fs_hz, cutoff_hz)
+    values = filtered[_stationary_points(filtered)]
+    return _upward_reversals(values.tolist(), gap_deg) + _upward_reversals((-values).tolist(), gap_deg)
+
+
+def steering_reversal_rate(angle_deg: np.ndarray, fs_hz: float, gap_deg: float = 2.0, cutoff_hz: float | None = 0.6) -> float:
+    """Steering-wheel reversal rate [reversals per minute] (SAE J2944; Markkula & Engstrom 2006).
+
+    Parameters
+    ----------
+    angle_deg : 1-D array
+        Steering-wheel angle [deg], sampled at a constant rate.
+    fs_hz : float
+        Sampling rate [Hz].
+    gap_deg : float
+        Gap size: the smallest change of the filtered angle between two stationary points
+        that counts as a reversal [deg]. 2 deg by default (METHOD.md section 7); Markkula &
+        Engstrom recommend 3 deg (visual load) and 0.1 deg (cognitive load).
+    cutoff_hz : float or None
+        Cut-off of the low-pass filter [Hz]; ``None`` skips filtering.
+
+    Returns
+    -------
+    float
+        Reversals per minute: N / T * 60 with T = (n - 1) / fs the sequence duration.
+
+    Notes
+    -----
+    1. Low-pass: 2nd-order Butterworth, applied forwards and backwards (zero phase, MATLAB
+       ``filtfilt`` padding of 3 * order samples by odd reflection).
+    2. Stationary points of the filtered angle theta_f: with d = [0, diff(theta_f)], sample k
+       where sign(d) changes by 2 from k to k + 1, or where d[k] = 0.
+    3. Upward reversals: walk the stationary points keeping a reference point; a point more
+       than ``gap_deg`` above the reference is a reversal and becomes the new reference; a
+       point at or below the reference becomes the reference. Downward reversals: the same on
+       -theta_f. N = upward + downward.
+
+    This reproduces the reference MATLAB implementation ``metric_ReversalRate_VTEC`` of
+    Markkula & Engstrom (2006) exactly: on its test sequences it gives 12.0 (baseline) and
+    19.2 (visual task) reversals/min at 3 deg / 0.6 Hz, and 64.8 (baseline) and 132.0
+    (cognitive task) at 0.1 deg / 2 Hz (tests/metrics/test_metrics_driving.py).
+
+    References
+    ----------
+    Markkula, G. and Engstrom, J. (2006). A steering wheel reversal rate metric for assessing
+    effects of visual and cognitive secondary task load. 13th ITS World Congress, London.
+    SAE J2944 (2015), Operational definitions of driving performance measures and statistics.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0, 60, 0.01)
+    >>> angle = 10 * np.sin(2 * np.pi * 0.1 * t)  # 6 cycles per minute -> 12 reversals
+    >>> round(steering_reversal_rate(angle, 100.0, gap_deg=2.0, cutoff_hz=0.6))
+    12
+    """
+    x = np.asarray(angle_deg, dtype=float)
+    if x.size < 2:
+        return float("nan")
+    duration_s = (x.size - 1) / fs_hz
+    return reversal_count(x, fs_hz, gap_deg, cutoff_hz) / duration_s * 60.0
+
+
+def steering_reversal_rates(angle_deg: np.ndarray, fs_hz: float, gap_deg: float = 2.0, cutoff_hz: float | None = 0.6) -> np.ndarray:
+    """:func:`steering_reversal_rate` of each row of a 2-D array of equal-length sequences.
+
+    The rows are low-pass filtered in one call; only the walk over each row's stationary
+    points is per row.
+    """
+    x = np.atleast_2d(np.asarray(angle_deg, dtype=float))
+    if x.shape[1] < 2:
+        return np.full(x.shape[0], np.nan)
+    filtered = _lowpass_zero_phase(x, fs_hz, cutoff_hz)
+    duration_min = (x.shape[1] - 1) / fs_hz / 60.0
+    counts = []
+    for row in filtered:
+        values = row[_stationary_points(row)]
+        counts.append(_upward_reversals(values.tolist(), gap_deg) + _upward_reversals((-values).tolist(), gap_deg))
+    return np.asarray(counts, dtype=float) / duration_min
+
+
+# --------------------------------------------------------------------------------------------
+# Road-relative kinematics
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FrenetKinematics:
+    """Per-sample motion of the car relative to the road centreline.
+
+    ``heading_error_rad``: psi_e, car heading minus road heading (positive = pointing left of
+    the road direction); ``heading_error_rate_radps``: d psi_e / dt; ``speed_mps``: the car's
+    speed V; ``yaw_rate_radps``: d psi / dt of the car; ``lateral_acc_mps2``: V * d psi / dt.
+    """
+
+    heading_error_rad: np.ndarray
+    heading_error_rate_radps: np.ndarray
+    speed_mps: np.ndarray
+    yaw_rate_radps: np.ndarray
+    lateral_acc_mps2: np.ndarray
+
+
+def frenet_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndarray, curvature_1pm: np.ndarray) -> FrenetKinematics:
+    """Heading error, yaw rate, speed and lateral acceleration from station, lateral and curvature.
+
+    In road (Frenet) coordinates with centreline curvature kappa, a car at lateral offset y
+    moving with station rate s' and lateral rate y' has
+
+        V = sqrt(y'^2 + (s' (1 - kappa y))^2),  psi_e = atan2(y', s' (1 - kappa y)),
+        psi' = kappa s' + psi_e',               a_lat = V psi'  (= V^2 kappa_path).
+
+    Derivatives are second-order finite differences in time (``numpy.gradient``,
+    ``edge_order=2``), so a constant-offset ride on an arc of radius R gives exactly
+    a_lat = V^2 / (R - y) and a straight line gives exactly psi_e = its angle.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0, 2, 0.01); s = 20 * t
+    >>> k = frenet_kinematics(t, s, np.full_like(t, 0.5), np.full_like(t, 0.01))
+    >>> round(float(k.lateral_acc_mps2[100]), 4)  # V = 20 * (1 - 0.005); a = V * 0.01 * 20
+    3.98
+    """
+    t = np.asarray(t_s, dtype=float)
+    s = np.asarray(station_m, dtype=float)
+    y = np.asarray(lateral_m, dtype=float)
+    kappa = np.asarray(curvature_1pm, dtype=float)
+    order = 2 if t.size > 2 else 1
+    s_dot = np.gradient(s, t, edge_order=order)
+    y_dot = np.gradient(y, t, edge_order=order)
+    along = s_dot * (1.0 - kappa * y)
+    speed = np.hypot(along, y_dot)
+    psi_e = np.arctan2(y_dot, along)
+    psi_e_dot = np.gradient(psi_e, t, edge_order=order)
+    yaw_rate = kappa * s_dot + psi_e_dot
+    return FrenetKinematics(psi_e, psi_e_dot, speed, yaw_rate, speed * yaw_rate)
+
+
+# --------------------------------------------------------------------------------------------
+# Time to line crossing
+# --------------------------------------------------------------------------------------------
+def _first_positive_root(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Smallest tau > 0 with a tau^2 + b tau + c = 0 (inf where there is none), elementwise.
+
+    Numerically stable pair of roots q / a and c / q with q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2;
+    for a = 0 the second is the linear root -c / b and the first is +-inf, so no special case.
+    """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        disc = b * b - 4.0 * a * c
+        q = -0.5 * (b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b))
+        r1 = q / a
+        r2 = c / q
+        r1 = np.where(r1 > 0, r1, np.inf)  # NaN compares False -> inf
+        r2 = np.where(r2 > 0, r2, np.inf)
+    return np.where(disc >= 0, np.minimum(r1, r2), np.inf)
+
+
+def time_to_line_crossing(
+    lateral_m: np.ndarray,
+    heading_error_rad: np.ndarray,
+    heading_error_rate_radps: np.ndarray,
+    speed_mps: np.ndarray,
+    lane_width_m: float = 3.6,
+    car_width_m: float = 1.8,
+    cap_s: float = 20.0,
+) -> np.ndarray:
+    """Time to line crossing [s] per sample: when a car edge would reach a lane edge.
+
+    Formulation (Godthelp, Milgram & Blaauw 1984; van Winsum, Brookhuis & de Waard 2000):
+    the current heading error psi_e and the current rate at which it changes (i.e. the car's
+    path curvature relative to the road curvature) are held constant, and the car's lateral
+    offset is predicted to second order,
+
+        y(tau) = y0 + V sin(psi_e) tau + 1/2 V cos(psi_e) psi_e' tau^2.
+
+    The car's left edge (y + w_car / 2) reaches the left lane edge (+w_lane / 2) when
+    y(tau) - y0 = d_left = (w_lane - w_car) / 2 - y0; the right edge reaches the right lane
+    edge when y(tau) - y0 = -d_right, d_right = (w_lane - w_car) / 2 + y0. TLC is the smallest
+    positive root of either equation; 0 when a car edge is already over a lane edge; ``cap_s``
+    when there is no crossing or it is further away than ``cap_s``.
+
+    On a straight road with a straight path the prediction is exact (TLC = d / (V sin psi_e));
+    on a constant-curvature path it is the usual parabolic approximation of the arc.
+
+    Examples
+    --------
+    >>> tlc = time_to_line_crossing([0.0], [0.02], [0.0], [22.22])
+    >>> round(float(tlc[0]), 4)  # 0.9 m margin / (22.22 m/s * sin 0.02)
+    2.0253
+    """
+    y0 = np.asarray(lateral_m, dtype=float)
+    psi = np.asarray(heading_error_rad, dtype=float)
+    psi_dot = np.asarray(heading_error_rate_radps, dtype=float)
+    v = np.asarray(speed_mps, dtype=float)
+    half_margin = (lane_width_m - car_width_m) / 2.0
+    d_left = half_margin - y0
+    d_right = half_margin + y0
+    a = 0.5 * v * np.cos(psi) * psi_dot
+    b = v * np.sin(psi)
+    tlc = np.fmin(_first_positive_root(a, b, -d_left), _first_positive_root(a, b, d_right))
+    tlc = np.where((d_left <= 0) | (d_right <= 0), 0.0, tlc)
+    return np.minimum(tlc, cap_s)
+
+
+# --------------------------------------------------------------------------------------------
+# Lateral position
+# --------------------------------------------------------------------------------------------
+def sd_lateral_position(lateral_m: np.ndarray, axis: int = -1) -> np.ndarray | float:
+    """Standard deviation of lateral position, SDLP [m] (SAE J2944), sample SD (n - 1).
+
+    NaN entries (padding of shorter windows) are ignored.
+
+    Examples
+    --------
+    >>> float(sd_lateral_position([0.0, 1.0, 2.0]))
+    1.0
+    """
+    return np.nanstd(np.asarray(lateral_m, dtype=float), axis=axis, ddof=1)

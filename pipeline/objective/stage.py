@@ -1,0 +1,128 @@
+"""File edge of the objective stage: condition table -> ANOVA tables, definition comparison, figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pipeline.errors import PipelineError
+
+TABLES = {
+    "anova": "objective_anova.csv",
+    "normality": "objective_normality.csv",
+    "thesis": "objective_anova_thesis.csv",
+    "thesis_md": "objective_anova_thesis.md",
+    "definitions": "conflict_definitions.csv",
+}
+
+
+def read_conditions(path: str | Path) -> pd.DataFrame:
+    path = Path(path)
+    if not path.exists():
+        raise PipelineError("condition table not found", file=path, hint="run `hsc metrics` first")
+    return pd.read_csv(path, dtype={"participant": str})
+
+
+def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: str | Path, source: str,
+               conflicts: pd.DataFrame | None = None, aggregate: str = "median") -> dict[str, Path]:
+    """Write the ANOVA, normality, thesis-layout and conflict-definition tables."""
+    from pipeline.io import write_csv, write_text
+    from pipeline.objective.anova import objective_anovas, thesis_markdown, thesis_table
+    from pipeline.objective.definitions import compare_definitions
+
+    tables_dir = Path(tables_dir)
+    anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source)
+    thesis = thesis_table(anova)
+    synthetic = bool(conditions.get("synthetic", pd.Series([False])).astype(bool).any())
+    written = {
+        "anova": write_csv(anova, tables_dir / TABLES["anova"]),
+        "normality": write_csv(normality, tables_dir / TABLES["normality"]),
+        "thesis": write_csv(thesis, tables_dir / TABLES["thesis"]),
+        "thesis_md": write_text(thesis_markdown(thesis, synthetic), tables_dir / TABLES["thesis_md"]),
+    }
+    if conflicts is not None:
+        written["definitions"] = write_csv(compare_definitions(conflicts, aggregate), tables_dir / TABLES["definitions"])
+    return written
+
+
+def _participant_runs(runs_dir: Path, participant: str) -> list[tuple[Any, Path]]:
+    """(meta, path) of the participant's measured day-2 runs, the first trial of each condition."""
+    from pipeline.metrics.stage import list_runs
+    from pipeline.schema import read_run_meta
+
+    chosen: dict[tuple, tuple[Any, Path]] = {}
+    for path in list_runs(runs_dir):
+        meta = read_run_meta(path)
+        if meta.participant != participant or meta.day != 2 or meta.hcr is None or meta.training:
+            continue
+        key = (meta.hcr, meta.ff)
+        if key not in chosen or meta.trial < chosen[key][0].trial:
+            chosen[key] = (meta, path)
+    from pipeline.figures.style import FF_ORDER, HCR_ORDER
+
+    def order(k):
+        return (HCR_ORDER.index(k[0]) if k[0] in HCR_ORDER else len(HCR_ORDER), k[1] if k[1] is not None else 0)
+
+    return [chosen[k] for k in sorted(chosen, key=order)]
+
+
+def run_figures(conditions: pd.DataFrame, cfg: Any, figures_dir: str | Path, *, runs_dir: str | Path | None = None,
+                labels_path: str | Path | None = None, metrics_cfg: Any = None, segment_cfg: Any = None,
+                road: Any = None) -> list[Path]:
+    """Overview per measure; per-driver time series and trajectories; conflict per sub-group."""
+    from pipeline.io import save_figure
+    from pipeline.objective import figures
+
+    figures_dir = Path(figures_dir)
+    synthetic = bool(conditions.get("synthetic", pd.Series([False])).astype(bool).any())
+    written: list[Path] = []
+    for measure in cfg.measures:
+        written += save_figure(figures.overview(conditions, measure, cfg.interval, synthetic), figures_dir / f"overview_{measure}")
+
+    if labels_path is not None and Path(labels_path).exists():
+        labels = pd.read_csv(labels_path, dtype={"participant": str})
+        fig = figures.conflict_subgroups(conditions, labels, list(cfg.subgroups), synthetic)
+        if fig is not None:
+            written += save_figure(fig, figures_dir / "conflict_subgroups")
+
+    if runs_dir is not None and Path(runs_dir).is_dir():
+        participant = cfg.figure_participant or sorted(conditions["participant"].astype(str).unique())[0]
+        written += _driver_figures(Path(runs_dir), participant, metrics_cfg, segment_cfg, road, figures_dir, synthetic)
+    return written
+
+
+def _driver_figures(runs_dir: Path, participant: str, metrics_cfg: Any, segment_cfg: Any, road: Any,
+                    figures_dir: Path, synthetic: bool) -> list[Path]:
+    from pipeline.io import save_figure
+    from pipeline.metrics.curves import conflict_indicator, curve_windows
+    from pipeline.objective import figures
+    from pipeline.schema import read_run
+    from pipeline.segment import segment_run
+
+    chosen = _participant_runs(runs_dir, participant)
+    if not chosen:
+        raise PipelineError(f"participant {participant} has no measured day-2 run", file=runs_dir, column="objective.figure_participant",
+                            hint="set objective.figure_participant to a participant of the haptic session")
+    series, profiles = [], []
+    for meta, path in chosen:
+        df, _ = read_run(path)
+        segments = segment_run(df, segment_cfg, road)
+        series.append(({"hcr": meta.hcr, "ff": meta.ff}, df, conflict_indicator(df, segments, metrics_cfg)))
+        windows = curve_windows(segments, len(df))
+        valid = windows.prep | windows.curve
+        t = df["t"].to_numpy()
+        t_rel = t[windows.index] - t[windows.curve_start][:, None]
+        rows = np.nonzero(valid)[0]
+        profiles.append(pd.DataFrame({
+            "hcr": meta.hcr, "ff": meta.ff, "run_id": meta.run_id,
+            "curve": segments["curve"].to_numpy()[rows], "direction": segments["direction"].to_numpy()[rows],
+            "t_rel_s": t_rel[valid], "lateral": df["lateral"].to_numpy()[windows.index[valid]],
+        }))
+        synthetic = synthetic or meta.synthetic
+    written = save_figure(figures.timeseries(series, participant, synthetic), figures_dir / f"timeseries_p{participant}")
+    written += save_figure(figures.trajectories(pd.concat(profiles, ignore_index=True), participant, synthetic),
+                           figures_dir / f"trajectories_p{participant}")
+    return written
