@@ -45,7 +45,7 @@ stages:
         cache: false
   classify:
     desc: 7-class trajectory classification, dominant class and consistency, day-2 reclassification
-    cmd: hsc classify --runs data/processed/runs --out data/processed/curves.csv
+    cmd: hsc classify --runs data/processed/runs --out data/processed/curves.csv --figures-dir reports/figures/classify
     deps:
     - pipeline/classify
     - pipeline/segment
@@ -63,13 +63,16 @@ stages:
         cache: false
     - data/processed/reclassification.csv:
         cache: false
+    - data/processed/reclassification_drivers.csv:
+        cache: false
     - data/processed/consistency_by_group.csv:
         cache: false
     - reports/figures/classify:
         cache: false
   hcr:
     desc: class-average, personalised and centreline reference trajectories
-    cmd: hsc hcr --curves data/processed/curves.csv --runs data/processed/runs --out-dir data/processed/hcr
+    cmd: hsc hcr --curves data/processed/curves.csv --runs data/processed/runs --out-dir data/processed/hcr --figures-dir
+      reports/figures/hcr
     deps:
     - pipeline/hcr
     - data/processed/runs
@@ -99,6 +102,8 @@ stages:
     outs:
     - data/processed/curve_metrics.parquet:
         cache: false
+    - data/processed/curve_conflict_definitions.parquet:
+        cache: false
     - data/processed/condition_metrics.csv:
         cache: false
   objective:
@@ -108,12 +113,15 @@ stages:
     - pipeline/objective
     - pipeline/stats
     - data/processed/condition_metrics.csv
-    - data/processed/curve_metrics.parquet
+    - data/processed/curve_conflict_definitions.parquet
     - data/processed/driver_labels.csv
+    - data/processed/runs
     params:
     - objective
     - stats
     - metrics
+    - segment
+    - road
     outs:
     - reports/tables/objective_anova.csv:
         cache: false

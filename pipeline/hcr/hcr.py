@@ -26,9 +26,14 @@
      / ((1 - kappa l)^2 + l'^2)^(3/2)`` (curvature of a parametric curve from P' and P''
      in the Frenet frame; kappa_P = kappa when l = 0, kappa / (1 - kappa c) for a constant
      offset c on an arc)
-   * ``steer = delta_R`` = the steady-state steering-wheel angle of the bicycle model for
-     ``kappa_P`` (:func:`pipeline.sim.steady_state_steering_wheel_angle`) with steering ratio
-     ``steering_ratio`` and the road's speed.
+   * ``steer = delta_R``, with steering ratio ``steering_ratio`` and the road's speed:
+     ``steer_model: steady_state`` (default, METHOD.md) the steady-state steering-wheel angle
+     of the bicycle model for ``kappa_P`` (:func:`pipeline.sim.steady_state_steering_wheel_angle`);
+     ``steer_model: dynamic`` the angle whose response of the bicycle model has the path
+     curvature ``kappa_P`` along the road driven at that speed, the inverse dynamics applied
+     non-causally behind a zero-phase low-pass of ``steer_lowpass_hz``
+     (:func:`pipeline.sim.vehicle.dynamic_steering_wheel_angle`; equal to the steady-state
+     angle on arcs, leading it in the clothoids).
 
    l' and l'' come from a cubic Savitzky-Golay filter over ``derivative_window_m`` (exact for
    polynomials up to degree 3; averaged driver profiles still carry millimetre noise, which
@@ -222,8 +227,9 @@ def road_reference(profile_left: Profile, profile_right: Profile, road: Any, cfg
     profile_left, profile_right : direction profiles (:class:`Profile`).
     road : :class:`pipeline.road.geometry.Road`.
     cfg : the ``hcr`` section of params (grid_step_m, taper_m, derivative_window_m,
-        steering_ratio).
-    vehicle : :class:`pipeline.sim.config.VehicleConfig` for the steady-state steering angle
+        steering_ratio, reference_heading, steer_model, steer_lowpass_hz; a ``cfg`` without
+        ``steer_model`` uses steady_state).
+    vehicle : :class:`pipeline.sim.config.VehicleConfig` for the steering angle and side-slip
         (default: its defaults); its R_s is replaced by ``cfg.steering_ratio`` and its V by
         ``speed_mps`` when given.
 
@@ -233,8 +239,11 @@ def road_reference(profile_left: Profile, profile_right: Profile, road: Any, cfg
     steering wheel], ``path_curvature`` [1/m].
     """
     from pipeline.sim import VehicleConfig, steady_state_steering_wheel_angle
-    from pipeline.sim.vehicle import steady_state_sideslip
+    from pipeline.sim.vehicle import dynamic_steering_wheel_angle, steady_state_sideslip
 
+    steer_model = getattr(cfg, "steer_model", "steady_state")
+    if steer_model not in ("steady_state", "dynamic"):
+        raise PipelineError(f"unknown steer model {steer_model!r}", column="hcr.steer_model", hint="use steady_state or dynamic")
     vehicle = vehicle if vehicle is not None else VehicleConfig()
     update = {"R_s": cfg.steering_ratio}
     if speed_mps is not None:
@@ -249,7 +258,10 @@ def road_reference(profile_left: Profile, profile_right: Profile, road: Any, cfg
     x, y = road.to_world(station, lateral)
     psi = road.heading(station) + np.arctan2(dlat, 1 - kappa * lateral)
     path_kappa = offset_path_curvature(kappa, dkappa, lateral, dlat, d2lat)
-    steer = steady_state_steering_wheel_angle(path_kappa, vehicle)
+    if steer_model == "dynamic":
+        steer = dynamic_steering_wheel_angle(path_kappa, station, vehicle, cfg.steer_lowpass_hz)
+    else:
+        steer = steady_state_steering_wheel_angle(path_kappa, vehicle)
     if cfg.reference_heading == "yaw":
         psi = psi - steady_state_sideslip(path_kappa, vehicle)
     return pd.DataFrame({"station": station, "lateral": lateral, "x": x, "y": y, "psi": psi,

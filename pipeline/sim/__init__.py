@@ -19,7 +19,13 @@ from pipeline.sim.simulate import (
     single_curve_road,
     wheel_from_config,
 )
-from pipeline.sim.vehicle import steady_state_steering_wheel_angle, understeer_gradient, vehicle_matrices
+from pipeline.sim.vehicle import (
+    dynamic_steering_wheel_angle,
+    path_curvature_transfer,
+    steady_state_steering_wheel_angle,
+    understeer_gradient,
+    vehicle_matrices,
+)
 
 
 def run_simulation_grid(cfg, out_dir="reports", figures=True):
@@ -34,6 +40,6 @@ __all__ = [
     "ClosedLoop", "LinearBlock", "assemble", "discretize", "propagate", "run_discrete", "static_block",
     "DriverModel", "SalehDriver", "build_loop", "reference_from_run", "reference_signals", "run_conflict",
     "saleh_driver", "scenario_duration_s", "simulate", "simulate_from_config", "single_curve_road",
-    "wheel_from_config", "steady_state_steering_wheel_angle", "understeer_gradient", "vehicle_matrices",
+    "wheel_from_config", "steady_state_steering_wheel_angle", "dynamic_steering_wheel_angle", "path_curvature_transfer", "understeer_gradient", "vehicle_matrices",
     "run_simulation_grid",
 ]

@@ -100,6 +100,8 @@ class Config(StageConfig):
     pre_straight_s: float = Field(1.0, ge=0, description="straight driven before the scenario curve [s] (choice)")
     post_straight_s: float = Field(3.0, ge=0, description="straight driven after the scenario curve [s] (choice)")
     hcr_reference: Literal["recorded", "derived"] = Field("recorded", description="HCR of the grid from the driver-alone run: its recorded lateral, heading and wheel angle (recorded), or its lateral only with heading and wheel angle derived from the path (derived, as METHOD section 5)")
+    derived_steer_model: Literal["steady_state", "dynamic"] = Field("steady_state", description="wheel angle of a reference without a steer column (e.g. hcr_reference: derived), from its path curvature: steady_state = the steady-state bicycle model (METHOD section 5), dynamic = the inverse bicycle dynamics applied non-causally behind a zero-phase low-pass (as hcr.steer_model)")
+    derived_steer_lowpass_hz: float = Field(2.0, gt=0, description="corner frequency of the zero-phase low-pass 1/(1 + (f/f_c)^4) of derived_steer_model: dynamic [Hz] (as hcr.steer_lowpass_hz)")
     grid_drivers: list[str] = Field(default_factory=lambda: list(TUNING_NAMES), description="driver tunings of the grid (names of driver.tunings)")
     grid_hcrs: list[str] = Field(default_factory=lambda: list(TUNING_NAMES), description="HCR tunings of the grid: the driver-alone run of these tunings")
     grid_k_lohs: list[float] = Field(default_factory=lambda: [0.5, 0.92], description="feedforward gains K_LoHS of the grid")

@@ -34,6 +34,8 @@ def simulate_ode(
     derivative_filter_rad_s: float = 20.0,
     rtol: float = 1e-9,
     atol: float = 1e-12,
+    reference_steer_model: str = "steady_state",
+    reference_steer_lowpass_hz: float | None = 2.0,
 ) -> pd.DataFrame:
     """Same loop as ``simulate`` (Saleh driver of ``tuning`` or none; controller or none),
     integrated with ``solve_ivp`` (RK45) and sampled on t = 0, dt, ..., duration."""
@@ -46,7 +48,7 @@ def simulate_ode(
     t_eval = np.arange(n) * dt_s
     if reference is not None:
         s_ref = reference["station"].to_numpy(dtype=float)
-        ref = reference_signals(reference, road, v, s_ref)
+        ref = reference_signals(reference, road, v, s_ref, reference_steer_model, reference_steer_lowpass_hz)
         lat_r, psi_r, steer_r = ref["reference_lateral"], ref["reference_psi"], ref["reference_steer"]
     else:
         s_ref = np.array([0.0, 1.0])

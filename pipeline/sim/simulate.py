@@ -29,7 +29,7 @@ from pipeline.sim.blocks import (
 )
 from pipeline.sim.config import Config, ControllerConfig, DriverConfig, DriverTuningConfig, VehicleConfig, WheelConfig
 from pipeline.sim.lti import ClosedLoop, LinearBlock, assemble, run_discrete, static_block
-from pipeline.sim.vehicle import steady_state_steering_wheel_angle, vehicle_block
+from pipeline.sim.vehicle import dynamic_steering_wheel_angle, steady_state_steering_wheel_angle, vehicle_block
 
 CANONICAL_COLUMNS = ("t", "station", "x", "y", "psi", "lateral", "curvature", "steer",
                      "torque_driver", "torque_hsc", "torque_ff", "torque_fb")
@@ -109,16 +109,21 @@ def scenario_duration_s(cfg: Config) -> float:
 
 
 # -- reference (HCR) -----------------------------------------------------------------------------
-def reference_signals(reference: pd.DataFrame, road: Road, vehicle: VehicleConfig, station_m: np.ndarray) -> dict[str, np.ndarray]:
+def reference_signals(reference: pd.DataFrame, road: Road, vehicle: VehicleConfig, station_m: np.ndarray,
+                      steer_model: str = "steady_state", steer_lowpass_hz: float | None = 2.0) -> dict[str, np.ndarray]:
     """The HCR point selected by station: reference lateral, relative heading, wheel angle.
 
     ``reference`` has columns ``station, lateral`` and optionally ``psi`` (world heading
     [rad]) and ``steer`` [rad]. Missing ones are derived from the lateral profile (small
     angles): heading relative to the road = d lateral / d station; path curvature =
     road curvature + d^2 lateral / d station^2, turned into a wheel angle by
-    :func:`steady_state_steering_wheel_angle`. Outside its station range the reference holds
-    its first / last value.
+    :func:`steady_state_steering_wheel_angle` (``steer_model="steady_state"``) or
+    :func:`dynamic_steering_wheel_angle` with ``steer_lowpass_hz`` (``"dynamic"``). Outside
+    its station range the reference holds its first / last value.
     """
+    if steer_model not in ("steady_state", "dynamic"):
+        raise PipelineError(f"unknown steer model {steer_model!r}", column="sim.derived_steer_model",
+                            hint="use steady_state or dynamic")
     for col in ("station", "lateral"):
         if col not in reference.columns:
             raise PipelineError(f"reference trajectory has no column '{col}'", column=col,
@@ -144,7 +149,10 @@ def reference_signals(reference: pd.DataFrame, road: Road, vehicle: VehicleConfi
         steer = reference["steer"].to_numpy(dtype=float)
     else:
         path_curvature = road.curvature(s) + np.gradient(np.gradient(lat, s), s)
-        steer = steady_state_steering_wheel_angle(path_curvature, vehicle)
+        if steer_model == "dynamic":
+            steer = dynamic_steering_wheel_angle(path_curvature, s, vehicle, steer_lowpass_hz)
+        else:
+            steer = steady_state_steering_wheel_angle(path_curvature, vehicle)
     return {
         "reference_lateral": np.interp(station_m, s, lat),
         "reference_psi": np.interp(station_m, s, psi_rel),
@@ -193,6 +201,8 @@ def simulate(
     station_start_m: float = 0.0,
     divergence_lateral_m: float = 20.0,
     extra_channels: tuple[str, ...] = (),
+    reference_steer_model: str = "steady_state",
+    reference_steer_lowpass_hz: float | None = 2.0,
 ) -> pd.DataFrame:
     """Simulate driver + FDCA controller + wheel + car on ``road`` from a zero initial state.
 
@@ -212,6 +222,8 @@ def simulate(
     divergence_lateral_m : |lateral| beyond which the run is an error (unstable loop).
     extra_channels : further loop signals to append as columns (e.g. ``torque_wheel``,
         ``steer_desired``, ``beta``, ``r``, ``psi_L``, ``y_L``, ``torque_loha``).
+    reference_steer_model, reference_steer_lowpass_hz : wheel angle of a reference without a
+        ``steer`` column (see :func:`reference_signals`): ``steady_state`` or ``dynamic``.
 
     Returns
     -------
@@ -236,7 +248,7 @@ def simulate(
     loop, share = build_loop(vehicle, wheel, derivative_filter_rad_s, driver, controller)
     exo = {"curvature": curvature}
     if reference is not None:
-        exo.update(reference_signals(reference, road, vehicle, station))
+        exo.update(reference_signals(reference, road, vehicle, station, reference_steer_model, reference_steer_lowpass_hz))
     else:
         exo.update({k: np.zeros(n) for k in COMMON_EXOGENOUS[1:]})
     if driver is not None:
@@ -281,6 +293,8 @@ def simulate_from_config(cfg: Config, road: Road, driver: str | DriverModel | No
     """
     drv = saleh_driver(cfg, driver) if isinstance(driver, str) else driver
     ctrl = None if k_lohs is None else cfg.controller.model_copy(update={"K_LoHS": float(k_lohs)})
+    kwargs.setdefault("reference_steer_model", cfg.derived_steer_model)
+    kwargs.setdefault("reference_steer_lowpass_hz", cfg.derived_steer_lowpass_hz)
     return simulate(road, drv, reference, ctrl, wheel_from_config(cfg), cfg.dt_s, duration_s, vehicle=cfg.vehicle,
                     derivative_filter_rad_s=cfg.derivative_filter_rad_s, input_hold=cfg.input_hold,
                     divergence_lateral_m=cfg.divergence_lateral_m, **kwargs)

@@ -15,6 +15,7 @@ from pipeline.sim import (
     simulate,
     simulate_from_config,
     single_curve_road,
+    dynamic_steering_wheel_angle,
     steady_state_steering_wheel_angle,
     wheel_from_config,
 )
@@ -65,6 +66,32 @@ def test_driver_off_with_full_support_follows_the_hcr(alone, hcr):
     run = simulate(ROAD, None, reference_from_run(alone[hcr]), ctrl, WHEEL, 0.01, DURATION)
     assert np.max(np.abs(run["lateral"] - alone[hcr]["lateral"])) < 0.1
     assert np.all(run["torque_driver"] == 0)
+
+
+def test_driver_off_with_a_derived_hcr_follows_it_better_with_the_dynamic_steer_model(alone):
+    # derived reference (lateral only): steady-state wheel angle 0.28 m off the HCR, dynamic
+    # 0.155 m (centreline) / 0.169 m (counter curve cutting) (the derived heading is the path tangent, which fights the side-slip; see
+    # tests/hcr/test_hcr_closed_loop.py); the default stays steady_state
+    assert CFG.derived_steer_model == "steady_state"
+    for hcr in ("centreline", "counter_curve_cutting"):
+        ref = reference_from_run(alone[hcr], "derived")
+        dev = {}
+        for model in ("steady_state", "dynamic"):
+            run = simulate_from_config(CFG.model_copy(update={"derived_steer_model": model}), ROAD, None, ref, 1.0, DURATION)
+            dev[model] = np.max(np.abs(run["lateral"] - alone[hcr]["lateral"]))
+        assert dev["dynamic"] < 0.7 * dev["steady_state"]
+
+
+def test_derived_wheel_angle_of_the_dynamic_steer_model_reaches_the_feedforward():
+    s = np.arange(0, ROAD.length_m, 0.5)
+    ref = pd.DataFrame({"station": s, "lateral": np.zeros_like(s)})
+    ctrl = CFG.controller.model_copy(update={"K_LoHS": 1.0, "K_SoHF": 0.0})
+    run = simulate(ROAD, None, ref, ctrl, WHEEL, 0.01, DURATION, reference_steer_model="dynamic", reference_steer_lowpass_hz=3.0)
+    expected = dynamic_steering_wheel_angle(ROAD.curvature(s), s, CFG.vehicle, 3.0)
+    # identity F, K_LoHS 1: T_ff [Nm] = delta_R [rad], linearly interpolated from the 0.5 m grid
+    np.testing.assert_allclose(run["torque_ff"], np.interp(run["station"], s, expected), atol=1e-12)
+    with pytest.raises(PipelineError, match="unknown steer model"):
+        simulate(ROAD, None, ref, ctrl, WHEEL, 0.01, DURATION, reference_steer_model="quasi")
 
 
 def test_canonical_log(alone):
