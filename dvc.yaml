@@ -102,8 +102,10 @@ stages:
     outs:
     - data/processed/curve_metrics.parquet:
         cache: false
+        persist: true
     - data/processed/curve_conflict_definitions.parquet:
         cache: false
+        persist: true
     - data/processed/condition_metrics.csv:
         cache: false
   objective:

@@ -22,6 +22,8 @@ def register(subparsers) -> None:
     p.add_argument("--definition", default=None, help="conflict definition (default: metrics.conflict_definition)")
     p.add_argument("--conditions-out", default=None, help="condition table (CSV, default: condition_metrics.csv beside --out)")
     p.add_argument("--workers", type=int, default=None, help="parallel processes (default: metrics.workers)")
+    p.add_argument("--recompute", action="store_true",
+                   help="recompute every run (default: reuse the rows of runs whose content and parameters are unchanged)")
     p.set_defaults(handler=handle)
 
 
@@ -34,7 +36,7 @@ def handle(args, params) -> int:
     definition = args.definition or params.metrics.conflict_definition
     get_definition(definition)
     written = run_metrics(args.runs, args.out, params.metrics, params.segment, params.road, definition,
-                          args.conditions_out, args.workers)
+                          args.conditions_out, args.workers, reuse=not args.recompute)
     table = pd.read_parquet(written["curve_metrics"], columns=["run_id"])
     print(f"hsc metrics: {len(table)} curve-phase rows from {table['run_id'].nunique()} runs "
           f"(conflict definition {definition}) -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)

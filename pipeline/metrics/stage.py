@@ -12,8 +12,6 @@ Outputs of :func:`run_metrics`:
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -73,15 +71,32 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
     return with_meta[0], with_meta[1]
 
 
-def _metrics_of_run_star(args: tuple) -> tuple[dict, dict]:
-    return metrics_of_run(*args)
+#: Bump when the metrics of the same run and parameters change, so earlier results are redone.
+METRICS_VERSION = 1
 
 
-def _concat_columns(parts: list[dict]) -> pd.DataFrame:
+def run_key(path: Path, cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
+            definition: str | None) -> str:
+    """Content key of one run's metrics: the run's ingest key (raw bytes + ingest parameters,
+    stored in its file by ``hsc ingest``; the file's digest when absent) and the parameters."""
+    from pipeline.cache import content_key, file_digest
+    from pipeline.schema import read_run_meta
+
+    source = read_run_meta(path).extra.get("ingest_key") or file_digest(path)
+    return content_key(source, cfg.model_dump(mode="json", exclude={"workers"}), segment_cfg.model_dump(mode="json"),
+                       road.curves.to_json(), lane_width_m, car_width_m, definition, METRICS_VERSION)
+
+
+def _metrics_task(job: tuple) -> tuple[pd.DataFrame, pd.DataFrame]:
+    table, conflicts = metrics_of_run(*job)
+    return pd.DataFrame(table), pd.DataFrame(conflicts)
+
+
+def _concat(parts: list[pd.DataFrame]) -> pd.DataFrame:
+    parts = [p for p in parts if len(p)]
     if not parts:
         return pd.DataFrame()
-    out = {k: np.concatenate([np.asarray(p[k], dtype=object if isinstance(p[k], list) else None) for p in parts]) for k in parts[0]}
-    frame = pd.DataFrame(out)
+    frame = pd.concat(parts, ignore_index=True)
     for col in ("day", "trial"):
         frame[col] = frame[col].astype(int)
     for col in ("training", "synthetic", "complete"):
@@ -92,22 +107,47 @@ def _concat_columns(parts: list[dict]) -> pd.DataFrame:
 
 
 def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
-                    definition: str | None = None, workers: int | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Curve and conflict-definition tables of many runs, in parallel over runs."""
+                    definition: str | None = None, workers: int | None = None,
+                    previous: tuple[pd.DataFrame, pd.DataFrame] | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Curve and conflict-definition tables of many runs, in parallel over runs.
+
+    Every row carries its run's content key (``run_key``). Rows of ``previous`` (the tables
+    of an earlier call) whose key equals the run's current key are reused, so only new or
+    changed runs are computed.
+    """
+    from pipeline.parallel import map_runs
+
     workers = cfg.workers if workers is None else workers
-    workers = workers or os.cpu_count() or 1
-    jobs = [(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition) for f in files]
-    if workers > 1 and len(files) > 1:
-        with ProcessPoolExecutor(max_workers=min(workers, len(files))) as pool:
-            results = list(pool.map(_metrics_of_run_star, jobs, chunksize=max(1, len(jobs) // (4 * workers))))
-    else:
-        results = [_metrics_of_run_star(j) for j in jobs]
-    return _concat_columns([r[0] for r in results]), _concat_columns([r[1] for r in results])
+    keys = [run_key(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition) for f in files]
+    reusable: set[str] = set()
+    if previous is not None and all("run_key" in p for p in previous):
+        reusable = set(previous[0]["run_key"]) & set(previous[1]["run_key"]) & set(keys)
+    todo = [(f, k) for f, k in zip(files, keys) if k not in reusable]
+    jobs = [(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition) for f, _ in todo]
+    results = map_runs(_metrics_task, jobs, workers=workers, desc="metrics")
+    tables, conflicts = [], []
+    for (_, key), (table, conflict) in zip(todo, results):
+        tables.append(table.assign(run_key=key))
+        conflicts.append(conflict.assign(run_key=key))
+    if reusable:
+        import sys
+
+        tables.append(previous[0][previous[0]["run_key"].isin(reusable)])
+        conflicts.append(previous[1][previous[1]["run_key"].isin(reusable)])
+        print(f"hsc metrics: {len(todo)} run(s) computed, {len(reusable)} up to date", file=sys.stderr)
+    order = {k: i for i, k in enumerate(keys)}
+
+    def in_run_order(frame: pd.DataFrame) -> pd.DataFrame:
+        if frame.empty:
+            return frame
+        return frame.iloc[np.argsort(frame["run_key"].map(order).to_numpy(), kind="stable")].reset_index(drop=True)
+
+    return in_run_order(_concat(tables)), in_run_order(_concat(conflicts))
 
 
 def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: Any, road_cfg: Any,
                 definition: str | None = None, conditions_out: str | Path | None = None,
-                workers: int | None = None) -> dict[str, Path]:
+                workers: int | None = None, reuse: bool = True) -> dict[str, Path]:
     """Compute and write the curve table, the all-definitions conflict table and the condition table.
 
     ``conditions_out`` defaults to ``condition_metrics.csv`` beside ``out``. The condition
@@ -118,11 +158,18 @@ def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: An
 
     road = road_from_config(road_cfg)
     files = list_runs(runs_dir)
-    table, conflicts = compute_metrics(files, cfg, segment_cfg, road, road_cfg.lane_width_m, road_cfg.car_width_m,
-                                       definition, workers)
     out = Path(out)
+    conflicts_out = out.with_name("curve_conflict_definitions.parquet")
+    previous = None
+    if reuse and out.exists() and conflicts_out.exists():
+        try:
+            previous = pd.read_parquet(out), pd.read_parquet(conflicts_out)
+        except (OSError, ValueError):
+            previous = None  # unreadable earlier output: recompute everything
+    table, conflicts = compute_metrics(files, cfg, segment_cfg, road, road_cfg.lane_width_m, road_cfg.car_width_m,
+                                       definition, workers, previous=previous)
     written = {"curve_metrics": write_parquet(table, out)}
-    written["conflict_definitions"] = write_parquet(conflicts, out.with_name("curve_conflict_definitions.parquet"))
+    written["conflict_definitions"] = write_parquet(conflicts, conflicts_out)
     conditions_out = Path(conditions_out) if conditions_out else out.with_name("condition_metrics.csv")
     if ((table["day"] == 2) & table["hcr"].notna() & ~table["training"].astype(bool)).any():
         written["condition_metrics"] = write_csv(aggregate_conditions(table, cfg.aggregate), conditions_out)

@@ -86,6 +86,7 @@ STAGES: list[Stage] = [
         deps=(RUNS,), params=("metrics", "segment", "road"),
         outs=("data/processed/curve_metrics.parquet", "data/processed/curve_conflict_definitions.parquet",
               "data/processed/condition_metrics.csv"),
+        persist=("data/processed/curve_metrics.parquet", "data/processed/curve_conflict_definitions.parquet"),
         code=("pipeline/metrics", "pipeline/segment"),
         description="torques, conflicts and driving metrics per curve and phase; per-condition aggregates",
     ),
