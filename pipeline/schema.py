@@ -158,3 +158,22 @@ def read_run_meta(path: str | Path) -> RunMeta:
     if meta_raw is None:
         raise PipelineError("no run metadata (not written by hsc ingest)", file=path, hint="re-run `hsc ingest`")
     return RunMeta.from_json(meta_raw)
+
+
+def list_runs(runs_dir: str | Path) -> list[Path]:
+    """The canonical runs of a folder: those of its ``index.csv`` (the last ``hsc ingest``),
+    or every ``*.parquet`` when there is no index. A leftover file of a run since removed from
+    the manifest is thus not analysed."""
+    import pandas as pd
+
+    runs_dir = Path(runs_dir)
+    if not runs_dir.is_dir():
+        raise PipelineError("folder of canonical runs not found", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
+    index = runs_dir / "index.csv"
+    if index.exists():
+        files = [runs_dir / name for name in pd.read_csv(index, dtype={"file": str})["file"]]
+    else:
+        files = sorted(runs_dir.glob("*.parquet"))
+    if not files:
+        raise PipelineError("no canonical runs (*.parquet) in the folder", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
+    return files

@@ -30,23 +30,29 @@ OUTPUT_NAMES = {
 }
 
 
-def classify_runs(run_files: list[Path], cfg: Any, segment_cfg: Any, road: Any, road_cfg: Any) -> pd.DataFrame:
-    """Per-curve class table of several canonical runs (:data:`CURVE_COLUMNS`)."""
+def _classify_file(job: tuple) -> pd.DataFrame:
+    """Per-curve classes of one canonical run file, with its metadata columns."""
     from pipeline.schema import read_run
     from pipeline.segment import segment_run
 
-    limit = off_road_limit_m(road_cfg, cfg)
+    path, cfg, segment_cfg, road, limit = job
     columns = ["t", "station", "lateral"] + (["curvature"] if segment_cfg.source == "curvature" else [])
-    tables = []
-    for path in run_files:
-        df, meta = read_run(path, columns=columns)
-        try:
-            table = classify_run(df, segment_run(df, segment_cfg, road), cfg, limit)
-        except PipelineError as err:
-            raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-        for key in ("participant", "day", "hcr", "ff", "trial", "run_id", "training", "group", "synthetic"):
-            table[key] = getattr(meta, key)
-        tables.append(table)
+    df, meta = read_run(path, columns=columns)
+    try:
+        table = classify_run(df, segment_run(df, segment_cfg, road), cfg, limit)
+    except PipelineError as err:
+        raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
+    for key in ("participant", "day", "hcr", "ff", "trial", "run_id", "training", "group", "synthetic"):
+        table[key] = getattr(meta, key)
+    return table
+
+
+def classify_runs(run_files: list[Path], cfg: Any, segment_cfg: Any, road: Any, road_cfg: Any) -> pd.DataFrame:
+    """Per-curve class table of several canonical runs (:data:`CURVE_COLUMNS`)."""
+    from pipeline.parallel import map_runs
+
+    limit = off_road_limit_m(road_cfg, cfg)
+    tables = map_runs(_classify_file, [(path, cfg, segment_cfg, road, limit) for path in run_files], desc="classify")
     if not tables:
         return pd.DataFrame(columns=CURVE_COLUMNS)
     return pd.concat(tables, ignore_index=True)[CURVE_COLUMNS]
@@ -70,12 +76,9 @@ def run_classify(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: A
     """Classify every run ``runs_dir/*.parquet``; write ``out`` and the summaries beside it."""
     from pipeline.io import write_csv
 
-    runs_dir = Path(runs_dir)
-    if not runs_dir.is_dir():
-        raise PipelineError("folder of canonical runs not found", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
-    files = sorted(runs_dir.glob("*.parquet"))
-    if not files:
-        raise PipelineError("no canonical runs (*.parquet) in the folder", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
+    from pipeline.schema import list_runs
+
+    files = list_runs(runs_dir)
     curves = classify_runs(files, cfg, segment_cfg, road, road_cfg)
     tables = {"curves": curves, **summarise(curves)}
     out = Path(out)

@@ -108,10 +108,9 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
             raise PipelineError("classification table not found", file=f, hint="run `hsc classify` first")
     curves = pd.read_csv(curves_file, dtype={"participant": str, "run_id": str})
     driver_classes = pd.read_csv(classes_file, dtype={"participant": str})
-    runs_dir = Path(runs_dir)
-    files = sorted(runs_dir.glob("*.parquet")) if runs_dir.is_dir() else []
-    if not files:
-        raise PipelineError("no canonical runs (*.parquet) in the folder", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
+    from pipeline.schema import list_runs
+
+    files = list_runs(runs_dir)
     grid = profile_grid(cfg.grid_step_m, road_cfg.speed_mps, segment_cfg.prepositioning_s, segment_cfg.curve_s)
     profiles = day1_profiles(files, curves, grid, segment_cfg, road)
     built, index = build_references(profiles, driver_classes, cfg)

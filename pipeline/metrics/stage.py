@@ -21,24 +21,10 @@ import pandas as pd
 from pipeline.errors import PipelineError
 from pipeline.metrics.aggregate import aggregate_conditions
 from pipeline.metrics.curves import curve_metric_columns
+from pipeline.schema import list_runs
 
 #: Run metadata columns put in front of the metric columns.
 RUN_COLUMNS = ["run_id", "participant", "day", "hcr", "ff", "trial", "training", "group", "synthetic"]
-
-
-def list_runs(runs_dir: str | Path) -> list[Path]:
-    """The runs of ``runs_dir/index.csv`` (the last ingest), or every ``*.parquet`` without one."""
-    runs_dir = Path(runs_dir)
-    if not runs_dir.is_dir():
-        raise PipelineError("folder of canonical runs not found", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
-    index = runs_dir / "index.csv"
-    if index.exists():
-        files = [runs_dir / name for name in pd.read_csv(index, dtype={"file": str})["file"]]
-    else:
-        files = sorted(runs_dir.glob("*.parquet"))
-    if not files:
-        raise PipelineError("no canonical runs (*.parquet) in the folder", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
-    return files
 
 
 def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,

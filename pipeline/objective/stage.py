@@ -50,7 +50,7 @@ def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: s
 
 def _participant_runs(runs_dir: Path, participant: str) -> list[tuple[Any, Path]]:
     """(meta, path) of the participant's measured day-2 runs, the first trial of each condition."""
-    from pipeline.metrics.stage import list_runs
+    from pipeline.schema import list_runs
     from pipeline.schema import read_run_meta
 
     chosen: dict[tuple, tuple[Any, Path]] = {}

@@ -234,18 +234,9 @@ def run_segment(runs_dir: str | Path, out: str | Path, cfg: Any, road: Road | No
     """
     from pipeline.io import write_csv
 
-    runs_dir = Path(runs_dir)
-    if not runs_dir.is_dir():
-        raise PipelineError("folder of canonical runs not found", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
-    index = runs_dir / "index.csv"
-    if index.exists():
-        # the runs of the last ingest only: a stale file of a run since removed is not used
-        listed = pd.read_csv(index, dtype={"file": str})["file"]
-        files = [runs_dir / name for name in listed]
-    else:
-        files = sorted(runs_dir.glob("*.parquet"))
-    if not files:
-        raise PipelineError("no canonical runs (*.parquet) in the folder", file=runs_dir, hint="run `hsc ingest` first or pass --runs")
+    from pipeline.schema import list_runs
+
+    files = list_runs(runs_dir)
     table = segment_runs(files, cfg, road)
     write_csv(table, out)
     return table
