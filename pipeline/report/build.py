@@ -158,6 +158,19 @@ def _p_applied(row) -> float:
     return row["p_gg"] if str(row.get("correction", "")) == "gg" else (row["p_hf"] if str(row.get("correction", "")) == "hf" else row["p"])
 
 
+def _all_significant(anova: pd.DataFrame | None, effect: str, alpha: float = 0.05) -> bool:
+    if anova is None:
+        return False
+    sel = _anova_effect(anova, "conflict_time_pct", effect)
+    return len(sel) > 0 and all(_p_applied(r) <= alpha for r in sel.to_dict("records"))
+
+
+def _verdict(direction_as_predicted: bool, significant: bool) -> str:
+    if not direction_as_predicted:
+        return "not supported"
+    return "supported" if significant else "in the predicted direction, not significant"
+
+
 def evaluate_hypotheses(root: Path) -> list[dict]:
     """Each hypothesis with the result that bears on it, computed from the tables at hand."""
     T = root / "reports/tables"
@@ -183,7 +196,7 @@ def evaluate_hypotheses(root: Path) -> list[dict]:
     if cond is not None and "conflict_time_pct" in cond:
         means = cond.groupby("hcr")["conflict_time_pct"].mean().sort_values()
         text += f". Mean conflict time per HCR: " + ", ".join(f"{k} {v:.1f} %" for k, v in means.items())
-        verdict = "supported" if means.index[0] == "Personalised" else "not supported"
+        verdict = _verdict(means.index[0] == "Personalised", _all_significant(anova, "hcr"))
     else:
         verdict = "not evaluated"
     out.append({"id": "H1", "text": HYPOTHESES[0][1], "evidence": "Main effect of HCR on conflict time: " + text, "verdict": verdict, "data": "synthetic logs"})
@@ -192,7 +205,7 @@ def evaluate_hypotheses(root: Path) -> list[dict]:
     if cond is not None and "conflict_time_pct" in cond:
         means = cond.groupby("ff")["conflict_time_pct"].mean()
         text += ". Mean conflict time: " + ", ".join(f"K_LoHS {k:g}: {v:.1f} %" for k, v in means.items())
-        verdict = "supported" if means.idxmin() == max(means.index) else "not supported"
+        verdict = _verdict(means.idxmin() == max(means.index), _all_significant(anova, "ff"))
     else:
         verdict = "not evaluated"
     out.append({"id": "H2", "text": HYPOTHESES[1][1], "evidence": "Main effect of FF on conflict time: " + text, "verdict": verdict, "data": "synthetic logs"})
@@ -200,7 +213,9 @@ def evaluate_hypotheses(root: Path) -> list[dict]:
     if desc is not None:
         cars = desc[(desc["measure"] == "cars") & (desc["group"] == "all")] if "all" in set(desc["group"]) else desc[desc["measure"] == "cars"]
         med = cars.groupby("hcr")["median"].mean().sort_values(ascending=False)
-        verdict = "supported" if len(med) and med.index[0] == "Personalised" else "not supported"
+        friedman_all = fried[(fried["measure"] == "cars") & (fried["group"] == "all")] if fried is not None else None
+        significant = friedman_all is not None and len(friedman_all) and bool((friedman_all["p"] <= 0.05).any())
+        verdict = _verdict(len(med) > 0 and med.index[0] == "Personalised", significant)
         evidence = "Median CARS per HCR (mean over gains" + (", all participants" if "all" in set(desc["group"]) else ", over groups") + "): " + ", ".join(f"{k} {v:.1f}" for k, v in med.items())
     else:
         verdict, evidence = "not evaluated", "subjective analysis not computed"
