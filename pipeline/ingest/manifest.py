@@ -1,7 +1,8 @@
 """The run manifest (runs.csv) and the participant table (participants.csv).
 
 runs.csv: one row per run, columns ``file, participant, day, hcr, ff, trial, training`` and
-optionally ``synthetic``; ``file`` is relative to runs.csv; ``hcr`` and ``ff`` are empty for a
+optionally ``synthetic`` and ``order`` (the run's position in the session as actually run; any
+further column is kept in the run metadata under ``extra``, like those of participants.csv); ``file`` is relative to runs.csv; ``hcr`` and ``ff`` are empty for a
 manual run (always on day 1). participants.csv: ``participant, group`` and any other columns
 (kept in the run metadata under ``extra``).
 
@@ -24,6 +25,8 @@ from pipeline.schema import RunMeta
 
 RUN_COLUMNS = ["file", "participant", "day", "hcr", "ff", "trial", "training"]
 PARTICIPANT_COLUMNS = ["participant", "group"]
+#: runs.csv columns not copied into the run's metadata ``extra`` (group comes from participants.csv)
+RUN_EXTRA_IGNORED = {*RUN_COLUMNS, "synthetic", "group"}
 DAYS = (1, 2)
 _TRUE = {"1", "true", "yes", "y"}
 _FALSE = {"", "0", "false", "no", "n"}
@@ -108,6 +111,8 @@ def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default
         raise PipelineError(f"synthetic {rec['synthetic']!r} is not true/false", column="synthetic", hint="use 0/1 or true/false")
     person = participants.loc[participant]
     extra = {k: v for k, v in person.items() if k != "group" and v != ""}
+    # further runs.csv columns describe the run (e.g. `order`, its position in the session as run)
+    extra.update({k: v for k, v in rec.items() if k not in RUN_EXTRA_IGNORED and v != ""})
     return RunMeta(
         participant=participant, day=day, trial=trial, hcr=hcr or None, ff=ff,
         training=training_text in _TRUE,

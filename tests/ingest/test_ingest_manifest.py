@@ -147,3 +147,14 @@ def test_ingest_manifest_all_good_returns_ok(short_log, tmp_path):
     summary = ingest_manifest(runs, None, tmp_path / "out", lab_config(), RoadConfig(), progress=False)
     assert summary.ok and summary.ingested == ["p1_d1_manual_train1"]
     assert "1 ingested" in summary.text()
+
+
+def test_run_order_and_extra_columns_reach_the_metadata(tmp_path):
+    (tmp_path / "a.csv").write_text("t\n0\n")
+    (tmp_path / "participants.csv").write_text("participant,group,age\n1,R3L5,31\n")
+    runs = tmp_path / "runs.csv"
+    runs.write_text("file,participant,day,hcr,ff,trial,training,order,group\na.csv,1,2,R2L1,0.5,1,0,7,ignored\n")
+    (run,) = read_manifest(runs)
+    assert run.error is None
+    assert run.meta.extra == {"age": "31", "order": "7"}
+    assert run.meta.group == "R3L5"  # participants.csv decides the group
