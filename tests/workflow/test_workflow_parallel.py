@@ -35,3 +35,34 @@ def test_unreachable_scheduler_is_a_clear_error():
     pytest.importorskip("dask.distributed")
     with pytest.raises(PipelineError, match="cannot reach the Dask scheduler"):
         map_runs(_work, ITEMS, scheduler="tcp://127.0.0.1:1")
+
+
+def test_a_stage_on_a_local_dask_cluster_equals_local_processes(tmp_path):
+    """The metrics stage run through a Dask cluster gives the same table as local processes."""
+    distributed = pytest.importorskip("dask.distributed")
+    import importlib.util
+    from pathlib import Path
+
+    import pandas as pd
+
+    from pipeline import parallel
+    from pipeline.config import parse_params
+    from pipeline.metrics.stage import run_metrics
+
+    spec = importlib.util.spec_from_file_location("synthetic_runs", Path(__file__).parents[1] / "metrics" / "synthetic_runs.py")
+    runs_mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(runs_mod)
+    runs_mod.write_known_runs(tmp_path / "runs", {"1": "R3L5", "2": "curve_cutters"}, [("R4L4", 0.5), ("R2L1", 0.92)])
+    params = parse_params({"road": {"directions": runs_mod.DIRECTIONS}})
+    args = (params.metrics, params.segment, params.road)
+    run_metrics(tmp_path / "runs", tmp_path / "local.parquet", *args, workers=2, reuse=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        parallel.set_scheduler(cluster.scheduler_address)
+        try:
+            run_metrics(tmp_path / "runs", tmp_path / "dask.parquet", *args, reuse=False)
+        finally:
+            parallel.set_scheduler(None)
+    local = pd.read_parquet(tmp_path / "local.parquet")
+    remote = pd.read_parquet(tmp_path / "dask.parquet")
+    assert len(local) == 2 * 4 * 2 * 2  # participants x runs x curves x phases
+    pd.testing.assert_frame_equal(local, remote)

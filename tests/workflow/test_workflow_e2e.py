@@ -1,0 +1,114 @@
+"""End to end with DVC on a reduced synthetic dataset, in a fresh directory.
+
+1. `dvc repro` builds every table, figure and the report; their values agree with what the
+   stage functions compute directly from the intermediate files;
+2. a second `dvc repro` runs nothing;
+3. adding one participant re-runs that participant's per-run work (the other runs are found
+   up to date by content) and the group-level stages, and not the synthesis.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from scipy import stats
+
+ROOT = Path(__file__).resolve().parents[2]
+DVC = shutil.which("dvc")
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(DVC is None, reason="dvc not installed")]
+
+
+def _run(cmd, cwd, timeout=900):
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "HSC_PROGRESS": "0"}
+    bindir = str(Path(sys.executable).parent)
+    env["PATH"] = bindir + os.pathsep + env.get("PATH", "")
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+    assert proc.returncode == 0, f"{' '.join(cmd)} failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}"
+    return proc.stdout + proc.stderr
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    proj = tmp_path_factory.mktemp("hsc_e2e")
+    shutil.copytree(ROOT / "pipeline", proj / "pipeline", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(ROOT / "dvc.yaml", proj / "dvc.yaml")
+    (proj / "data/raw/added").mkdir(parents=True)
+    (proj / "data/raw/added/.gitkeep").touch()
+    shutil.copy(ROOT / "data/raw/questionnaires.csv", proj / "data/raw/questionnaires.csv")
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    params["synth"]["scale"] = "small"
+    params["road"]["directions"] = params["synth"]["scales"]["small"]["directions"]  # the small road
+    (proj / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    _run(["git", "init", "-q"], proj)
+    _run(["dvc", "init", "-q"], proj)
+    _run(["dvc", "config", "core.analytics", "false"], proj)
+    first = _run(["dvc", "repro"], proj)
+    return proj, first
+
+
+def test_first_repro_builds_everything(project):
+    proj, log = project
+    for name in ["subjective_kruskal", "subjective_friedman", "objective_anova", "simulation_conflicts", "conflict_definitions"]:
+        assert (proj / f"reports/tables/{name}.csv").exists(), name
+    for fig in ["cars", "satisfaction_usefulness", "simulation_grid"]:
+        assert (proj / f"reports/figures/{fig}.png").exists() and (proj / f"reports/figures/{fig}.pdf").exists()
+    html = (proj / "reports/index.html").read_text()
+    assert "SYNTHETIC DATA" in html and "objective_anova" in html
+
+
+def test_tables_hold_the_values_of_their_inputs(project):
+    proj, _ = project
+    # subjective: Kruskal-Wallis recomputed with scipy from the raw questionnaire file
+    q = pd.read_csv(proj / "data/raw/questionnaires.csv")
+    kw = pd.read_csv(proj / "reports/tables/subjective_kruskal.csv")
+    row = kw[(kw.measure == "cars") & (kw.hcr == "R4L4") & (kw.ff == 0.92)].iloc[0]
+    cell = q[(q.hcr == "R4L4") & (q.ff == 0.92)].dropna(subset=["cars"])
+    h, p = stats.kruskal(*[g["cars"].to_numpy() for _, g in cell.groupby("group")])
+    assert row["H"] == pytest.approx(h, rel=1e-9) and row["p"] == pytest.approx(p, rel=1e-9)
+    # objective: one ANOVA row recomputed from condition_metrics.csv
+    from pipeline.stats.anova import mixed_anova
+
+    cond = pd.read_csv(proj / "data/processed/condition_metrics.csv", dtype={"participant": str})
+    sub = cond[(cond.direction == "left") & (cond.phase == "curve")]
+    direct = mixed_anova(sub, dv="conflict_time_pct", subject="participant", within=["hcr", "ff"], between="group")
+    table = pd.read_csv(proj / "reports/tables/objective_anova.csv")
+    tab = table[(table.measure == "conflict_time_pct") & (table.direction == "left") & (table.phase == "curve")]
+    merged = tab.merge(direct, on="effect", suffixes=("", "_direct"))
+    assert len(merged) == 7
+    np.testing.assert_allclose(merged["F"], merged["F_direct"], rtol=1e-9)
+    # synthetic groups have the intended size
+    labels = pd.read_csv(proj / "data/processed/driver_labels.csv", dtype={"participant": str})
+    assert len(labels) == 12
+
+
+def test_second_repro_does_nothing(project):
+    proj, _ = project
+    log = _run(["dvc", "repro"], proj)
+    assert "didn't change, skipping" in log
+    assert "Running stage" not in log
+
+
+def test_adding_a_participant_reruns_only_its_runs_and_the_aggregates(project):
+    proj, _ = project
+    # the new participant's logs: a copy of synthetic participant 1's day-1 runs, as a lab would bring them
+    runs = pd.read_csv(proj / "data/raw/synthetic/runs.csv", dtype=str, keep_default_na=False)
+    mine = runs[(runs.participant == runs.participant.iloc[0]) & (runs.day == "1")]
+    logs = proj / "incoming"
+    logs.mkdir()
+    for f in mine["file"]:
+        shutil.copy(proj / "data/raw/synthetic" / f, logs / Path(f).name)
+    mine.assign(file=[Path(f).name for f in mine["file"]]).drop(columns=["participant"]).to_csv(logs / "runs.csv", index=False)
+    _run(["hsc", "add-participant", "--id", "900", "--group", "R3L5", "--logs", str(logs), "--no-run"], proj)
+    log = _run(["dvc", "repro"], proj)
+    assert "Running stage 'synth'" not in log
+    assert "Running stage 'ingest'" in log
+    assert f"{len(mine)} ingested, {len(runs)} up to date" in log
+    assert "Running stage 'report'" in log
+    index = pd.read_csv(proj / "data/processed/runs/index.csv", dtype={"participant": str})
+    assert (index.participant == "900").sum() == len(mine)
