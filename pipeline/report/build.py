@@ -335,7 +335,18 @@ def build_report(root: Path, cfg, params_dict: dict, manifest_dirs: list[Path], 
                      "The classes below come out of the classifier run on the generated logs, compared with the class the "
                      "generator intended.</p>" + table_html(summary, cfg.max_table_rows))
         cross = pd.crosstab(m["intended_class"], m["dominant_class"].fillna(-1).astype(int), rownames=["intended"], colnames=["classified"]).reset_index()
-        parts.append(table_html(cross, cfg.max_table_rows))
+        parts.append("<p>Intended (rows) x classified (columns) dominant class, driver x direction:</p>" + table_html(cross, cfg.max_table_rows))
+        wide = m.pivot_table(index="participant", columns="direction", values=["intended_class", "dominant_class"], aggfunc="first")
+        per_driver = pd.DataFrame({
+            "participant": wide.index,
+            "intended": [f"R{int(r)}L{int(l)}" for r, l in zip(wide[("intended_class", "right")], wide[("intended_class", "left")])],
+            "classified": [f"R{int(r)}L{int(l)}" if pd.notna(r) and pd.notna(l) else "unclassified"
+                           for r, l in zip(wide[("dominant_class", "right")], wide[("dominant_class", "left")])],
+        })
+        per_driver["agree"] = per_driver["intended"] == per_driver["classified"]
+        per_driver = per_driver.iloc[np.argsort(pd.to_numeric(per_driver["participant"], errors="coerce").fillna(np.inf).to_numpy(), kind="stable")]
+        parts.append(f"<p>Per driver ({int(per_driver['agree'].sum())} of {len(per_driver)} labels as intended):</p>"
+                     + table_html(per_driver, cfg.max_table_rows))
 
     parts.append("<h2>Tables</h2>")
     for path in sorted(tables_dir.glob("*.csv")):
