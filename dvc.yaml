@@ -43,6 +43,7 @@ stages:
     outs:
     - data/processed/segments.csv:
         cache: false
+        persist: true
   classify:
     desc: 7-class trajectory classification, dominant class and consistency, day-2 reclassification
     cmd: hsc classify --runs data/processed/runs --out data/processed/curves.csv --figures-dir reports/figures/classify
@@ -57,6 +58,7 @@ stages:
     outs:
     - data/processed/curves.csv:
         cache: false
+        persist: true
     - data/processed/driver_classes.csv:
         cache: false
     - data/processed/driver_labels.csv:
@@ -69,10 +71,11 @@ stages:
         cache: false
     - reports/figures/classify:
         cache: false
+        persist: true
   hcr:
     desc: class-average, personalised and centreline reference trajectories
     cmd: hsc hcr --curves data/processed/curves.csv --runs data/processed/runs --out-dir data/processed/hcr --figures-dir
-      reports/figures/hcr
+      reports/figures/hcr --profiles-cache data/processed/hcr_day1_profiles.parquet
     deps:
     - pipeline/hcr
     - data/processed/runs
@@ -86,8 +89,13 @@ stages:
     outs:
     - data/processed/hcr:
         cache: false
+        persist: true
     - reports/figures/hcr:
         cache: false
+        persist: true
+    - data/processed/hcr_day1_profiles.parquet:
+        cache: false
+        persist: true
   metrics:
     desc: torques, conflicts and driving metrics per curve and phase; per-condition aggregates
     cmd: hsc metrics --runs data/processed/runs --out data/processed/curve_metrics.parquet
@@ -127,16 +135,22 @@ stages:
     outs:
     - reports/tables/objective_anova.csv:
         cache: false
+        persist: true
     - reports/tables/objective_normality.csv:
         cache: false
+        persist: true
     - reports/tables/objective_anova_thesis.csv:
         cache: false
+        persist: true
     - reports/tables/objective_anova_thesis.md:
         cache: false
+        persist: true
     - reports/tables/conflict_definitions.csv:
         cache: false
+        persist: true
     - reports/figures/objective:
         cache: false
+        persist: true
   subjective:
     desc: 'CARS and Van der Laan: Kruskal-Wallis, Friedman, reliability, figures (REAL data)'
     cmd: hsc subjective --data data/raw/questionnaires.csv --out-dir reports

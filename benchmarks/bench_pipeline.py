@@ -51,6 +51,8 @@ def main() -> None:
     shutil.copy(ROOT / "data/raw/questionnaires.csv", proj / "data/raw/")
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     params["synth"]["scale"] = args.scale
+    if params["synth"]["scales"][args.scale].get("directions"):
+        params["road"]["directions"] = params["synth"]["scales"][args.scale]["directions"]
     (proj / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     run(["git", "init", "-q"], proj)
     run(["dvc", "init", "-q"], proj)

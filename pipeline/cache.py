@@ -36,3 +36,191 @@ def content_key(*parts: Any) -> str:
             h.update(json.dumps(part, sort_keys=True, default=str).encode())
         h.update(b"\x00")
     return h.hexdigest()
+
+
+# -- per-run reuse of table rows ---------------------------------------------------------------
+#
+# A per-run stage (segment, classify, the hcr day-1 profiles, metrics) writes tables whose rows
+# carry the content key of the run they came from (column ``run_key``). On the next call the
+# rows of every run whose key is unchanged are taken from the previous tables instead of
+# being recomputed; the order of the rows is always the order of the runs.
+
+RUN_KEY = "run_key"
+
+
+def run_source_key(path: str | Path) -> str:
+    """What a canonical run was made from: the ingest key stored in its file by ``hsc ingest``
+    (raw bytes + run metadata + ingest parameters), or the file's digest when it has none."""
+    from pipeline.schema import read_run_meta
+
+    return read_run_meta(path).extra.get("ingest_key") or file_digest(path)
+
+
+def run_keys(files: list[Path], *parts: Any) -> list[str]:
+    """One content key per run file: its :func:`run_source_key` and the stage's ``parts``
+    (parameters as JSON-able values, a version constant)."""
+    stage = content_key(*parts)
+    return [content_key(run_source_key(f), stage) for f in files]
+
+
+def read_previous(path: str | Path, reader) -> Any:
+    """``reader(path)`` if ``path`` exists and holds a ``run_key`` column, else None (the
+    earlier output is missing, unreadable or from before keys: everything is recomputed)."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        frame = reader(path)
+    except (OSError, ValueError, KeyError):
+        return None
+    return frame if RUN_KEY in frame.columns else None
+
+
+def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables: int = 1, workers: int = 0,
+                     desc: str = "runs") -> tuple[list[list[Any]], int]:
+    """Per-run tables: ``func(job)`` for runs whose key is new, the previous rows otherwise.
+
+    Parameters
+    ----------
+    func : picklable ``job -> DataFrame`` (``tables=1``) or ``job -> tuple of tables``
+        DataFrames: one run's rows of each table.
+    jobs, keys : one job and one content key (:func:`run_keys`) per run, in run order.
+    previous : the tables of an earlier call (a DataFrame, a tuple of ``tables`` of them in
+        ``func``'s order, or None); only tables with a ``run_key`` column are reused from. A run is reused when
+        its key is found in every previous table and no other run has the same key.
+
+    Returns
+    -------
+    ``(parts, n_computed)``: ``parts[i]`` is the list of per-run DataFrames of table ``i``, in
+    run order, each with the ``run_key`` column; concatenate them to get the table.
+    """
+    from collections import Counter
+
+    from pipeline.parallel import map_runs
+
+    prev = None if previous is None else (tuple(previous) if isinstance(previous, (tuple, list)) else (previous,))
+    by_key: list[dict[str, Any]] = []
+    if prev is not None and len(prev) == tables and all(p is not None and RUN_KEY in p.columns for p in prev):
+        by_key = [dict(tuple(p.groupby(RUN_KEY, sort=False))) for p in prev]
+    counts = Counter(keys)
+    reuse = [bool(by_key) and counts[k] == 1 and all(k in d for d in by_key) for k in keys]
+    todo = [i for i, r in enumerate(reuse) if not r]
+    results = map_runs(func, [jobs[i] for i in todo], workers=workers, desc=desc)
+    computed = {i: (tuple(res) if tables > 1 else (res,)) for i, res in zip(todo, results)}
+    parts: list[list[Any]] = [[] for _ in range(tables)]
+    for i, key in enumerate(keys):
+        for t in range(tables):
+            parts[t].append(by_key[t][key] if reuse[i] else computed[i][t].assign(**{RUN_KEY: key}))
+    return parts, len(todo)
+
+
+# -- whole outputs kept while their inputs are unchanged -----------------------------------------
+#
+# Figures and summary tables are functions of a few DataFrames. Their key is the content of
+# those inputs (by value) and of the pipeline's code; an output whose key is the one recorded
+# when it was written is kept instead of remade (and touched: it is as new as the inputs it
+# was checked against).
+
+
+def _digest(data: bytes) -> str:
+    return hashlib.blake2b(data, digest_size=16).hexdigest()
+
+
+def _value_part(value: Any) -> Any:
+    """A JSON-able stand-in for ``value`` that changes whenever its content does."""
+    import dataclasses
+
+    import numpy as np
+    import pandas as pd
+
+    if isinstance(value, (pd.DataFrame, pd.Series)):
+        frame = value.to_frame() if isinstance(value, pd.Series) else value
+        try:  # row order counts, the index labels do not (no stage output depends on them)
+            body = pd.util.hash_pandas_object(frame, index=False).to_numpy().tobytes()
+        except TypeError:  # unhashable cells (lists): their text
+            body = frame.to_csv(index=False).encode()
+        return ["frame", [str(c) for c in frame.columns], [str(d) for d in frame.dtypes], _digest(body)]
+    if isinstance(value, np.ndarray):
+        return ["array", str(value.dtype), list(value.shape), _digest(np.ascontiguousarray(value).tobytes())]
+    if isinstance(value, Path):
+        return ["file", file_digest(value)]
+    if isinstance(value, (list, tuple)):
+        return [_value_part(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _value_part(v) for k, v in value.items()}
+    if hasattr(value, "model_dump"):
+        return value.model_dump(mode="json")
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _value_part(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, np.generic):
+        return value.item()
+    if value is None or isinstance(value, (str, int, float, bool)):
+        return value
+    # a repr (an object's address) would give a key that never matches, or matches wrongly
+    raise TypeError(f"cannot key a value of type {type(value).__name__}")
+
+
+_CODE_KEY: str | None = None
+
+
+def code_key() -> str:
+    """Digest of the pipeline's source: an output made by other code is made anew."""
+    global _CODE_KEY
+    if _CODE_KEY is None:
+        root = Path(__file__).resolve().parent
+        files = sorted(root.rglob("*.py"))
+        _CODE_KEY = content_key([(str(f.relative_to(root)), file_digest(f)) for f in files])
+    return _CODE_KEY
+
+
+def value_key(*parts: Any) -> str:
+    """Content key of values (DataFrames and arrays by value, files by content, configs by
+    their fields) and of the pipeline's code (:func:`code_key`)."""
+    return content_key(code_key(), _value_part(list(parts)))
+
+
+class OutputRecord:
+    """Which key each named output of a stage was made from (a JSON file beside them).
+
+    ``current(name, key, files)`` says whether the files exist and were made from ``key``;
+    ``keep`` / ``made`` record the outputs of this call; ``close()`` writes the record and
+    deletes the files of names recorded before but neither kept nor made now (outputs that
+    no longer exist). ``force`` treats every output as not current.
+    """
+
+    def __init__(self, path: str | Path, force: bool = False):
+        self.path = Path(path)
+        self.force = force
+        try:
+            self.old: dict[str, dict] = json.loads(self.path.read_text()) if self.path.exists() else {}
+        except (OSError, ValueError):
+            self.old = {}
+        self.new: dict[str, dict] = {}
+        self.n_kept = 0
+
+    def current(self, name: str, key: str, files: list[Path]) -> bool:
+        entry = self.old.get(name)
+        return (not self.force and isinstance(entry, dict) and entry.get("key") == key
+                and all(Path(f).exists() for f in files))
+
+    def keep(self, name: str, key: str, files: list[Path]) -> None:
+        import os
+
+        for f in files:
+            os.utime(f)  # checked against the current inputs: as new as they are
+        self.n_kept += 1
+        self.made(name, key, files)
+
+    def made(self, name: str, key: str, files: list[Path]) -> None:
+        self.new[name] = {"key": key, "files": [str(Path(f).relative_to(self.path.parent)) for f in files]}
+
+    def close(self) -> None:
+        from pipeline.io import write_json
+
+        kept = {f for entry in self.new.values() for f in entry["files"]}
+        for name in set(self.old) - set(self.new):
+            for f in self.old[name].get("files", []) if isinstance(self.old[name], dict) else []:
+                if f not in kept:
+                    (self.path.parent / f).unlink(missing_ok=True)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        write_json(dict(sorted(self.new.items())), self.path)

@@ -20,6 +20,9 @@ def register(subparsers) -> None:
     p.add_argument("--out", default=DEFAULT_OUT, help=f"per-curve table (CSV, default: {DEFAULT_OUT})")
     p.add_argument("--figures-dir", default=DEFAULT_FIGURES, help=f"where the figures go (default: {DEFAULT_FIGURES})")
     p.add_argument("--no-figures", action="store_true", help="write the tables only")
+    p.add_argument("--recompute", action="store_true",
+                   help="classify every run and redraw every figure (default: keep the rows of runs whose content "
+                   "and parameters are unchanged, and figures whose data are unchanged)")
     p.set_defaults(handler=handle)
 
 
@@ -28,7 +31,8 @@ def handle(args, params) -> int:
     from pipeline.road.geometry import road_from_config
 
     runs_dir = args.runs or params.ingest.out_dir
-    tables = run_classify(runs_dir, args.out, params.classify, params.segment, road_from_config(params.road), params.road)
+    tables = run_classify(runs_dir, args.out, params.classify, params.segment, road_from_config(params.road), params.road,
+                          reuse=not args.recompute)
     curves = tables["curves"]
     reasons = curves.loc[curves["class"] == 0, "reason"].value_counts()
     print(f"hsc classify: {len(curves)} curves of {curves['run_id'].nunique()} runs -> {args.out}; "
@@ -39,6 +43,6 @@ def handle(args, params) -> int:
         from pipeline.classify.figures import write_figures
 
         synthetic = bool(curves["synthetic"].astype(bool).any()) if len(curves) else False
-        files = write_figures(tables, args.figures_dir, synthetic)
+        files = write_figures(tables, args.figures_dir, synthetic, force=args.recompute)
         print(f"hsc classify: {len(files)} figure files -> {args.figures_dir}", file=sys.stderr)
     return 0

@@ -105,15 +105,19 @@ def reclassification_figure(by_driver: pd.DataFrame, hcr: str, synthetic: bool =
     return fig
 
 
-def write_figures(tables: dict[str, pd.DataFrame], out_dir: str | Path, synthetic: bool) -> list[Path]:
-    """Save every classification figure into ``out_dir``; returns the files written."""
-    from pipeline.io import save_figure
+def write_figures(tables: dict[str, pd.DataFrame], out_dir: str | Path, synthetic: bool, force: bool = False) -> list[Path]:
+    """Save every classification figure into ``out_dir``; returns the files written.
 
-    out_dir = Path(out_dir)
-    written = []
-    written += save_figure(classification_heatmap(tables["driver_labels"], synthetic), out_dir / "classification_heatmap")
-    written += save_figure(consistency_figure(tables["driver_classes"], synthetic), out_dir / "consistency")
+    Figures whose data are unchanged since they were written are kept (``force`` redraws
+    them); the others are drawn in parallel (:func:`pipeline.figures.render.render_figures`).
+    """
+    from pipeline.figures.render import FigureJob, render_figures
+
+    jobs = [FigureJob("classification_heatmap", classification_heatmap, (tables["driver_labels"], synthetic)),
+            FigureJob("consistency", consistency_figure, (tables["driver_classes"], synthetic))]
     by_driver = tables["reclassification_drivers"]
     for hcr in sorted(by_driver["hcr"].dropna().unique()) if len(by_driver) else []:
-        written += save_figure(reclassification_figure(by_driver, hcr, synthetic), out_dir / f"reclassification_{hcr}")
-    return written
+        # only this HCR's rows are drawn: keyed by them, the figure is redrawn only when they change
+        part = by_driver[by_driver["hcr"] == hcr]
+        jobs.append(FigureJob(f"reclassification_{hcr}", reclassification_figure, (part, hcr, synthetic)))
+    return render_figures(jobs, out_dir, "classify", force=force)

@@ -47,15 +47,34 @@ def _classify_file(job: tuple) -> pd.DataFrame:
     return table
 
 
-def classify_runs(run_files: list[Path], cfg: Any, segment_cfg: Any, road: Any, road_cfg: Any) -> pd.DataFrame:
-    """Per-curve class table of several canonical runs (:data:`CURVE_COLUMNS`)."""
-    from pipeline.parallel import map_runs
+#: Bump when the classes of the same run and parameters change, so earlier rows are redone.
+CLASSIFY_VERSION = 1
+
+
+def classify_runs(run_files: list[Path], cfg: Any, segment_cfg: Any, road: Any, road_cfg: Any,
+                  previous: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Per-curve class table of several canonical runs (:data:`CURVE_COLUMNS`, then ``run_key``).
+
+    ``run_key`` is the run's content key (its ingest key and the parameters); rows of
+    ``previous`` (an earlier table) whose key equals the run's current key are reused.
+    """
+    from pipeline.cache import RUN_KEY, map_runs_reusing, run_keys
 
     limit = off_road_limit_m(road_cfg, cfg)
-    tables = map_runs(_classify_file, [(path, cfg, segment_cfg, road, limit) for path in run_files], desc="classify")
-    if not tables:
-        return pd.DataFrame(columns=CURVE_COLUMNS)
-    return pd.concat(tables, ignore_index=True)[CURVE_COLUMNS]
+    keys = run_keys(run_files, cfg.model_dump(mode="json"), segment_cfg.model_dump(mode="json"),
+                    road.curves.to_json(), limit, CLASSIFY_VERSION)
+    (parts,), _ = map_runs_reusing(_classify_file, [(path, cfg, segment_cfg, road, limit) for path in run_files],
+                                   keys, previous, desc="classify")
+    parts = [p for p in parts if len(p)]
+    if not parts:
+        return pd.DataFrame(columns=CURVE_COLUMNS + [RUN_KEY])
+    return pd.concat(parts, ignore_index=True)[CURVE_COLUMNS + [RUN_KEY]]
+
+
+def read_curves(path: str | Path) -> pd.DataFrame:
+    """A ``curves.csv`` written by :func:`run_classify`, with the types it was written with."""
+    return pd.read_csv(path, dtype={"participant": str, "run_id": str, "hcr": str, "group": str, "direction": str,
+                                    "entry_side": str, "reason": str, "run_key": str})
 
 
 def summarise(curves: pd.DataFrame) -> dict[str, pd.DataFrame]:
@@ -72,14 +91,19 @@ def summarise(curves: pd.DataFrame) -> dict[str, pd.DataFrame]:
     }
 
 
-def run_classify(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: Any, road: Any, road_cfg: Any) -> dict[str, pd.DataFrame]:
-    """Classify every run ``runs_dir/*.parquet``; write ``out`` and the summaries beside it."""
-    from pipeline.io import write_csv
+def run_classify(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: Any, road: Any, road_cfg: Any,
+                 reuse: bool = True) -> dict[str, pd.DataFrame]:
+    """Classify every run ``runs_dir/*.parquet``; write ``out`` and the summaries beside it.
 
+    With ``reuse``, the rows of ``out`` of runs whose content key is unchanged are kept.
+    """
+    from pipeline.cache import read_previous
+    from pipeline.io import write_csv
     from pipeline.schema import list_runs
 
     files = list_runs(runs_dir)
-    curves = classify_runs(files, cfg, segment_cfg, road, road_cfg)
+    previous = read_previous(out, read_curves) if reuse else None
+    curves = classify_runs(files, cfg, segment_cfg, road, road_cfg, previous)
     tables = {"curves": curves, **summarise(curves)}
     out = Path(out)
     write_csv(curves, out)

@@ -7,6 +7,7 @@ import sys
 DEFAULT_CURVES = "data/processed/curves.csv"
 DEFAULT_OUT_DIR = "data/processed/hcr"
 DEFAULT_FIGURES = "reports/figures"
+DEFAULT_PROFILES_CACHE = "data/processed/hcr_day1_profiles.parquet"
 
 
 def register(subparsers) -> None:
@@ -23,6 +24,10 @@ def register(subparsers) -> None:
     p.add_argument("--out-dir", default=DEFAULT_OUT_DIR, help=f"output folder (default: {DEFAULT_OUT_DIR})")
     p.add_argument("--figures-dir", default=DEFAULT_FIGURES, help=f"where the figure goes (default: {DEFAULT_FIGURES})")
     p.add_argument("--no-figures", action="store_true", help="write the references only")
+    p.add_argument("--profiles-cache", default=DEFAULT_PROFILES_CACHE,
+                   help="day-1 curve profiles per run with their content key (Parquet, default: "
+                   f"{DEFAULT_PROFILES_CACHE}); the profiles of unchanged runs are taken from it")
+    p.add_argument("--recompute", action="store_true", help="recompute every day-1 profile (ignore --profiles-cache's content)")
     p.set_defaults(handler=handle)
 
 
@@ -32,7 +37,7 @@ def handle(args, params) -> int:
 
     runs_dir = args.runs or params.ingest.out_dir
     result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road),
-                     params.road, params.sim.vehicle)
+                     params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute)
     index = result["index"]
     ok = index[index["status"] == "ok"]
     print(f"hsc hcr: {len(ok)} reference trajectories -> {args.out_dir}", file=sys.stderr)
@@ -42,5 +47,5 @@ def handle(args, params) -> int:
         from pipeline.hcr.figures import write_figures
 
         profiles = result["profiles"]
-        write_figures(profiles, args.figures_dir, params.classify.band_m, bool(profiles["synthetic"].any()))
+        write_figures(profiles, args.figures_dir, params.classify.band_m, bool(profiles["synthetic"].any()), force=args.recompute)
     return 0

@@ -16,6 +16,7 @@ def hcr_traces(profiles: pd.DataFrame, band_m: float = 0.1, synthetic: bool = Fa
     ``profiles`` is the long table of :func:`pipeline.hcr.run.profiles_long`.
     """
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
     style.apply()
     fig, axes = plt.subplots(1, 2, figsize=(8, 3.4), sharey=True)
@@ -24,10 +25,12 @@ def hcr_traces(profiles: pd.DataFrame, band_m: float = 0.1, synthetic: bool = Fa
         ax.axhspan(-band_m, band_m, color="#DDDDDD", alpha=0.6, lw=0, label=f"centreline band +-{band_m:g} m")
         ax.axvline(0, color="#777777", lw=0.6, ls=":")
         personal = [n for n in part["name"].unique() if n.startswith("personalised_")]
-        for k, name in enumerate(personal):
-            p = part[part["name"] == name]
-            ax.plot(p["station_rel_m"], p["lateral_m"], color="#888888", lw=0.5, alpha=0.5,
-                    label=f"personalised ({len(personal)} drivers)" if k == 0 else None)
+        if personal:
+            # one collection, not a line per driver: drawing and layout cost one artist however many drivers
+            lines = [part.loc[part["name"] == name, ["station_rel_m", "lateral_m"]].to_numpy(float) for name in personal]
+            ax.add_collection(LineCollection(lines, colors="#888888", linewidths=0.5, alpha=0.5,
+                                             label=f"personalised ({len(personal)} drivers)"))
+            ax.autoscale_view()
         for name in [n for n in part["name"].unique() if n.startswith("class_")]:
             p = part[part["name"] == name]
             hcr = name.removeprefix("class_")
@@ -44,7 +47,8 @@ def hcr_traces(profiles: pd.DataFrame, band_m: float = 0.1, synthetic: bool = Fa
     return fig
 
 
-def write_figures(profiles: pd.DataFrame, out_dir: str | Path, band_m: float, synthetic: bool) -> list[Path]:
-    from pipeline.io import save_figure
+def write_figures(profiles: pd.DataFrame, out_dir: str | Path, band_m: float, synthetic: bool, force: bool = False) -> list[Path]:
+    """Save the HCR traces figure into ``out_dir`` (kept when its data are unchanged, unless ``force``)."""
+    from pipeline.figures.render import FigureJob, render_figures
 
-    return save_figure(hcr_traces(profiles, band_m, synthetic), Path(out_dir) / "hcr_traces")
+    return render_figures([FigureJob("hcr_traces", hcr_traces, (profiles, band_m, synthetic))], out_dir, "hcr", force=force)

@@ -26,29 +26,68 @@ INDEX_COLUMNS = ["hcr", "kind", "participant", "file", "status", "left_n_curves"
                  "right_n_curves", "right_n_drivers"]
 
 
-def day1_profiles(run_files: list[Path], curves: pd.DataFrame, grid: np.ndarray, segment_cfg: Any, road: Any) -> CurveProfiles:
-    """Profiles of every curve of the day-1 measured runs, with their class from ``curves``."""
-    from pipeline.schema import read_run, read_run_meta
+#: Bump when the profile of the same run and parameters changes, so earlier rows are redone.
+PROFILES_VERSION = 1
+#: Columns of one curve's row in the profile cache, before its lateral values (one column per grid point).
+PROFILE_META = ["participant", "day", "trial", "training", "run_id", "synthetic", "curve", "direction"]
+
+
+def _grid_columns(n_grid: int) -> list[str]:
+    return [f"lateral_{k:04d}" for k in range(n_grid)]
+
+
+def _profile_rows(job: tuple) -> pd.DataFrame:
+    """One row per curve of one day-1 run: :data:`PROFILE_META`, then its lateral profile."""
+    from pipeline.schema import read_run
     from pipeline.segment import segment_run
 
-    rows, mats = [], []
+    path, grid, segment_cfg, road = job
+    df, meta = read_run(path, columns=["t", "station", "lateral"] + (["curvature"] if segment_cfg.source == "curvature" else []))
+    seg = segment_run(df, segment_cfg, road)
+    rows = pd.DataFrame({"participant": meta.participant, "day": meta.day, "trial": meta.trial,
+                         "training": meta.training, "run_id": meta.run_id, "synthetic": meta.synthetic,
+                         "curve": seg["curve"].to_numpy(), "direction": seg["direction"].to_numpy()})
+    return pd.concat([rows, pd.DataFrame(curve_profiles(df, seg, grid), columns=_grid_columns(grid.size))], axis=1)
+
+
+def day1_profile_rows(run_files: list[Path], grid: np.ndarray, segment_cfg: Any, road: Any,
+                      previous: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Every curve of the day-1 measured runs with its lateral profile on ``grid`` (one row per
+    curve, a ``run_key`` column last). Rows of ``previous`` (an earlier result) whose run's
+    content key (ingest key, grid, segmentation parameters, road) is unchanged are reused."""
+    from pipeline.cache import map_runs_reusing, run_keys
+    from pipeline.schema import read_run_meta
+
+    day1 = []
     for path in run_files:
         meta = read_run_meta(path)
-        if meta.day != 1 or meta.training:
-            continue
-        df, _ = read_run(path, columns=["t", "station", "lateral"] + (["curvature"] if segment_cfg.source == "curvature" else []))
-        seg = segment_run(df, segment_cfg, road)
-        mats.append(curve_profiles(df, seg, grid))
-        rows.append(pd.DataFrame({"participant": meta.participant, "day": meta.day, "trial": meta.trial,
-                                  "training": meta.training, "run_id": meta.run_id, "synthetic": meta.synthetic,
-                                  "curve": seg["curve"].to_numpy(), "direction": seg["direction"].to_numpy()}))
-    if not rows:
+        if meta.day == 1 and not meta.training:
+            day1.append(path)
+    if not day1:
         raise PipelineError("no day-1 measured runs among the canonical runs", hint="ingest day-1 runs first")
-    table = pd.concat(rows, ignore_index=True)
+    keys = run_keys(day1, np.asarray(grid, dtype=float).tolist(), segment_cfg.model_dump(mode="json"),
+                    road.curves.to_json(), PROFILES_VERSION)
+    (parts,), _ = map_runs_reusing(_profile_rows, [(p, grid, segment_cfg, road) for p in day1], keys, previous,
+                                   workers=1, desc="hcr profiles")
+    return pd.concat(parts, ignore_index=True)
+
+
+def day1_profiles(run_files: list[Path], curves: pd.DataFrame, grid: np.ndarray, segment_cfg: Any, road: Any,
+                  previous: pd.DataFrame | None = None) -> tuple[CurveProfiles, pd.DataFrame]:
+    """Profiles of every curve of the day-1 measured runs, with their class from ``curves``.
+
+    Returns the profiles and the rows of :func:`day1_profile_rows` (to pass as ``previous``
+    next time).
+    """
+    from pipeline.cache import RUN_KEY
+
+    rows = day1_profile_rows(run_files, grid, segment_cfg, road, previous)
+    table = rows[PROFILE_META + [RUN_KEY]].copy()
     cls = curves.set_index(["run_id", "curve"])["class"]
     key = pd.MultiIndex.from_arrays([table["run_id"], table["curve"]])
     table["class"] = cls.reindex(key).fillna(0).astype(int).to_numpy()  # not classified = unusable
-    return CurveProfiles(table, grid, np.vstack(mats))
+    lateral = rows[_grid_columns(np.asarray(grid).size)].to_numpy(dtype=float)
+    return CurveProfiles(table, grid, lateral), rows
 
 
 def build_references(profiles: CurveProfiles, driver_classes: pd.DataFrame, cfg: Any) -> tuple[dict[str, dict[str, Profile]], pd.DataFrame]:
@@ -97,8 +136,14 @@ def profiles_long(built: dict[str, dict[str, Profile]]) -> pd.DataFrame:
 
 
 def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, cfg: Any, segment_cfg: Any,
-            road: Any, road_cfg: Any, vehicle: Any) -> dict[str, Any]:
-    """Build and write every HCR: ``<out_dir>/<name>.parquet``, ``profiles.csv``, ``index.csv``."""
+            road: Any, road_cfg: Any, vehicle: Any, profiles_cache: str | Path | None = None,
+            reuse: bool = True) -> dict[str, Any]:
+    """Build and write every HCR: ``<out_dir>/<name>.parquet``, ``profiles.csv``, ``index.csv``.
+
+    ``profiles_cache`` (Parquet): the day-1 curve profiles of every run with its content key;
+    read (with ``reuse``) to reuse the profiles of unchanged runs, and rewritten, when given.
+    """
+    from pipeline.cache import OutputRecord, content_key, read_previous, value_key
     from pipeline.io import write_csv, write_parquet
 
     curves_file = Path(curves_file)
@@ -112,12 +157,25 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
 
     files = list_runs(runs_dir)
     grid = profile_grid(cfg.grid_step_m, road_cfg.speed_mps, segment_cfg.prepositioning_s, segment_cfg.curve_s)
-    profiles = day1_profiles(files, curves, grid, segment_cfg, road)
+    previous = read_previous(profiles_cache, pd.read_parquet) if reuse and profiles_cache is not None else None
+    profiles, rows = day1_profiles(files, curves, grid, segment_cfg, road, previous)
+    if profiles_cache is not None:
+        write_parquet(rows, profiles_cache)
     built, index = build_references(profiles, driver_classes, cfg)
     out_dir = Path(out_dir)
+    # a reference is remade only when its profiles (or the road, parameters, code) changed:
+    # adding a driver changes the class averages and adds one personalised reference
+    record = OutputRecord(out_dir / ".references.json", force=not reuse)
+    common = value_key("hcr reference", road, cfg, vehicle, road_cfg.speed_mps)
     for name, by_dir in built.items():
+        target = out_dir / f"{name}.parquet"
+        key = content_key(common, value_key(by_dir["left"], by_dir["right"]))
+        if record.current(name, key, [target]):
+            record.keep(name, key, [target])
+            continue
         ref = road_reference(by_dir["left"], by_dir["right"], road, cfg, vehicle=vehicle, speed_mps=road_cfg.speed_mps)
-        write_parquet(ref, out_dir / f"{name}.parquet")
+        record.made(name, key, [write_parquet(ref, target)])
+    record.close()
     long = profiles_long(built)
     long["synthetic"] = bool(profiles.curves["synthetic"].any())
     write_csv(long, out_dir / "profiles.csv")

@@ -15,7 +15,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from pipeline.errors import PipelineError
@@ -61,16 +60,19 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
 METRICS_VERSION = 1
 
 
+def _stage_key_parts(cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
+                     definition: str | None) -> tuple:
+    return (cfg.model_dump(mode="json", exclude={"workers"}), segment_cfg.model_dump(mode="json"), road.curves.to_json(),
+            lane_width_m, car_width_m, definition, METRICS_VERSION)
+
+
 def run_key(path: Path, cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
             definition: str | None) -> str:
     """Content key of one run's metrics: the run's ingest key (raw bytes + ingest parameters,
     stored in its file by ``hsc ingest``; the file's digest when absent) and the parameters."""
-    from pipeline.cache import content_key, file_digest
-    from pipeline.schema import read_run_meta
+    from pipeline.cache import run_keys
 
-    source = read_run_meta(path).extra.get("ingest_key") or file_digest(path)
-    return content_key(source, cfg.model_dump(mode="json", exclude={"workers"}), segment_cfg.model_dump(mode="json"),
-                       road.curves.to_json(), lane_width_m, car_width_m, definition, METRICS_VERSION)
+    return run_keys([path], *_stage_key_parts(cfg, segment_cfg, road, lane_width_m, car_width_m, definition))[0]
 
 
 def _metrics_task(job: tuple) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -99,36 +101,20 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
 
     Every row carries its run's content key (``run_key``). Rows of ``previous`` (the tables
     of an earlier call) whose key equals the run's current key are reused, so only new or
-    changed runs are computed.
+    changed runs are computed (:func:`pipeline.cache.map_runs_reusing`).
     """
-    from pipeline.parallel import map_runs
+    import sys
+
+    from pipeline.cache import map_runs_reusing, run_keys
 
     workers = cfg.workers if workers is None else workers
-    keys = [run_key(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition) for f in files]
-    reusable: set[str] = set()
-    if previous is not None and all("run_key" in p for p in previous):
-        reusable = set(previous[0]["run_key"]) & set(previous[1]["run_key"]) & set(keys)
-    todo = [(f, k) for f, k in zip(files, keys) if k not in reusable]
-    jobs = [(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition) for f, _ in todo]
-    results = map_runs(_metrics_task, jobs, workers=workers, desc="metrics")
-    tables, conflicts = [], []
-    for (_, key), (table, conflict) in zip(todo, results):
-        tables.append(table.assign(run_key=key))
-        conflicts.append(conflict.assign(run_key=key))
-    if reusable:
-        import sys
-
-        tables.append(previous[0][previous[0]["run_key"].isin(reusable)])
-        conflicts.append(previous[1][previous[1]["run_key"].isin(reusable)])
-        print(f"hsc metrics: {len(todo)} run(s) computed, {len(reusable)} up to date", file=sys.stderr)
-    order = {k: i for i, k in enumerate(keys)}
-
-    def in_run_order(frame: pd.DataFrame) -> pd.DataFrame:
-        if frame.empty:
-            return frame
-        return frame.iloc[np.argsort(frame["run_key"].map(order).to_numpy(), kind="stable")].reset_index(drop=True)
-
-    return in_run_order(_concat(tables)), in_run_order(_concat(conflicts))
+    keys = run_keys(files, *_stage_key_parts(cfg, segment_cfg, road, lane_width_m, car_width_m, definition))
+    jobs = [(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition) for f in files]
+    (tables, conflicts), n_computed = map_runs_reusing(_metrics_task, jobs, keys, previous, tables=2,
+                                                       workers=workers, desc="metrics")
+    if n_computed < len(files):
+        print(f"hsc metrics: {n_computed} run(s) computed, {len(files) - n_computed} up to date", file=sys.stderr)
+    return _concat(tables), _concat(conflicts)
 
 
 def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: Any, road_cfg: Any,
@@ -147,11 +133,10 @@ def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: An
     out = Path(out)
     conflicts_out = out.with_name("curve_conflict_definitions.parquet")
     previous = None
-    if reuse and out.exists() and conflicts_out.exists():
-        try:
-            previous = pd.read_parquet(out), pd.read_parquet(conflicts_out)
-        except (OSError, ValueError):
-            previous = None  # unreadable earlier output: recompute everything
+    if reuse:
+        from pipeline.cache import read_previous
+
+        previous = read_previous(out, pd.read_parquet), read_previous(conflicts_out, pd.read_parquet)
     table, conflicts = compute_metrics(files, cfg, segment_cfg, road, road_cfg.lane_width_m, road_cfg.car_width_m,
                                        definition, workers, previous=previous)
     written = {"curve_metrics": write_parquet(table, out)}

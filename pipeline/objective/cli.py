@@ -26,6 +26,7 @@ def register(subparsers) -> None:
     for key, default in DEFAULTS.items():
         p.add_argument(f"--{key}", default=default, help=f"default: {default}")
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--recompute", action="store_true", help="recompute every table and redraw every figure (default: keep those whose data are unchanged)")
     p.set_defaults(handler=handle)
 
 
@@ -40,11 +41,12 @@ def handle(args, params) -> int:
     if conflicts is None:
         print(f"hsc objective: {args.conflicts} not found; conflict definitions not compared", file=sys.stderr)
     written = run_tables(conditions, params.objective, params.stats, args.tables, args.conditions, conflicts,
-                         params.metrics.aggregate)
+                         params.metrics.aggregate, force=args.recompute)
     n = len(params.objective.measures) * 4
     print(f"hsc objective: {n} ANOVAs -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
     if not args.no_figures:
         figs = run_figures(conditions, params.objective, args.figures, runs_dir=args.runs, labels_path=args.labels,
-                           metrics_cfg=params.metrics, segment_cfg=params.segment, road=road_from_config(params.road))
+                           metrics_cfg=params.metrics, segment_cfg=params.segment, road=road_from_config(params.road),
+                           force=args.recompute)
         print(f"hsc objective: {len(figs) // 2} figures -> {args.figures}", file=sys.stderr)
     return 0

@@ -27,13 +27,39 @@ def read_conditions(path: str | Path) -> pd.DataFrame:
 
 
 def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: str | Path, source: str,
-               conflicts: pd.DataFrame | None = None, aggregate: str = "median") -> dict[str, Path]:
-    """Write the ANOVA, normality, thesis-layout and conflict-definition tables."""
+               conflicts: pd.DataFrame | None = None, aggregate: str = "median", force: bool = False) -> dict[str, Path]:
+    """Write the ANOVA, normality, thesis-layout and conflict-definition tables.
+
+    The tables are kept, not recomputed, when they were written from the same data (the
+    condition table and the measured day-2 conflict rows, by value), parameters and code
+    (``tables_dir/.objective_tables.json``); ``force`` recomputes them.
+    """
+    from pipeline.cache import OutputRecord, value_key
+    from pipeline.metrics.aggregate import measured_haptic_curves
+
+    tables_dir = Path(tables_dir)
+    names = [k for k in TABLES if k != "definitions" or conflicts is not None]
+    files = {k: tables_dir / TABLES[k] for k in names}
+    # only the measured day-2 rows enter the comparison: other rows (a new day-1 driver) change nothing
+    used_conflicts = measured_haptic_curves(conflicts) if conflicts is not None else None
+    key = value_key("objective tables", conditions, used_conflicts, cfg, stats_cfg, source, aggregate)
+    record = OutputRecord(tables_dir / ".objective_tables.json", force=force)
+    if record.current("tables", key, list(files.values())):
+        record.keep("tables", key, list(files.values()))
+        record.close()
+        return files
+    written = _write_tables(conditions, cfg, stats_cfg, tables_dir, source, conflicts, aggregate)
+    record.made("tables", key, list(written.values()))
+    record.close()
+    return written
+
+
+def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: Path, source: str,
+                  conflicts: pd.DataFrame | None, aggregate: str) -> dict[str, Path]:
     from pipeline.io import write_csv, write_text
     from pipeline.objective.anova import objective_anovas, thesis_markdown, thesis_table
     from pipeline.objective.definitions import compare_definitions
 
-    tables_dir = Path(tables_dir)
     anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source)
     thesis = thesis_table(anova)
     synthetic = bool(conditions.get("synthetic", pd.Series([False])).astype(bool).any())
@@ -71,44 +97,51 @@ def _participant_runs(runs_dir: Path, participant: str) -> list[tuple[Any, Path]
 
 def run_figures(conditions: pd.DataFrame, cfg: Any, figures_dir: str | Path, *, runs_dir: str | Path | None = None,
                 labels_path: str | Path | None = None, metrics_cfg: Any = None, segment_cfg: Any = None,
-                road: Any = None) -> list[Path]:
-    """Overview per measure; per-driver time series and trajectories; conflict per sub-group."""
-    from pipeline.io import save_figure
+                road: Any = None, force: bool = False) -> list[Path]:
+    """Overview per measure; per-driver time series and trajectories; conflict per sub-group.
+
+    A figure whose data are unchanged since it was written is kept (``force`` redraws it);
+    the others are drawn in parallel (:func:`pipeline.figures.render.render_figures`).
+    """
+    from pipeline.figures.render import FigureJob, render_figures
     from pipeline.objective import figures
 
     figures_dir = Path(figures_dir)
     synthetic = bool(conditions.get("synthetic", pd.Series([False])).astype(bool).any())
-    written: list[Path] = []
-    for measure in cfg.measures:
-        written += save_figure(figures.overview(conditions, measure, cfg.interval, synthetic), figures_dir / f"overview_{measure}")
+    jobs = [FigureJob(f"overview_{measure}", figures.overview, (conditions, measure, cfg.interval, synthetic))
+            for measure in cfg.measures]
 
     if labels_path is not None and Path(labels_path).exists():
         labels = pd.read_csv(labels_path, dtype={"participant": str})
-        fig = figures.conflict_subgroups(conditions, labels, list(cfg.subgroups), synthetic)
-        if fig is not None:
-            written += save_figure(fig, figures_dir / "conflict_subgroups")
+        # the figure joins the labels to the conditions: the labels of other drivers change nothing in it
+        labels = labels[labels["participant"].astype(str).isin(conditions["participant"].astype(str))]
+        jobs.append(FigureJob("conflict_subgroups", figures.conflict_subgroups,
+                              (conditions, labels, list(cfg.subgroups), synthetic)))
 
     if runs_dir is not None and Path(runs_dir).is_dir():
         participant = cfg.figure_participant or sorted(conditions["participant"].astype(str).unique())[0]
-        written += _driver_figures(Path(runs_dir), participant, metrics_cfg, segment_cfg, road, figures_dir, synthetic)
-    return written
+        chosen = _participant_runs(Path(runs_dir), participant)
+        if not chosen:
+            raise PipelineError(f"participant {participant} has no measured day-2 run", file=runs_dir,
+                                column="objective.figure_participant",
+                                hint="set objective.figure_participant to a participant of the haptic session")
+        paths = [path for _, path in chosen]
+        driver_synthetic = synthetic or any(meta.synthetic for meta, _ in chosen)
+        args = (paths, participant, metrics_cfg, segment_cfg, road, driver_synthetic)
+        jobs.append(FigureJob(f"timeseries_p{participant}", driver_timeseries, args))
+        jobs.append(FigureJob(f"trajectories_p{participant}", driver_trajectories, args))
+    return render_figures(jobs, figures_dir, "objective", force=force)
 
 
-def _driver_figures(runs_dir: Path, participant: str, metrics_cfg: Any, segment_cfg: Any, road: Any,
-                    figures_dir: Path, synthetic: bool) -> list[Path]:
-    from pipeline.io import save_figure
+def _driver_runs(paths: list[Path], metrics_cfg: Any, segment_cfg: Any, road: Any) -> tuple[list, pd.DataFrame]:
+    """Per run: (condition, run, conflict indicator); and the curve-window samples of all runs."""
     from pipeline.metrics.curves import conflict_indicator, curve_windows
-    from pipeline.objective import figures
     from pipeline.schema import read_run
     from pipeline.segment import segment_run
 
-    chosen = _participant_runs(runs_dir, participant)
-    if not chosen:
-        raise PipelineError(f"participant {participant} has no measured day-2 run", file=runs_dir, column="objective.figure_participant",
-                            hint="set objective.figure_participant to a participant of the haptic session")
     series, profiles = [], []
-    for meta, path in chosen:
-        df, _ = read_run(path)
+    for path in paths:
+        df, meta = read_run(path)
         segments = segment_run(df, segment_cfg, road)
         series.append(({"hcr": meta.hcr, "ff": meta.ff}, df, conflict_indicator(df, segments, metrics_cfg)))
         windows = curve_windows(segments, len(df))
@@ -121,8 +154,22 @@ def _driver_figures(runs_dir: Path, participant: str, metrics_cfg: Any, segment_
             "curve": segments["curve"].to_numpy()[rows], "direction": segments["direction"].to_numpy()[rows],
             "t_rel_s": t_rel[valid], "lateral": df["lateral"].to_numpy()[windows.index[valid]],
         }))
-        synthetic = synthetic or meta.synthetic
-    written = save_figure(figures.timeseries(series, participant, synthetic), figures_dir / f"timeseries_p{participant}")
-    written += save_figure(figures.trajectories(pd.concat(profiles, ignore_index=True), participant, synthetic),
-                           figures_dir / f"trajectories_p{participant}")
-    return written
+    return series, pd.concat(profiles, ignore_index=True)
+
+
+def driver_timeseries(paths: list[Path], participant: str, metrics_cfg: Any, segment_cfg: Any, road: Any,
+                      synthetic: bool):
+    """:func:`pipeline.objective.figures.timeseries` of one driver's runs (files, in display order)."""
+    from pipeline.objective import figures
+
+    series, _ = _driver_runs(paths, metrics_cfg, segment_cfg, road)
+    return figures.timeseries(series, participant, synthetic)
+
+
+def driver_trajectories(paths: list[Path], participant: str, metrics_cfg: Any, segment_cfg: Any, road: Any,
+                        synthetic: bool):
+    """:func:`pipeline.objective.figures.trajectories` of one driver's runs (files, in display order)."""
+    from pipeline.objective import figures
+
+    _, profiles = _driver_runs(paths, metrics_cfg, segment_cfg, road)
+    return figures.trajectories(profiles, participant, synthetic)

@@ -16,6 +16,8 @@ def register(subparsers) -> None:
     )
     p.add_argument("--runs", default=None, help="folder of canonical runs (default: ingest.out_dir)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"per-curve table (CSV, default: {DEFAULT_OUT})")
+    p.add_argument("--recompute", action="store_true",
+                   help="segment every run (default: keep the rows of runs whose content and parameters are unchanged)")
     p.set_defaults(handler=handle)
 
 
@@ -24,7 +26,7 @@ def handle(args, params) -> int:
     from pipeline.segment.segment import run_segment
 
     runs_dir = args.runs or params.ingest.out_dir
-    table = run_segment(runs_dir, args.out, params.segment, road_from_config(params.road))
+    table = run_segment(runs_dir, args.out, params.segment, road_from_config(params.road), reuse=not args.recompute)
     n_runs = table["run_id"].nunique() if len(table) else 0
     n_incomplete = int((~table["complete"].astype(bool)).sum()) if len(table) else 0
     print(f"hsc segment: {len(table)} curves from {n_runs} runs -> {args.out}"

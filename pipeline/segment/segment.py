@@ -203,40 +203,72 @@ def _empty() -> pd.DataFrame:
 
 # -- file edge -----------------------------------------------------------------------------
 
-def segment_runs(run_files: list[Path], cfg: Any, road: Road | None = None) -> pd.DataFrame:
-    """Per-curve table of several canonical run files, run metadata columns in front."""
+#: Bump when the segmentation of the same run and parameters changes, so earlier rows are redone.
+SEGMENT_VERSION = 1
+
+
+def _segment_file(job: tuple) -> pd.DataFrame:
+    """Per-curve table of one canonical run file, run metadata columns in front."""
     from pipeline.schema import read_run
 
-    tables = []
+    path, cfg, road = job
     columns = ["t", "station"] + (["curvature"] if cfg.source == "curvature" else [])
-    for path in run_files:
-        df, meta = read_run(path, columns=columns)
-        try:
-            seg = segment_run(df, cfg, road)
-        except PipelineError as err:
-            raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-        values = dict(run_id=meta.run_id, participant=meta.participant, day=meta.day, hcr=meta.hcr,
-                      ff=meta.ff, trial=meta.trial, training=meta.training, group=meta.group,
-                      synthetic=meta.synthetic)
-        for pos, (key, value) in enumerate(values.items()):
-            seg.insert(pos, key, [value] * len(seg))
-        tables.append(seg)
-    if not tables:
-        return pd.DataFrame(columns=META_COLUMNS + SEGMENT_COLUMNS)
-    return pd.concat(tables, ignore_index=True)
+    df, meta = read_run(path, columns=columns)
+    try:
+        seg = segment_run(df, cfg, road)
+    except PipelineError as err:
+        raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
+    values = dict(run_id=meta.run_id, participant=meta.participant, day=meta.day, hcr=meta.hcr,
+                  ff=meta.ff, trial=meta.trial, training=meta.training, group=meta.group,
+                  synthetic=meta.synthetic)
+    return pd.DataFrame({**{k: [v] * len(seg) for k, v in values.items()}, **{c: seg[c] for c in seg.columns}})
 
 
-def run_segment(runs_dir: str | Path, out: str | Path, cfg: Any, road: Road | None = None) -> pd.DataFrame:
+def segment_keys(run_files: list[Path], cfg: Any, road: Road | None = None) -> list[str]:
+    """Content key of each run's segmentation (its ingest key, ``cfg``, the road's curves)."""
+    from pipeline.cache import run_keys
+
+    curves = (road if road is not None else default_road()).curves.to_json()
+    return run_keys(run_files, cfg.model_dump(mode="json"), curves, SEGMENT_VERSION)
+
+
+def segment_runs(run_files: list[Path], cfg: Any, road: Road | None = None,
+                 previous: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Per-curve table of several canonical run files, run metadata columns in front and the
+    run's content key (``run_key``) last. Rows of ``previous`` (an earlier table) whose key
+    equals the run's current key are reused instead of re-reading the run."""
+    from pipeline.cache import RUN_KEY, map_runs_reusing
+
+    keys = segment_keys(run_files, cfg, road)
+    # a run segments in milliseconds: not worth a process pool
+    (parts,), n_computed = map_runs_reusing(_segment_file, [(p, cfg, road) for p in run_files], keys, previous,
+                                            workers=1, desc="segment")
+    parts = [p for p in parts if len(p)]
+    if not parts:
+        return pd.DataFrame(columns=META_COLUMNS + SEGMENT_COLUMNS + [RUN_KEY])
+    return pd.concat(parts, ignore_index=True)
+
+
+def read_segments(path: str | Path) -> pd.DataFrame:
+    """A table written by :func:`run_segment`, with the types it was written with."""
+    return pd.read_csv(path, dtype={"participant": str, "run_id": str, "hcr": str, "group": str, "direction": str,
+                                    "run_key": str})
+
+
+def run_segment(runs_dir: str | Path, out: str | Path, cfg: Any, road: Road | None = None,
+                reuse: bool = True) -> pd.DataFrame:
     """Segment the canonical runs of ``runs_dir`` and write the per-curve table to ``out`` (CSV).
 
     The runs are those listed in ``runs_dir/index.csv`` (written by ``hsc ingest``) or, without
-    an index, every ``runs_dir/*.parquet``.
+    an index, every ``runs_dir/*.parquet``. With ``reuse``, the rows of runs whose content key
+    is unchanged since the table in ``out`` was written are kept instead of recomputed.
     """
+    from pipeline.cache import read_previous
     from pipeline.io import write_csv
-
     from pipeline.schema import list_runs
 
     files = list_runs(runs_dir)
-    table = segment_runs(files, cfg, road)
+    previous = read_previous(out, read_segments) if reuse else None
+    table = segment_runs(files, cfg, road, previous)
     write_csv(table, out)
     return table

@@ -5,8 +5,9 @@ file matches), and ``hsc run`` executes the same stages in the same order withou
 skipping a stage whose dependencies, parameters and outputs are unchanged since its last
 successful run. Each stage lists exactly the files it reads (``deps``), the params.yaml
 sections it reads (``params``) and what it writes (``outs``), so a change re-runs only the
-stages it touches. Per-run stages additionally cache per run by content (pipeline.cache),
-which is why their outputs are ``persist``-ent.
+stages it touches. Per-run stages additionally cache per run by content (pipeline.cache), and
+figures are redrawn only when their data change (pipeline.figures.render), which is why
+those outputs are ``persist``-ent.
 """
 
 from __future__ import annotations
@@ -62,6 +63,7 @@ STAGES: list[Stage] = [
     Stage(
         "segment", f"hsc segment --runs {RUNS} --out data/processed/segments.csv",
         deps=(RUNS,), params=("segment", "road"), outs=("data/processed/segments.csv",),
+        persist=("data/processed/segments.csv",),
         code=("pipeline/segment",),
         description="cut every curve into prepositioning and curve phase",
     ),
@@ -71,13 +73,16 @@ STAGES: list[Stage] = [
         outs=("data/processed/curves.csv", "data/processed/driver_classes.csv", "data/processed/driver_labels.csv",
               "data/processed/reclassification.csv", "data/processed/reclassification_drivers.csv",
               "data/processed/consistency_by_group.csv", f"{F}/classify"),
+        persist=("data/processed/curves.csv", f"{F}/classify"),
         code=("pipeline/classify", "pipeline/segment"),
         description="7-class trajectory classification, dominant class and consistency, day-2 reclassification",
     ),
     Stage(
-        "hcr", f"hsc hcr --curves data/processed/curves.csv --runs {RUNS} --out-dir data/processed/hcr --figures-dir {F}/hcr",
+        "hcr", f"hsc hcr --curves data/processed/curves.csv --runs {RUNS} --out-dir data/processed/hcr --figures-dir {F}/hcr "
+        "--profiles-cache data/processed/hcr_day1_profiles.parquet",
         deps=(RUNS, "data/processed/curves.csv", "data/processed/driver_classes.csv"),
-        params=("hcr", "segment", "road", "sim"), outs=("data/processed/hcr", f"{F}/hcr"),
+        params=("hcr", "segment", "road", "sim"), outs=("data/processed/hcr", f"{F}/hcr", "data/processed/hcr_day1_profiles.parquet"),
+        persist=("data/processed/hcr", f"{F}/hcr", "data/processed/hcr_day1_profiles.parquet"),
         code=("pipeline/hcr",),
         description="class-average, personalised and centreline reference trajectories",
     ),
@@ -97,6 +102,9 @@ STAGES: list[Stage] = [
         params=("objective", "stats", "metrics", "segment", "road"),
         outs=(f"{T}/objective_anova.csv", f"{T}/objective_normality.csv", f"{T}/objective_anova_thesis.csv",
               f"{T}/objective_anova_thesis.md", f"{T}/conflict_definitions.csv", f"{F}/objective"),
+        # kept while their data are unchanged (pipeline.cache.OutputRecord)
+        persist=(f"{T}/objective_anova.csv", f"{T}/objective_normality.csv", f"{T}/objective_anova_thesis.csv",
+                 f"{T}/objective_anova_thesis.md", f"{T}/conflict_definitions.csv", f"{F}/objective"),
         code=("pipeline/objective", "pipeline/stats"),
         description="16 mixed ANOVAs of the objective measures; comparison of conflict definitions; figures",
     ),

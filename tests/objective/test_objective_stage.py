@@ -97,15 +97,23 @@ def test_figures_written_and_marked_synthetic(stage, monkeypatch):
     labels = pd.DataFrame({"participant": list(PARTICIPANTS), "label": ["R3L5"] * 3 + ["R2L1", "R2L2", "R2L1"]})
     labels.to_csv(root / "labels.csv", index=False)
     titles = []
-    import pipeline.io as pio
+    import pipeline.figures.render as render
+    import pipeline.parallel as parallel
 
-    real_save = pio.save_figure
+    real_render = render._render
 
-    def spy(fig, stem, **kw):
-        titles.append((stem.name, fig._suptitle.get_text(), [t.get_text() for t in fig.texts]))
-        return real_save(fig, stem, **kw)
+    def spy(job):
+        make, args = job
 
-    monkeypatch.setattr(pio, "save_figure", spy)
+        def recording(*a):
+            fig = make(*a)
+            titles.append((make.__name__, fig._suptitle.get_text(), [t.get_text() for t in fig.texts]))
+            return fig
+
+        return real_render((recording, args))
+
+    monkeypatch.setattr(render, "_render", spy)
+    monkeypatch.setattr(parallel, "default_workers", lambda requested=0: 1)  # draw in this process, seen by the spy
     written = run_figures(conditions, Config(figure_participant="4"), root / "figs", runs_dir=root / "runs",
                           labels_path=root / "labels.csv", metrics_cfg=MetricsConfig(), segment_cfg=SegmentConfig(),
                           road=road_from_config(ROAD))
@@ -113,5 +121,6 @@ def test_figures_written_and_marked_synthetic(stage, monkeypatch):
     for stem in ["overview_driver_torque_nm", "overview_conflict_time_pct", "overview_conflict_torque_nm",
                  "overview_feedback_torque_nm", "conflict_subgroups", "timeseries_p4", "trajectories_p4"]:
         assert f"{stem}.png" in names and f"{stem}.pdf" in names
+    assert len(titles) == 7  # every figure drawn once
     for stem, title, texts in titles:
         assert "synthetic" in title.lower() and "SYNTHETIC DATA" in texts, stem

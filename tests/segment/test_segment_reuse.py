@@ -1,0 +1,83 @@
+"""Per-run reuse of segment rows (pipeline.cache.map_runs_reusing) and figure reuse (pipeline.figures.render)."""
+
+import numpy as np
+import pandas as pd
+from hsc_test_drive import drive_log
+
+from pipeline.schema import RunMeta, read_run, write_run
+from pipeline.segment.config import Config
+from pipeline.segment.segment import run_segment
+
+
+def _runs(tmp_path):
+    metas = [RunMeta(participant="7", day=1, trial=1, group="R3L5", synthetic=True),
+             RunMeta(participant="7", day=2, trial=2, hcr="R2L1", ff=0.5, group="R3L5", synthetic=True),
+             RunMeta(participant="8", day=1, trial=1, synthetic=True)]
+    paths = []
+    for i, meta in enumerate(metas):
+        path = tmp_path / "runs" / f"{meta.run_id}.parquet"
+        write_run(drive_log(haptic=meta.haptic, seed=i), meta, path)
+        paths.append(path)
+    return paths
+
+
+def test_unchanged_runs_reuse_their_rows_and_the_table_equals_a_fresh_one(tmp_path):
+    paths = _runs(tmp_path)
+    out = tmp_path / "segments.csv"
+    run_segment(tmp_path / "runs", out, Config(), reuse=False)
+    fresh = out.read_bytes()
+    # a marker planted in the written table survives for unchanged runs: they were reused
+    planted = pd.read_csv(out, dtype={"participant": str, "run_id": str, "run_key": str})
+    planted["t_start"] = -1.0
+    planted.to_csv(out, index=False)
+    run_segment(tmp_path / "runs", out, Config())
+    assert (pd.read_csv(out)["t_start"] == -1.0).all()
+
+    # one run changes (time axis shifted by 1 s): only its rows are recomputed, in run order
+    df, meta = read_run(paths[1])
+    write_run(df.assign(t=df["t"] + 1.0), meta, paths[1])
+    run_segment(tmp_path / "runs", out, Config())
+    again = pd.read_csv(out, dtype={"run_id": str})
+    changed = again["run_id"] == meta.run_id
+    assert (again.loc[~changed, "t_start"] == -1.0).all()
+    first = pd.read_csv(pd.io.common.BytesIO(fresh), dtype={"run_id": str})
+    np.testing.assert_allclose(again.loc[changed, "t_start"], first.loc[first["run_id"] == meta.run_id, "t_start"] + 1.0)
+    assert list(again["run_id"].drop_duplicates()) == list(first["run_id"].drop_duplicates())
+
+    # reuse of a correct previous table gives the bytes of a fresh computation
+    run_segment(tmp_path / "runs", out, Config(), reuse=False)
+    fresh = out.read_bytes()
+    run_segment(tmp_path / "runs", out, Config())
+    assert out.read_bytes() == fresh
+    # a parameter change invalidates every row
+    run_segment(tmp_path / "runs", out, Config(prepositioning_s=3.0))
+    table = pd.read_csv(out)
+    np.testing.assert_allclose(table["t_start"] - table["t_prep_start"], 3.0)
+
+
+def _figure(values, label):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    ax.plot(values, label=label)
+    return fig
+
+
+def test_figures_redrawn_only_when_their_data_change(tmp_path):
+    from pipeline.figures.render import FigureJob, render_figures
+
+    data = pd.DataFrame({"v": [1.0, 2.0, 3.0]})
+    jobs = [FigureJob("a", _figure, (data, "a")), FigureJob("b", _figure, (data, "b"))]
+    render_figures(jobs, tmp_path, "test", workers=1)
+    stamp = {p.name: p.read_bytes() for p in tmp_path.glob("*.png")}
+    (tmp_path / "a.png").write_bytes(b"kept")  # a marker: survives only if "a" is not redrawn
+    changed = pd.DataFrame({"v": [1.0, 2.0, 4.0]})
+    written = render_figures([FigureJob("a", _figure, (data, "a")), FigureJob("b", _figure, (changed, "b"))],
+                             tmp_path, "test", workers=1)
+    assert (tmp_path / "a.png").read_bytes() == b"kept"
+    assert (tmp_path / "b.png").read_bytes() != stamp["b.png"]  # other data: drawn anew
+    assert sorted(p.name for p in written) == ["a.pdf", "a.png", "b.pdf", "b.png"]
+    # a figure no longer produced is removed; force redraws the kept one
+    render_figures([FigureJob("a", _figure, (data, "a"))], tmp_path, "test", force=True, workers=1)
+    assert not (tmp_path / "b.png").exists() and not (tmp_path / "b.pdf").exists()
+    assert (tmp_path / "a.png").read_bytes() == stamp["a.png"]
