@@ -1,24 +1,11 @@
-"""Stage: classify. Rule-based 7-class trajectory classification and driver summaries."""
+"""Stage: classify. Rule-based 7-class trajectory classification and driver summaries.
 
-from pipeline.classify.classify import (
-    CLASS_NAMES,
-    CurveClass,
-    band_states,
-    classify_curve,
-    classify_run,
-    off_road_limit_m,
-)
-from pipeline.classify.drivers import (
-    consistency_by_group,
-    dominant_class,
-    driver_classes,
-    driver_labels,
-    reclassification,
-    reclassification_by_driver,
-)
+Public names are imported on first use (pipeline._lazy).
+"""
 
-__all__ = [
-    "CLASS_NAMES", "CurveClass", "band_states", "classify_curve", "classify_run", "consistency_by_group",
-    "dominant_class", "driver_classes", "driver_labels", "off_road_limit_m", "reclassification",
-    "reclassification_by_driver",
-]
+from pipeline._lazy import lazy_exports
+
+__getattr__, __all__ = lazy_exports(__name__, {
+    'pipeline.classify.classify': ['CLASS_NAMES', 'CurveClass', 'band_states', 'classify_curve', 'classify_run', 'off_road_limit_m'],
+    'pipeline.classify.drivers': ['consistency_by_group', 'dominant_class', 'driver_classes', 'driver_labels', 'reclassification', 'reclassification_by_driver'],
+})

@@ -1,17 +1,10 @@
-"""Stage: hcr. Reference trajectories (HCR) from day-1 driving."""
+"""Stage: hcr. Reference trajectories (HCR) from day-1 driving.
 
-from pipeline.hcr.hcr import (
-    CurveProfiles,
-    Profile,
-    centreline_profile,
-    class_average_profile,
-    curve_profiles,
-    personalised_profile,
-    profile_grid,
-    road_reference,
-)
+Public names are imported on first use (pipeline._lazy).
+"""
 
-__all__ = [
-    "CurveProfiles", "Profile", "centreline_profile", "class_average_profile", "curve_profiles",
-    "personalised_profile", "profile_grid", "road_reference",
-]
+from pipeline._lazy import lazy_exports
+
+__getattr__, __all__ = lazy_exports(__name__, {
+    'pipeline.hcr.hcr': ['CurveProfiles', 'Profile', 'centreline_profile', 'class_average_profile', 'curve_profiles', 'personalised_profile', 'profile_grid', 'road_reference'],
+})

@@ -1,12 +1,14 @@
-"""Stage: ingest. Raw simulator logs -> validated canonical Parquet runs (METHOD.md section 2)."""
+"""Stage: ingest. Raw simulator logs -> validated canonical Parquet runs (METHOD.md section 2).
 
-from pipeline.ingest.derive import derive_road_channels
-from pipeline.ingest.ingest import Failure, IngestSummary, channel_sources, ingest_manifest, ingest_run
-from pipeline.ingest.manifest import ManifestRun, read_manifest, read_participants
-from pipeline.ingest.readers import read_log
-from pipeline.ingest.units import UNITS, factor_to_si
+Public names are imported on first use (pipeline._lazy).
+"""
 
-__all__ = [
-    "Failure", "IngestSummary", "ManifestRun", "UNITS", "channel_sources", "derive_road_channels",
-    "factor_to_si", "ingest_manifest", "ingest_run", "read_log", "read_manifest", "read_participants",
-]
+from pipeline._lazy import lazy_exports
+
+__getattr__, __all__ = lazy_exports(__name__, {
+    'pipeline.ingest.derive': ['derive_road_channels'],
+    'pipeline.ingest.ingest': ['Failure', 'IngestSummary', 'channel_sources', 'ingest_manifest', 'ingest_run'],
+    'pipeline.ingest.manifest': ['ManifestRun', 'read_manifest', 'read_participants'],
+    'pipeline.ingest.readers': ['read_log'],
+    'pipeline.ingest.units': ['UNITS', 'factor_to_si'],
+})

@@ -14,13 +14,17 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import cumulative_trapezoid
-from scipy.spatial import cKDTree
 
 from pipeline.errors import PipelineError
 
 DIRECTION_SIGN = {"left": 1.0, "right": -1.0}
 _GRID_STEP_M = 0.25
+
+
+def _cumulative_trapezoid(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """scipy.integrate.cumulative_trapezoid(y, x, initial=0), without importing scipy.integrate
+    (0.4 s at the start of every command that builds a road)."""
+    return np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(x))])
 
 
 @dataclass
@@ -51,12 +55,12 @@ class Road:
         self._knots_k = np.asarray(knots_k)
         grid = np.union1d(np.arange(0.0, self.length_m + _GRID_STEP_M, _GRID_STEP_M), self._knots_s)
         kappa = np.interp(grid, self._knots_s, self._knots_k)
-        psi = cumulative_trapezoid(kappa, grid, initial=0.0)
+        psi = _cumulative_trapezoid(kappa, grid)
         self._grid = grid
         self._psi = psi
-        self._x = cumulative_trapezoid(np.cos(psi), grid, initial=0.0)
-        self._y = cumulative_trapezoid(np.sin(psi), grid, initial=0.0)
-        self._tree: cKDTree | None = None
+        self._x = _cumulative_trapezoid(np.cos(psi), grid)
+        self._y = _cumulative_trapezoid(np.sin(psi), grid)
+        self._tree = None  # scipy.spatial.cKDTree, built on the first to_road
 
     # -- along the centreline -------------------------------------------------------------
     def curvature(self, station: np.ndarray | float) -> np.ndarray:
@@ -83,6 +87,8 @@ class Road:
         millimetre for offsets within the lane. Assumes the road does not pass near itself.
         """
         if self._tree is None:
+            from scipy.spatial import cKDTree
+
             self._tree = cKDTree(np.column_stack([self._x, self._y]))
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)

@@ -1,17 +1,10 @@
-"""Stage: segment. Curve starts and the prepositioning / curve phases of each run."""
+"""Stage: segment. Curve starts and the prepositioning / curve phases of each run.
 
-from pipeline.segment.segment import (
-    META_COLUMNS,
-    SEGMENT_COLUMNS,
-    curves_from_curvature,
-    phase_slices,
-    run_segment,
-    segment_run,
-    segment_runs,
-    time_at_station,
-)
+Public names are imported on first use (pipeline._lazy).
+"""
 
-__all__ = [
-    "META_COLUMNS", "SEGMENT_COLUMNS", "curves_from_curvature", "phase_slices", "run_segment",
-    "segment_run", "segment_runs", "time_at_station",
-]
+from pipeline._lazy import lazy_exports
+
+__getattr__, __all__ = lazy_exports(__name__, {
+    'pipeline.segment.segment': ['META_COLUMNS', 'SEGMENT_COLUMNS', 'curves_from_curvature', 'phase_slices', 'run_segment', 'segment_run', 'segment_runs', 'time_at_station'],
+})

@@ -14,7 +14,7 @@ import pandas as pd
 
 from pipeline.errors import PipelineError
 from pipeline.sim.config import Config
-from pipeline.sim.simulate import (
+from pipeline.sim.scenario import (
     reference_from_run,
     run_conflict,
     saleh_driver,

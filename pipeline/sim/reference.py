@@ -2,7 +2,7 @@
 
 Written equation by equation from METHOD.md section 10 (tyre forces instead of the
 a-coefficients, every filter as its own ODE), with no use of the block / interconnection code,
-so that it independently checks :func:`pipeline.sim.simulate.simulate`. The inputs are
+so that it independently checks :func:`pipeline.sim.scenario.simulate`. The inputs are
 continuous: road curvature at the exact station V t, the reference interpolated linearly in
 station. Slow (an adaptive Runge-Kutta step calling Python per evaluation); for verification
 and the benchmark only.
@@ -39,7 +39,7 @@ def simulate_ode(
 ) -> pd.DataFrame:
     """Same loop as ``simulate`` (Saleh driver of ``tuning`` or none; controller or none),
     integrated with ``solve_ivp`` (RK45) and sampled on t = 0, dt, ..., duration."""
-    from pipeline.sim.simulate import reference_signals  # the HCR's derived heading / wheel angle
+    from pipeline.sim.scenario import reference_signals  # the HCR's derived heading / wheel angle
 
     v = vehicle or VehicleConfig()
     drv = driver or DriverConfig()

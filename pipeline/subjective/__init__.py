@@ -6,10 +6,6 @@ Modules, in pipeline order: :mod:`.questionnaire` (read, validate, score), :mod:
 """
 
 
-def __getattr__(name):
-    # Lazy, so that importing the CLI module (hsc --help) does not load pandas and matplotlib.
-    if name == "run_subjective":
-        from pipeline.subjective.run import run_subjective
+from pipeline._lazy import lazy_exports
 
-        return run_subjective
-    raise AttributeError(name)
+__getattr__, __all__ = lazy_exports(__name__, {"pipeline.subjective.run": ["run_subjective"]})

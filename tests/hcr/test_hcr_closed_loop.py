@@ -10,7 +10,7 @@ from pipeline.hcr.config import Config
 from pipeline.hcr.hcr import centreline_profile, profile_grid, road_reference
 from pipeline.road.geometry import Road, default_road
 from pipeline.sim.config import Config as SimConfig
-from pipeline.sim.simulate import simulate_from_config
+from pipeline.sim.scenario import simulate_from_config
 from pipeline.sim.vehicle import steady_state_sideslip, steady_state_steering_wheel_angle
 
 V = 22.22
