@@ -139,12 +139,45 @@ def _where_what(err: PipelineError) -> str:
 INGEST_VERSION = 1
 
 
-def run_key(raw_path: Path, meta: RunMeta, cfg: Any, road_cfg: Any) -> str:
-    """Content key of one run's ingest: the raw file's bytes, its metadata, the parameters."""
+def run_key(raw_digest: str, meta: RunMeta, cfg: Any, road_cfg: Any) -> str:
+    """Content key of one run's ingest: the raw file's digest, its metadata, the parameters."""
     from pipeline.cache import content_key
 
-    return content_key(Path(raw_path), meta.to_json(), cfg.model_dump(mode="json", exclude={"workers"}),
+    return content_key(raw_digest, meta.to_json(), cfg.model_dump(mode="json", exclude={"workers"}),
                        road_cfg.model_dump(mode="json"), INGEST_VERSION)
+
+
+RAW_DIGESTS = "raw_digests.json"
+
+
+def raw_digests(paths: list[Path], record: Path) -> list[str]:
+    """Digest of each raw file, re-reading only files whose size or modification time changed
+    since the digest was recorded in ``record`` (raw data are immutable: a file rewritten with
+    new content gets a new modification time). Hashing ~1 GB of logs on every ingest would
+    otherwise dominate re-running the pipeline after adding one participant."""
+    import json
+
+    from pipeline.cache import file_digest
+    from pipeline.io import write_json
+
+    try:
+        known = json.loads(record.read_text()) if record.exists() else {}
+    except (OSError, ValueError):
+        known = {}
+    out, seen = [], {}
+    for path in paths:
+        st = path.stat()
+        name = str(path.resolve())
+        entry = known.get(name)
+        if entry and entry[0] == st.st_size and entry[1] == st.st_mtime_ns:
+            digest = entry[2]
+        else:
+            digest = file_digest(path)
+        seen[name] = [st.st_size, st.st_mtime_ns, digest]
+        out.append(digest)
+    if seen != known:
+        write_json(seen, record)
+    return out
 
 
 def _cached_samples(out_path: Path, key: str) -> int | None:
@@ -173,9 +206,9 @@ def _road(road_cfg_json: str) -> Road:
 
 def _ingest_task(task: tuple) -> tuple[str, Any, Any]:
     """Ingest and write one run (in a worker); errors come back as text, never raised."""
-    raw_path, meta, out_path, cfg, road_cfg = task
+    raw_path, raw_digest, meta, out_path, cfg, road_cfg = task
     try:
-        key = run_key(raw_path, meta, cfg, road_cfg)
+        key = run_key(raw_digest, meta, cfg, road_cfg)
         cached = _cached_samples(out_path, key)
         if cached is not None:
             return "cached", cached, None
@@ -243,7 +276,9 @@ def ingest_manifest(
         else:
             todo.append(run)
 
-    tasks = [(run.path, run.meta, out_dir / f"{run.meta.run_id}.parquet", cfg, road_cfg) for run in todo]
+    digests = raw_digests([run.path for run in todo], out_dir / RAW_DIGESTS)
+    tasks = [(run.path, digest, run.meta, out_dir / f"{run.meta.run_id}.parquet", cfg, road_cfg)
+             for run, digest in zip(todo, digests)]
     results = map_runs(_ingest_task, tasks, workers=cfg.workers, desc="ingest", progress=progress)
 
     index_rows = []
