@@ -93,7 +93,7 @@ def driver_labels(classes: pd.DataFrame, groups: pd.Series | None = None) -> pd.
         "left_class": wide["left"].to_numpy(),
     })
     group = groups if groups is not None else pd.Series(dtype=object)
-    out["group"] = out["participant"].map(group).fillna("none").astype(str)
+    out["group"] = out["participant"].map(group).astype(object).fillna("none").astype(str)
     return out.reset_index(drop=True)
 
 
