@@ -111,7 +111,20 @@ def parse_params(raw: dict[str, Any] | None, source: str = "params") -> Params:
             sections[name] = model.model_validate(value)
         except ValidationError as err:
             raise PipelineError(_format_validation_error(err, name, source)) from None
-    return Params(sections)
+    params = Params(sections)
+    _check_across_sections(params, source)
+    return params
+
+
+def _check_across_sections(params: Params, source: str) -> None:
+    """Facts that several sections state must agree (each stage reads only its own section)."""
+    v_vehicle, v_road = params.sim.vehicle.V, params.road.speed_mps
+    if abs(v_vehicle - v_road) > 1e-9:
+        raise PipelineError(
+            f"sim.vehicle.V ({v_vehicle}) and road.speed_mps ({v_road}) differ",
+            file=source,
+            hint="the driving speed is one fact: the segmentation, the reference trajectories and the simulation must use the same; set both",
+        )
 
 
 def load_params(path: str | Path | None = None) -> Params:

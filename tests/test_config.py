@@ -54,3 +54,9 @@ def test_wrong_type_is_an_error_naming_the_key():
         parse_params({"segment": {"curve_s": "six"}})
     with pytest.raises(PipelineError, match=r"'segment\.curve_s'"):
         parse_params({"segment": {"curve_s": -1}})
+
+
+def test_speed_stated_in_two_sections_must_agree():
+    with pytest.raises(PipelineError, match=r"sim\.vehicle\.V \(25\.0\) and road\.speed_mps \(22\.22\) differ"):
+        parse_params({"sim": {"vehicle": {"V": 25.0}}})
+    assert parse_params({"sim": {"vehicle": {"V": 25.0}}, "road": {"speed_mps": 25.0}}).road.speed_mps == 25.0
