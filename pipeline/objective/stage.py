@@ -63,14 +63,16 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
     anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source)
     thesis = thesis_table(anova)
     synthetic = bool(conditions.get("synthetic", pd.Series([False])).astype(bool).any())
+    # a table copied out of the report must still say where its numbers come from
     written = {
-        "anova": write_csv(anova, tables_dir / TABLES["anova"]),
-        "normality": write_csv(normality, tables_dir / TABLES["normality"]),
-        "thesis": write_csv(thesis, tables_dir / TABLES["thesis"]),
+        "anova": write_csv(anova.assign(synthetic=synthetic), tables_dir / TABLES["anova"]),
+        "normality": write_csv(normality.assign(synthetic=synthetic), tables_dir / TABLES["normality"]),
+        "thesis": write_csv(thesis.assign(synthetic=synthetic), tables_dir / TABLES["thesis"]),
         "thesis_md": write_text(thesis_markdown(thesis, synthetic), tables_dir / TABLES["thesis_md"]),
     }
     if conflicts is not None:
-        written["definitions"] = write_csv(compare_definitions(conflicts, aggregate), tables_dir / TABLES["definitions"])
+        written["definitions"] = write_csv(compare_definitions(conflicts, aggregate).assign(synthetic=synthetic),
+                                           tables_dir / TABLES["definitions"])
     return written
 
 
