@@ -314,7 +314,7 @@ def build_report(root: Path, cfg, params_dict: dict, manifest_dirs: list[Path], 
         n = qd.groupby("group")["participant"].nunique()
         parts.append("<p>Questionnaire respondents (real): " + ", ".join(f"{k}: {v}" for k, v in n.items()) + ".</p>")
 
-    parts.append("<h2>Hypotheses</h2><p class='note'>The thesis's hypotheses, paraphrased; each verdict is computed from the tables of this run.</p>")
+    parts.append("<h2>Hypotheses</h2><p class='note'>The wording of the thesis's five hypotheses is not among this project's sources (docs/METHOD.md); the five below are reconstructed from the thesis's design and abstract, and should be checked against the thesis before citing. Each verdict is computed from the tables of this run: 'supported' needs the predicted direction and a significant test.</p>")
     hyp = evaluate_hypotheses(root)
     rows = "".join(
         f"<tr><td>{h['id']}</td><td>{html.escape(h['text'])}</td><td>{html.escape(h['evidence'])}</td><td><b>{html.escape(h['verdict'])}</b></td>"
