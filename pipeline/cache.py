@@ -26,6 +26,33 @@ def file_digest(path: str | Path) -> str:
     return h.hexdigest()
 
 
+def file_digests(paths: list[Path], record: str | Path) -> list[str]:
+    """:func:`file_digest` of each file, re-reading only files whose size or modification time
+    changed since their digest was recorded in ``record`` (a JSON file shared by calls over
+    different files, rewritten atomically when it changes). Inputs are immutable by convention (a replaced file gets a new
+    modification time), the same assumption make and DVC's state database rely on."""
+    from pipeline.io import write_json
+
+    record = Path(record)
+    try:
+        known = json.loads(record.read_text()) if record.exists() else {}
+    except (OSError, ValueError):
+        known = {}
+    out, seen = [], {}
+    for path in paths:
+        path = Path(path)
+        st = path.stat()
+        name = str(path.resolve())
+        entry = known.get(name)
+        digest = entry[2] if entry and entry[0] == st.st_size and entry[1] == st.st_mtime_ns else file_digest(path)
+        seen[name] = [st.st_size, st.st_mtime_ns, digest]
+        out.append(digest)
+    merged = {**known, **seen}  # one record serves many calls over different files
+    if merged != known:
+        write_json(merged, record)
+    return out
+
+
 def content_key(*parts: Any) -> str:
     """A key over files (Path objects: their content) and JSON-able values."""
     h = hashlib.blake2b(digest_size=16)

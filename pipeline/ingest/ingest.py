@@ -151,33 +151,12 @@ RAW_DIGESTS = "raw_digests.json"
 
 
 def raw_digests(paths: list[Path], record: Path) -> list[str]:
-    """Digest of each raw file, re-reading only files whose size or modification time changed
-    since the digest was recorded in ``record`` (raw data are immutable: a file rewritten with
-    new content gets a new modification time). Hashing ~1 GB of logs on every ingest would
-    otherwise dominate re-running the pipeline after adding one participant."""
-    import json
+    """Digest of each raw file, re-hashing only files whose size or modification time changed
+    (pipeline.cache.file_digests). Hashing ~1 GB of logs on every ingest would otherwise
+    dominate re-running the pipeline after adding one participant."""
+    from pipeline.cache import file_digests
 
-    from pipeline.cache import file_digest
-    from pipeline.io import write_json
-
-    try:
-        known = json.loads(record.read_text()) if record.exists() else {}
-    except (OSError, ValueError):
-        known = {}
-    out, seen = [], {}
-    for path in paths:
-        st = path.stat()
-        name = str(path.resolve())
-        entry = known.get(name)
-        if entry and entry[0] == st.st_size and entry[1] == st.st_mtime_ns:
-            digest = entry[2]
-        else:
-            digest = file_digest(path)
-        seen[name] = [st.st_size, st.st_mtime_ns, digest]
-        out.append(digest)
-    if seen != known:
-        write_json(seen, record)
-    return out
+    return file_digests(paths, record)
 
 
 def _cached_samples(out_path: Path, key: str) -> int | None:

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import yaml
 
-from pipeline.cache import content_key, file_digest
+from pipeline.cache import content_key, file_digests
 from pipeline.errors import PipelineError
 from pipeline.io import write_json
 
@@ -161,14 +161,17 @@ def dvc_yaml() -> str:
 
 # -- hsc run ----------------------------------------------------------------------------------
 STAMPS = Path(".hsc") / "stamps.json"
+DIGESTS = Path(".hsc") / "digests.json"
 
 
 def _path_digest(path: Path) -> str:
+    """Content digest of a file or a folder (its files' names and digests)."""
     if path.is_file():
-        return file_digest(path)
+        return file_digests([path], DIGESTS)[0]
     if path.is_dir():
         files = sorted(p for p in path.rglob("*") if p.is_file() and not p.name.startswith("."))
-        return content_key([(str(p.relative_to(path)), p.stat().st_size, file_digest(p)) for p in files])
+        digests = file_digests(files, DIGESTS)
+        return content_key([(str(p.relative_to(path)), d) for p, d in zip(files, digests)])
     return "absent"
 
 

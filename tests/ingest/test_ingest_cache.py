@@ -79,3 +79,17 @@ def test_raw_digests_rehash_only_files_whose_size_or_mtime_changed(tmp_path):
     assert old_b != file_digest(b)
     os.utime(b, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))  # a new modification time: re-hashed
     assert raw_digests([a, b], record)[1] == file_digest(b)
+
+
+def test_digest_record_serves_calls_over_different_files(tmp_path):
+    import json
+
+    from pipeline.cache import file_digests
+
+    a, b = tmp_path / "a.bin", tmp_path / "b.bin"
+    a.write_bytes(b"1")
+    b.write_bytes(b"2")
+    record = tmp_path / "d.json"
+    file_digests([a], record)
+    file_digests([b], record)
+    assert set(json.loads(record.read_text())) == {str(a.resolve()), str(b.resolve())}
