@@ -51,7 +51,7 @@ def map_runs(
     if not items:
         return []
     address = scheduler or _SCHEDULER
-    show = progress and sys.stderr.isatty() or os.environ.get("HSC_PROGRESS") == "1"
+    show = progress and (sys.stderr.isatty() or os.environ.get("HSC_PROGRESS") == "1")
     if address:
         return _map_dask(func, items, address, desc, show)
     n = min(default_workers(workers), len(items))

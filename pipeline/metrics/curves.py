@@ -18,7 +18,12 @@ import pandas as pd
 
 from pipeline.errors import PipelineError
 from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, WindowTorques, get_definition, phase_conflict
-from pipeline.metrics.driving import frenet_kinematics, steering_reversal_rates, time_to_line_crossing
+from pipeline.metrics.driving import (
+    frenet_kinematics,
+    sd_lateral_position,
+    steering_reversal_rates,
+    time_to_line_crossing,
+)
 
 PHASES = ("prepositioning", "curve")
 
@@ -215,10 +220,10 @@ def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_wid
     fs = sample_rate_hz(t) if n > 1 else float("nan")
     kin = frenet_kinematics(t, ch["station"], lateral, ch["curvature"])
     # TLC only where a window needs it (the kinematics need the whole run for their derivatives)
-    tlc_w = time_to_line_crossing(windows.take(lateral), windows.take(kin.heading_error_rad),
+    lat_w = windows.take(lateral)
+    tlc_w = time_to_line_crossing(lat_w, windows.take(kin.heading_error_rad),
                                   windows.take(kin.heading_error_rate_radps), windows.take(kin.speed_mps),
                                   lane_width_m, car_width_m, cfg.tlc_cap_s)
-    lat_w = windows.take(lateral)
     acc_w = np.abs(windows.take(kin.lateral_acc_mps2))
     steer_deg = np.degrees(ch["steer"])
     torque_w = dict(zip(TORQUE_COLUMNS, (torques.driver, torques.hsc, torques.fb, torques.ff)))
@@ -237,7 +242,7 @@ def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_wid
             cols["srr_per_min"] = _phase_reversal_rates(steer_deg, start, length, fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz)
             cols["tlc_min_s"] = np.where(n_phase > 0, np.min(np.where(mask, tlc_w, np.inf), axis=1, initial=np.inf), np.nan)
             lat_phase = np.where(mask, lat_w, np.nan)
-            sd = np.nanstd(lat_phase, axis=1, ddof=1) if n_phase.size and lat_phase.shape[1] else np.full(n_phase.size, np.nan)
+            sd = sd_lateral_position(lat_phase, axis=1) if n_phase.size and lat_phase.shape[1] else np.full(n_phase.size, np.nan)
             cols["sdlp_m"] = np.where(n_phase > 1, sd, np.nan)
             cols["lat_acc_max_mps2"] = np.where(n_phase > 0, np.max(np.where(mask, acc_w, -np.inf), axis=1, initial=-np.inf), np.nan)
         per_phase[phase] = cols

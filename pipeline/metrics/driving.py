@@ -70,6 +70,12 @@ def _upward_reversals(values: list[float], gap: float) -> int:
     return n
 
 
+def _reversals(filtered: np.ndarray, gap: float) -> int:
+    """Upward plus downward reversals of one low-passed 1-D signal (steps 2 and 3 below)."""
+    values = filtered[_stationary_points(filtered)]
+    return _upward_reversals(values.tolist(), gap) + _upward_reversals((-values).tolist(), gap)
+
+
 def reversal_count(angle_deg: np.ndarray, fs_hz: float, gap_deg: float = 2.0, cutoff_hz: float | None = 0.6) -> int:
     """Number of steering reversals of at least ``gap_deg`` (upwards plus downwards).
 
@@ -78,9 +84,7 @@ def reversal_count(angle_deg: np.ndarray, fs_hz: float, gap_deg: float = 2.0, cu
     x = np.asarray(angle_deg, dtype=float)
     if x.size < 2:
         return 0
-    filtered = _lowpass_zero_phase(x, fs_hz, cutoff_hz)
-    values = filtered[_stationary_points(filtered)]
-    return _upward_reversals(values.tolist(), gap_deg) + _upward_reversals((-values).tolist(), gap_deg)
+    return _reversals(_lowpass_zero_phase(x, fs_hz, cutoff_hz), gap_deg)
 
 
 def steering_reversal_rate(angle_deg: np.ndarray, fs_hz: float, gap_deg: float = 2.0, cutoff_hz: float | None = 0.6) -> float:
@@ -152,10 +156,7 @@ def steering_reversal_rates(angle_deg: np.ndarray, fs_hz: float, gap_deg: float 
         return np.full(x.shape[0], np.nan)
     filtered = _lowpass_zero_phase(x, fs_hz, cutoff_hz)
     duration_min = (x.shape[1] - 1) / fs_hz / 60.0
-    counts = []
-    for row in filtered:
-        values = row[_stationary_points(row)]
-        counts.append(_upward_reversals(values.tolist(), gap_deg) + _upward_reversals((-values).tolist(), gap_deg))
+    counts = [_reversals(row, gap_deg) for row in filtered]
     return np.asarray(counts, dtype=float) / duration_min
 
 

@@ -29,12 +29,11 @@ RUN_COLUMNS = ["run_id", "participant", "day", "hcr", "ff", "trial", "training",
 def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
                    definition: str | None = None) -> tuple[dict, dict]:
     """Curve columns and all-definitions conflict columns of one canonical run file (dicts of arrays)."""
-    from pipeline.schema import read_run
-    from pipeline.segment import segment_run
-
     import pyarrow.parquet as pq
 
     from pipeline.metrics.curves import CHANNELS_USED
+    from pipeline.schema import read_run
+    from pipeline.segment import segment_run
 
     try:
         present = set(pq.read_schema(path).names)
@@ -47,8 +46,7 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
         table, conflicts = curve_metric_columns(df, segments, cfg, lane_width_m, car_width_m, definition, all_definitions=True)
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-    values = dict(run_id=meta.run_id, participant=meta.participant, day=meta.day, hcr=meta.hcr, ff=meta.ff,
-                  trial=meta.trial, training=meta.training, group=meta.group, synthetic=meta.synthetic)
+    values = {c: getattr(meta, c) for c in RUN_COLUMNS}
     with_meta = []
     for cols in (table, conflicts):
         n = len(cols["curve"])
@@ -64,15 +62,6 @@ def _stage_key_parts(cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float,
                      definition: str | None) -> tuple:
     return (cfg.model_dump(mode="json", exclude={"workers"}), segment_cfg.model_dump(mode="json"), road.curves.to_json(),
             lane_width_m, car_width_m, definition, METRICS_VERSION)
-
-
-def run_key(path: Path, cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
-            definition: str | None) -> str:
-    """Content key of one run's metrics: the run's ingest key (raw bytes + ingest parameters,
-    stored in its file by ``hsc ingest``; the file's digest when absent) and the parameters."""
-    from pipeline.cache import run_keys
-
-    return run_keys([path], *_stage_key_parts(cfg, segment_cfg, road, lane_width_m, car_width_m, definition))[0]
 
 
 def _metrics_task(job: tuple) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -99,7 +88,9 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
                     previous: tuple[pd.DataFrame, pd.DataFrame] | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Curve and conflict-definition tables of many runs, in parallel over runs.
 
-    Every row carries its run's content key (``run_key``). Rows of ``previous`` (the tables
+    Every row carries its run's content key (``run_key``: the run's ingest key -- raw bytes +
+    ingest parameters, stored in its file by ``hsc ingest``; the file's digest when absent --
+    and the parameters, :func:`pipeline.cache.run_keys`). Rows of ``previous`` (the tables
     of an earlier call) whose key equals the run's current key are reused, so only new or
     changed runs are computed (:func:`pipeline.cache.map_runs_reusing`).
     """

@@ -26,6 +26,11 @@ def read_conditions(path: str | Path) -> pd.DataFrame:
     return pd.read_csv(path, dtype={"participant": str})
 
 
+def _is_synthetic(conditions: pd.DataFrame) -> bool:
+    """Whether any row of the condition table comes from synthetic runs."""
+    return bool(conditions.get("synthetic", pd.Series([False])).astype(bool).any())
+
+
 def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: str | Path, source: str,
                conflicts: pd.DataFrame | None = None, aggregate: str = "median", force: bool = False) -> dict[str, Path]:
     """Write the ANOVA, normality, thesis-layout and conflict-definition tables.
@@ -62,7 +67,7 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
 
     anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source)
     thesis = thesis_table(anova)
-    synthetic = bool(conditions.get("synthetic", pd.Series([False])).astype(bool).any())
+    synthetic = _is_synthetic(conditions)
     # a table copied out of the report must still say where its numbers come from
     written = {
         "anova": write_csv(anova.assign(synthetic=synthetic), tables_dir / TABLES["anova"]),
@@ -78,8 +83,8 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
 
 def _participant_runs(runs_dir: Path, participant: str) -> list[tuple[Any, Path]]:
     """(meta, path) of the participant's measured day-2 runs, the first trial of each condition."""
-    from pipeline.schema import list_runs
-    from pipeline.schema import read_run_meta
+    from pipeline.figures.style import HCR_ORDER
+    from pipeline.schema import list_runs, read_run_meta
 
     chosen: dict[tuple, tuple[Any, Path]] = {}
     for path in list_runs(runs_dir):
@@ -89,7 +94,6 @@ def _participant_runs(runs_dir: Path, participant: str) -> list[tuple[Any, Path]
         key = (meta.hcr, meta.ff)
         if key not in chosen or meta.trial < chosen[key][0].trial:
             chosen[key] = (meta, path)
-    from pipeline.figures.style import FF_ORDER, HCR_ORDER
 
     def order(k):
         return (HCR_ORDER.index(k[0]) if k[0] in HCR_ORDER else len(HCR_ORDER), k[1] if k[1] is not None else 0)
@@ -109,7 +113,7 @@ def run_figures(conditions: pd.DataFrame, cfg: Any, figures_dir: str | Path, *, 
     from pipeline.objective import figures
 
     figures_dir = Path(figures_dir)
-    synthetic = bool(conditions.get("synthetic", pd.Series([False])).astype(bool).any())
+    synthetic = _is_synthetic(conditions)
     jobs = [FigureJob(f"overview_{measure}", figures.overview, (conditions, measure, cfg.interval, synthetic))
             for measure in cfg.measures]
 

@@ -105,30 +105,29 @@ def _prov_html(info: dict, synthetic: bool) -> str:
     return (f"<p class='prov'>stage <code>{info['stage']}</code>, computed {info['computed_at']} from {inputs}{tag}{stale}</p>")
 
 
-def data_provenance(root: Path) -> dict:
-    """Whether the objective data are synthetic, and the questionnaires' source."""
-    index = root / "data/processed/runs/index.csv"
+def _read_optional(path: Path, **kwargs) -> pd.DataFrame | None:
+    """The table at ``path``, or None when that stage has not run."""
+    return pd.read_csv(path, **kwargs) if path.exists() else None
+
+
+def data_provenance(run_index: pd.DataFrame | None) -> dict:
+    """Whether the ingested simulator logs are synthetic (None: no logs ingested yet)."""
+    if run_index is None:
+        return {"synthetic_logs": None, "n_runs": 0}
     synthetic = None
-    n_runs = 0
-    if index.exists():
-        idx = pd.read_csv(index)
-        n_runs = len(idx)
-        if "synthetic" in idx:
-            synthetic = bool(idx["synthetic"].astype(str).str.lower().isin(["true", "1"]).any())
-    return {"synthetic_logs": synthetic, "n_runs": n_runs}
+    if "synthetic" in run_index:
+        synthetic = bool(run_index["synthetic"].astype(str).str.lower().isin(["true", "1"]).any())
+    return {"synthetic_logs": synthetic, "n_runs": len(run_index)}
 
 
-def sample_summary(root: Path, manifest_dirs: list[Path]) -> pd.DataFrame | None:
-    """n per group (and age, gender, licence years when participants.csv has them)."""
+def sample_summary(run_index: pd.DataFrame | None, manifest_dirs: list[Path]) -> pd.DataFrame | None:
+    """n per session and group (and age, gender, licence years when participants.csv has them)."""
     frames = [pd.read_csv(d / "participants.csv", dtype={"participant": str}) for d in manifest_dirs if (d / "participants.csv").exists()]
     if not frames:
         return None
     parts = pd.concat(frames, ignore_index=True)
-    labels_file = root / "data/processed/driver_labels.csv"
-    index_file = root / "data/processed/runs/index.csv"
-    if index_file.exists():
-        idx = pd.read_csv(index_file, dtype={"participant": str})
-        day2 = set(idx.loc[idx["day"] == 2, "participant"])
+    if run_index is not None:
+        day2 = set(run_index.loc[run_index["day"] == 2, "participant"])
         parts["session"] = np.where(parts["participant"].isin(day2), "day 1 + day 2", "day 1 only")
     else:
         parts["session"] = "?"
@@ -143,10 +142,7 @@ def sample_summary(root: Path, manifest_dirs: list[Path]) -> pd.DataFrame | None
         if "licence_years" in d:
             row["licence_years_mean"] = d["licence_years"].mean()
         rows.append(row)
-    out = pd.DataFrame(rows)
-    if labels_file.exists():
-        pass
-    return out
+    return pd.DataFrame(rows)
 
 
 def _anova_effect(anova: pd.DataFrame, measure: str, effect: str) -> pd.DataFrame:
@@ -175,11 +171,11 @@ def evaluate_hypotheses(root: Path) -> list[dict]:
     """Each hypothesis with the result that bears on it, computed from the tables at hand."""
     T = root / "reports/tables"
     out = []
-    anova = pd.read_csv(T / "objective_anova.csv") if (T / "objective_anova.csv").exists() else None
-    cond = pd.read_csv(root / "data/processed/condition_metrics.csv") if (root / "data/processed/condition_metrics.csv").exists() else None
-    fried = pd.read_csv(T / "subjective_friedman.csv") if (T / "subjective_friedman.csv").exists() else None
-    krus = pd.read_csv(T / "subjective_kruskal.csv") if (T / "subjective_kruskal.csv").exists() else None
-    desc = pd.read_csv(T / "subjective_descriptives.csv") if (T / "subjective_descriptives.csv").exists() else None
+    anova = _read_optional(T / "objective_anova.csv")
+    cond = _read_optional(root / "data/processed/condition_metrics.csv")
+    fried = _read_optional(T / "subjective_friedman.csv")
+    krus = _read_optional(T / "subjective_kruskal.csv")
+    desc = _read_optional(T / "subjective_descriptives.csv")
 
     def anova_text(effect: str) -> str:
         if anova is None:
@@ -282,7 +278,8 @@ def build_report(root: Path, cfg, params_dict: dict, manifest_dirs: list[Path], 
     root = Path(root)
     tables_dir = root / "reports/tables"
     figures_dir = root / "reports/figures"
-    prov = data_provenance(root)
+    run_index = _read_optional(root / "data/processed/runs/index.csv", dtype={"participant": str})
+    prov = data_provenance(run_index)
     synthetic = prov["synthetic_logs"]
     now = datetime.now(timezone.utc).isoformat(timespec="seconds")
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(cfg.title)}</title><style>{CSS}</style></head><body>"]
@@ -303,7 +300,7 @@ def build_report(root: Path, cfg, params_dict: dict, manifest_dirs: list[Path], 
     parts.append("<h2>Methods</h2>" + METHODS)
 
     parts.append("<h2>Sample</h2>")
-    sample = sample_summary(root, manifest_dirs)
+    sample = sample_summary(run_index, manifest_dirs)
     if sample is not None:
         parts.append(("<p><span class='synthetic'>SYNTHETIC</span> participants of the simulator logs.</p>" if synthetic else "") + table_html(sample, cfg.max_table_rows))
     else:
@@ -357,8 +354,6 @@ def build_report(root: Path, cfg, params_dict: dict, manifest_dirs: list[Path], 
             parts.append(table_html(pd.read_csv(path), cfg.max_table_rows))
         except pd.errors.EmptyDataError:
             parts.append("<p class='note'>empty table</p>")
-    for path in sorted(tables_dir.glob("*.md")):
-        pass  # markdown renderings duplicate their CSV
 
     parts.append("<h2>Figures</h2>")
     for path in sorted(figures_dir.rglob("*.png")):

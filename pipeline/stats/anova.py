@@ -323,12 +323,11 @@ def mixed_anova(data: pd.DataFrame, dv: str, subject: str, within, between: str 
         ss_term = unweighted_mean @ unweighted_mean / (np.sum(1.0 / n_per_group) / n_groups**2)
         ss_group = float(n_per_group @ ((group_means - weighted_mean) ** 2).sum(axis=1))
         name = ":".join(design.within[i] for i in term)
-        strata.append((name, z.shape[1], ss_term, ss_group, sscp_error))
+        strata.append((name, z.shape[1], ss_term, ss_group, sscp_error, float(np.trace(sscp_error))))
 
-    ss_error_total = sum(np.trace(s[4]) for s in strata)
+    ss_error_total = sum(stratum[-1] for stratum in strata)
     rows = []
-    for name, d, ss_term, ss_group, sscp_error in strata:
-        ss_error = float(np.trace(sscp_error))
+    for name, d, ss_term, ss_group, sscp_error, ss_error in strata:
         effects = [] if not name else [(name, d, ss_term)]
         if design.between:
             group_name = ":".join(filter(None, [design.between, name]))

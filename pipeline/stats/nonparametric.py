@@ -53,6 +53,11 @@ def significance_mark(p: float, strong: float = 0.01, weak: float = 0.05) -> str
     return "-"
 
 
+def _declared_levels(column: pd.Series) -> list:
+    """A categorical column's categories (used or not), else the values in order of appearance."""
+    return list(column.cat.categories) if isinstance(column.dtype, pd.CategoricalDtype) else list(pd.unique(column))
+
+
 def kruskal_wallis(data: pd.DataFrame, dv: str, between: str) -> pd.DataFrame:
     """Kruskal-Wallis H test between independent groups.
 
@@ -113,7 +118,7 @@ def kruskal_wallis(data: pd.DataFrame, dv: str, between: str) -> pd.DataFrame:
     """
     values = pd.to_numeric(data[dv], errors="raise").astype(float)
     groups = data[between]
-    levels = list(groups.cat.categories) if isinstance(groups.dtype, pd.CategoricalDtype) else list(pd.unique(groups))
+    levels = _declared_levels(groups)
     if len(levels) < 2:
         raise ValueError(f"kruskal_wallis needs at least two groups in '{between}', got {levels}")
     usable = values.notna()
@@ -217,9 +222,7 @@ def friedman(data: pd.DataFrame, dv: str, within: str, subject: str) -> Friedman
     (4.6667, 2, 0.097, 0.7778, 3)
     """
     within_col = data[within]
-    levels = (
-        list(within_col.cat.categories) if isinstance(within_col.dtype, pd.CategoricalDtype) else list(pd.unique(within_col))
-    )
+    levels = _declared_levels(within_col)
     k = len(levels)
     if k < 3:
         raise ValueError(f"friedman needs at least three levels of '{within}', got {levels}")
@@ -242,7 +245,7 @@ def friedman(data: pd.DataFrame, dv: str, within: str, subject: str) -> Friedman
     note = ""
     if n < 2:
         note = f"{n} complete subject(s); at least 2 needed"
-    elif all(np.unique(row).size == 1 for row in used):
+    elif (used == used[:, :1]).all():
         note = "every subject gives the same value at every level"
     else:
         with warnings.catch_warnings():

@@ -17,14 +17,23 @@ from pipeline.stats.reliability import cronbach_alpha
 MEASURES = ("cars", "satisfaction", "usefulness")
 #: The label of "both groups together" in the tables.
 ALL_GROUPS = "all"
+#: Columns of the reliability table taken from :func:`~pipeline.stats.reliability.cronbach_alpha`.
+_RELIABILITY_COLUMNS = ("alpha", "n", "n_excluded", "k", "ci_low", "ci_high", "note")
 
 
-def _conditions(cfg) -> list[tuple[str, float]]:
+def conditions(cfg) -> list[tuple[str, float]]:
+    """The (hcr, ff) conditions in table and figure order: HCRs slowest, gains within each."""
     return [(hcr, ff) for hcr in cfg.hcrs for ff in cfg.ff_gains]
 
 
-def _cell(scored: pd.DataFrame, hcr: str, ff: float) -> pd.DataFrame:
+def condition_rows(scored: pd.DataFrame, hcr: str, ff: float) -> pd.DataFrame:
+    """The rows of one condition."""
     return scored[(scored["hcr"] == hcr) & (scored["ff"] == ff)]
+
+
+def group_rows(scored: pd.DataFrame, group: str) -> pd.DataFrame:
+    """The rows of one group, or all rows for :data:`ALL_GROUPS`."""
+    return scored if group == ALL_GROUPS else scored[scored["group"] == group]
 
 
 def descriptives(scored: pd.DataFrame, cfg) -> pd.DataFrame:
@@ -39,9 +48,9 @@ def descriptives(scored: pd.DataFrame, cfg) -> pd.DataFrame:
     rows = []
     for measure in MEASURES:
         for group in [*cfg.groups, ALL_GROUPS]:
-            in_group = scored if group == ALL_GROUPS else scored[scored["group"] == group]
-            for hcr, ff in _conditions(cfg):
-                values = _cell(in_group, hcr, ff)[measure]
+            in_group = group_rows(scored, group)
+            for hcr, ff in conditions(cfg):
+                values = condition_rows(in_group, hcr, ff)[measure]
                 available = values.dropna().to_numpy(dtype=float)
                 stats = dict.fromkeys(("median", "q1", "q3", "iqr", "mean"), np.nan)
                 if available.size:
@@ -61,13 +70,9 @@ def reliability(scored: pd.DataFrame, cfg) -> pd.DataFrame:
     """
     rows = []
     for scale, items in (("usefulness", cfg.usefulness_items), ("satisfaction", cfg.satisfaction_items)):
-        for hcr, ff in _conditions(cfg):
-            res = cronbach_alpha(_cell(scored, hcr, ff)[list(items)])
-            rows.append({
-                "scale": scale, "hcr": hcr, "ff": ff, "alpha": res["alpha"], "n": res["n"],
-                "n_excluded": res["n_excluded"], "k": res["k"], "ci_low": res["ci_low"],
-                "ci_high": res["ci_high"], "note": res["note"],
-            })
+        for hcr, ff in conditions(cfg):
+            res = cronbach_alpha(condition_rows(scored, hcr, ff)[list(items)])
+            rows.append({"scale": scale, "hcr": hcr, "ff": ff, **{c: res[c] for c in _RELIABILITY_COLUMNS}})
     return pd.DataFrame(rows)
 
 
@@ -78,8 +83,8 @@ def kruskal_between_groups(scored: pd.DataFrame, cfg) -> pd.DataFrame:
     """
     rows = []
     for measure in MEASURES:
-        for hcr, ff in _conditions(cfg):
-            res = kruskal_wallis(_cell(scored, hcr, ff), dv=measure, between="group").iloc[0]
+        for hcr, ff in conditions(cfg):
+            res = kruskal_wallis(condition_rows(scored, hcr, ff), dv=measure, between="group").iloc[0]
             rows.append({
                 "measure": measure, "hcr": hcr, "ff": ff, "H": res["H"], "df": int(res["df"]), "p": res["p"],
                 "sig": significance_mark(res["p"], cfg.significance_strong, cfg.significance_weak),
@@ -100,7 +105,7 @@ def friedman_across_hcr(scored: pd.DataFrame, cfg) -> pd.DataFrame:
     rows = []
     for measure in MEASURES:
         for group in [ALL_GROUPS, *cfg.groups]:
-            in_group = scored if group == ALL_GROUPS else scored[scored["group"] == group]
+            in_group = group_rows(scored, group)
             for ff in cfg.ff_gains:
                 res = friedman(in_group[in_group["ff"] == ff], dv=measure, within="hcr", subject="participant")
                 rows.append({

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.figures import style
+from pipeline.subjective.analysis import MEASURES, condition_rows, conditions, group_rows
 
 #: Horizontal offset of each group inside a condition's slot in the CARS figure.
 _GROUP_OFFSET = 0.2
@@ -41,7 +42,7 @@ def _incomplete_note(scored: pd.DataFrame, cfg) -> str:
         rows = scored[scored["group"] == group]
         n_participants = rows["participant"].nunique()
         expected = cfg.participants_per_group.get(group, n_participants)
-        cells_missing = rows[["cars", "usefulness", "satisfaction"]].isna().to_numpy().any()
+        cells_missing = rows[list(MEASURES)].isna().to_numpy().any()
         if n_participants < expected or cells_missing:
             parts = [f"{n_participants} of {expected} participants"] if n_participants < expected else []
             parts += ["some cells missing"] if cells_missing else []
@@ -71,13 +72,13 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg):
     from matplotlib.lines import Line2D
 
     style.apply()
-    conditions = [(hcr, ff) for hcr in cfg.hcrs for ff in cfg.ff_gains]
+    slots = conditions(cfg)
     fig, ax = plt.subplots(figsize=(7.2, 3.8))
     offsets = np.linspace(-_GROUP_OFFSET, _GROUP_OFFSET, len(cfg.groups))
     medians = descriptives[descriptives["measure"] == "cars"].set_index(["group", "hcr", "ff"])
-    for slot, (hcr, ff) in enumerate(conditions):
+    for slot, (hcr, ff) in enumerate(slots):
         for offset, group in zip(offsets, cfg.groups):
-            ratings = scored.loc[(scored["group"] == group) & (scored["hcr"] == hcr) & (scored["ff"] == ff), "cars"].dropna()
+            ratings = condition_rows(group_rows(scored, group), hcr, ff)["cars"].dropna()
             x = slot + offset + _spread(ratings.to_numpy(), cfg.jitter_width)
             colour = style.GROUP_COLOR.get(group, "#444444")
             ax.scatter(x, ratings, s=14, color=colour, alpha=0.6, linewidths=0, zorder=4)
@@ -87,15 +88,15 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg):
                 ax.hlines(median, slot + offset - 0.14, slot + offset + 0.14, color="black", linewidth=0.6, zorder=3)
             ax.text(slot + offset, 0.35, f"{len(ratings)}", ha="center", va="bottom", fontsize=6, color=colour)
     n_ff = len(cfg.ff_gains)
-    for boundary in range(n_ff, len(conditions), n_ff):
+    for boundary in range(n_ff, len(slots), n_ff):
         ax.axvline(boundary - 0.5, color="#999999", linewidth=0.6, zorder=1)
-    ax.set_xticks(range(len(conditions)))
-    ax.set_xticklabels([f"{ff:g}" for _, ff in conditions])
+    ax.set_xticks(range(len(slots)))
+    ax.set_xticklabels([f"{ff:g}" for _, ff in slots])
     for i, hcr in enumerate(cfg.hcrs):
         centre = i * n_ff + (n_ff - 1) / 2
         ax.text(centre, -0.13, style.HCR_LABEL.get(hcr, hcr), transform=ax.get_xaxis_transform(),
                 ha="center", va="top", fontsize=8, color=style.HCR_COLOR.get(hcr, "black"), fontweight="bold")
-    ax.set_xlim(-0.6, len(conditions) - 0.4)
+    ax.set_xlim(-0.6, len(slots) - 0.4)
     ax.set_ylim(0.2, 10.6)
     ax.set_yticks(range(1, 11))
     ax.grid(axis="x", visible=False)

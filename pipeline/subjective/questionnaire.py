@@ -83,7 +83,7 @@ def _read_raw(path: Path) -> pd.DataFrame:
     return raw
 
 
-def _integer_cells(raw: pd.DataFrame, column: str, low: int, high: int, problems: _Problems, required: bool = False) -> pd.Series:
+def _integer_cells(raw: pd.DataFrame, column: str, low: int, high: int, problems: _Problems) -> pd.Series:
     text = raw[column]
     empty = text == ""
     values = pd.to_numeric(text.where(~empty), errors="coerce")
@@ -92,9 +92,6 @@ def _integer_cells(raw: pd.DataFrame, column: str, low: int, high: int, problems
     bad = values.notna() & ((values % 1 != 0) | (values < low) | (values > high))
     for row in raw.index[bad]:
         problems.add(row, column, f"{column} = {text[row]!r} is out of range: must be an integer from {low} to {high}")
-    if required:
-        for row in raw.index[empty]:
-            problems.add(row, column, f"{column} is empty; it identifies the row and cannot be missing")
     return values.astype(float)
 
 
@@ -199,13 +196,10 @@ def _check_design(table: pd.DataFrame, path: Path, cfg) -> None:
     conditions = pd.MultiIndex.from_product([list(cfg.hcrs), list(cfg.ff_gains)], names=["hcr", "ff"])
     for participant, rows in table.groupby("participant", sort=False):
         present = pd.MultiIndex.from_frame(rows[["hcr", "ff"]].astype({"hcr": str}))
-        absent = conditions.difference(present)
-        if len(absent):
-            listed = ", ".join(f"{h}-{f:g}" for h, f in conditions if (h, f) in set(absent))
-            problems.add(
-                int(rows["row"].iloc[0]), "hcr/ff",
-                f"participant {participant} has no row for condition(s) {listed}",
-            )
+        absent = [f"{h}-{f:g}" for h, f in conditions if (h, f) not in present]
+        if absent:
+            problems.add(int(rows["row"].iloc[0]), "hcr/ff",
+                         f"participant {participant} has no row for condition(s) {', '.join(absent)}")
     problems.raise_first(
         hint=f"every participant needs all {len(conditions)} hcr x ff rows; "
         "add the row with empty answer cells when the answers are unknown"

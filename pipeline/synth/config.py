@@ -56,10 +56,10 @@ class Config(StageConfig):
     onset_jitter_s: float = Field(0.3, ge=0, description="sd of the per-curve variation of the onset [s]")
     pre_hold_range_s: tuple[float, float] = Field((0.2, 1.0), description="range of the time before curve start at which the prepositioning offset is reached (uniform) [s]")
     gain_spread: float = Field(0.15, ge=0, lt=1, description="relative spread of each driver's steering gains and noise level (uniform +-) [-]")
+    adaptation_beta: tuple[float, float] = Field((2.0, 2.0), description="Beta(a, b) of the drivers' adaptation to the controller's reference (0 = ignores it, 1 = adopts it)")
+
     @model_validator(mode="after")
     def _scale_is_defined(self):
         if self.scale not in self.scales:
             raise ValueError(f"scale {self.scale!r} is not a key of scales {sorted(self.scales)}")
         return self
-
-    adaptation_beta: tuple[float, float] = Field((2.0, 2.0), description="Beta(a, b) of the drivers' adaptation to the controller's reference (0 = ignores it, 1 = adopts it)")

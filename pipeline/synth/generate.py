@@ -21,7 +21,7 @@ Steps (METHOD.md sections 1, 4, 5):
 
 from __future__ import annotations
 
-import os
+import contextlib
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -141,20 +141,26 @@ def run_driver_params(driver: SynthDriver, road_curves: pd.DataFrame, rng: np.ra
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(params_dict: dict, road_directions: str | None) -> None:
-    from pipeline.config import parse_params
+def _road(params: Any, directions: str | None):
+    """The road section's road, or one with the scale's curve ``directions``."""
     from pipeline.road.geometry import default_road, road_from_config
 
-    try:  # one BLAS thread per worker: the matrices are small and the workers fill the cores
+    if directions is None:
+        return road_from_config(params.road)
+    return default_road(directions, params.road.radius_m, params.road.clothoid_m, params.road.arc_m, params.road.straight_m)
+
+
+def _init_worker(params_dict: dict, road_directions: str | None) -> None:
+    from pipeline.config import parse_params
+
+    # one BLAS thread per worker: the matrices are small and the workers fill the cores
+    # (threadpoolctl is optional: not a dependency of the pipeline)
+    with contextlib.suppress(ImportError):
         from threadpoolctl import threadpool_limits
 
         _WORKER["blas_limit"] = threadpool_limits(1)
-    except ImportError:  # pragma: no cover - optional
-        pass
     params = parse_params(params_dict)
-    road = road_from_config(params.road) if road_directions is None else default_road(
-        road_directions, params.road.radius_m, params.road.clothoid_m, params.road.arc_m, params.road.straight_m)
-    _WORKER.update(params=params, road=road)
+    _WORKER.update(params=params, road=_road(params, road_directions))
 
 
 def _simulate_task(task: dict) -> dict:
@@ -290,7 +296,6 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
     from pipeline.classify.drivers import driver_classes, driver_labels
     from pipeline.hcr.hcr import CurveProfiles
     from pipeline.io import write_csv, write_text
-    from pipeline.road.geometry import default_road, road_from_config
 
     cfg = params.synth
     seed = cfg.seed if seed is None else int(seed)
@@ -303,8 +308,7 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
     params_dict["synth"]["seed"] = seed
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    road = road_from_config(params.road) if sc.directions is None else default_road(
-        sc.directions, params.road.radius_m, params.road.clothoid_m, params.road.arc_m, params.road.straight_m)
+    road = _road(params, sc.directions)
 
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
     drivers, demo = draw_population(cfg, sc, rng)

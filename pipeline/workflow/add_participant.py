@@ -23,11 +23,13 @@ RUN_COLUMNS = ["file", "day", "hcr", "ff", "trial", "training"]
 
 def existing_participants(main_manifest: Path, added_dir: Path) -> set[str]:
     """Participant ids already in the experiment (main participants.csv and every added one)."""
+    from pipeline.ingest.manifest import read_participants
+
     files = [main_manifest.with_name("participants.csv"), *sorted(added_dir.glob("*/participants.csv"))]
     ids: set[str] = set()
     for f in files:
         if f.exists():
-            ids |= set(pd.read_csv(f, dtype=str)["participant"].str.strip())
+            ids |= set(read_participants(f).index)
     return ids
 
 

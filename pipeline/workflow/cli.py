@@ -15,8 +15,10 @@ def register(sub) -> None:
     p.add_argument("--no-run", action="store_true", help="only add; run `hsc run` or `dvc repro` yourself")
     p.set_defaults(handler=_add_participant)
     p = sub.add_parser("schedule", help="counterbalanced condition order for new participants (CSV for the experimenter)")
-    p.add_argument("--participants", required=True,
-                   help="a number N (participants 1..N) or a comma-separated list of ids")
+    who = p.add_mutually_exclusive_group(required=True)
+    who.add_argument("--participants", type=int, metavar="N",
+                     help="how many new participants: ids 1..N, or, with --manifest, numbered after the largest existing id")
+    who.add_argument("--ids", help="comma-separated ids of the new participants (e.g. 86 or 86,87)")
     p.add_argument("--group", default="all", help="group of these participants (each group is balanced on its own)")
     p.add_argument("--manifest", default=None,
                    help="existing runs.csv + participants.csv: continue each group's balance after the participants already there")
@@ -28,32 +30,33 @@ def _schedule(args, params) -> int:
     import sys
     from pathlib import Path
 
-    import pandas as pd
-
     from pipeline.errors import PipelineError
     from pipeline.io import write_csv
     from pipeline.workflow.schedule import schedule
 
-    spec = args.participants.strip()
-    if spec.isdigit():
-        ids = [str(i) for i in range(1, int(spec) + 1)]
-    else:
-        ids = [s.strip() for s in spec.split(",") if s.strip()]
-    if not ids:
-        raise PipelineError("--participants needs a number or a list of ids")
-    start = {}
+    start: dict[str, int] = {}
+    existing: list[str] = []
     if args.manifest:
+        from pipeline.ingest.manifest import read_manifest, read_participants
+
         parts_file = Path(args.manifest).with_name("participants.csv")
-        if not parts_file.exists():
-            raise PipelineError("participants.csv not found beside the manifest", file=parts_file)
-        runs = pd.read_csv(args.manifest, dtype={"participant": str})
-        parts = pd.read_csv(parts_file, dtype={"participant": str})
-        day2 = set(runs.loc[runs["day"] == 2, "participant"])
-        already = parts[parts["participant"].isin(day2)]
-        start = already.groupby("group").size().to_dict()
-        clash = sorted(set(ids) & set(parts["participant"]))
-        if clash:
-            raise PipelineError(f"participant(s) {clash} already exist", file=parts_file, hint="choose new ids")
+        parts = read_participants(parts_file)
+        existing = list(parts.index)
+        day2 = {r.meta.participant for r in read_manifest(args.manifest) if r.meta is not None and r.meta.day == 2}
+        start = parts.loc[parts.index.isin(day2), "group"].value_counts().to_dict()
+    if args.ids is not None:
+        ids = [s.strip() for s in args.ids.split(",") if s.strip()]
+        if not ids:
+            raise PipelineError("--ids needs at least one id")
+    else:
+        if args.participants < 1:
+            raise PipelineError(f"--participants {args.participants}: give a positive number")
+        first = max((int(p) for p in existing if p.isdigit()), default=0) + 1
+        ids = [str(i) for i in range(first, first + args.participants)]
+    clash = sorted(set(ids) & set(existing))
+    if clash:
+        raise PipelineError(f"participant(s) {clash} already exist", file=Path(args.manifest).with_name("participants.csv"),
+                            hint="choose new ids")
     table = schedule(ids, [args.group] * len(ids), start)
     if args.out == "-":
         table.to_csv(sys.stdout, index=False)

@@ -122,7 +122,15 @@ def test_stage_writes_curve_and_condition_tables(tmp_path):
     np.testing.assert_allclose(cond.loc[cond["hcr"] == "R4L4", "conflict_torque_nm"], 3.0)
     np.testing.assert_allclose(cond.loc[cond["hcr"] == "R2L1", "conflict_torque_nm"], 2.5)
     assert set(cond["group"]) == {"R3L5", "curve_cutters"}
-    assert (tmp_path / "curve_conflict_definitions.parquet").exists()
+    # the all-definitions table: every curve row once per definition; under the thesis definition
+    # every other sample opposes T_hsc = 2 Nm with |T_dr| >= 0.5 Nm > 0.1 * 2 Nm -> 50 % on day 2,
+    # NaN on the manual day-1 runs (no controller)
+    long = pd.read_parquet(written["conflict_definitions"])
+    assert set(long["conflict_definition"]) == {"thesis", "appendix_e_area", "appendix_e_threshold", "feedback"}
+    assert len(long) == 4 * len(curves)
+    thesis = long[long["conflict_definition"] == "thesis"]
+    np.testing.assert_allclose(thesis.loc[thesis["day"] == 2, "conflict_time_pct"], 50.0)
+    assert thesis.loc[thesis["day"] == 1, "conflict_time_pct"].isna().all()
 
 
 def test_windows_follow_the_segmentation_phase_slices(haptic_table):

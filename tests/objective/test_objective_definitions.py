@@ -1,6 +1,5 @@
 """Comparison of conflict definitions, by hand."""
 
-import numpy as np
 import pandas as pd
 import pytest
 

@@ -90,6 +90,13 @@ def test_definition_comparison_has_every_definition_and_condition(stage):
     assert set(table["conflict_definition"]) == {"thesis", "appendix_e_area", "appendix_e_threshold", "feedback"}
     assert (table.groupby("conflict_definition").size() == len(CONDITIONS)).all()
     assert (table.groupby("conflict_definition")["rank"].min() == 1).all()
+    # thesis conflict time of a run is 100 / oppose_every (every curve, direction and phase): the
+    # condition value is the mean over participants of 100 / every(p, hcr, ff), ranked descending
+    thesis = table[table["conflict_definition"] == "thesis"].set_index(["hcr", "ff"])
+    want = pd.Series({(h, f): np.mean([100 / every(p, h, f) for p in PARTICIPANTS]) for h, f in CONDITIONS})
+    np.testing.assert_allclose(thesis.loc[want.index, "conflict_time_pct"], want, rtol=1e-9)
+    want_rank = want.rank(ascending=False, method="min").astype(int)
+    assert (thesis.loc[want.index, "rank"] == want_rank).all()
 
 
 def test_figures_written_and_marked_synthetic(stage, monkeypatch):

@@ -20,7 +20,6 @@ def _compare(ours, ref, column):
     got = ours[column].to_numpy(float)
     has_ref = ~np.isnan(expected)
     np.testing.assert_allclose(got[has_ref], expected[has_ref], rtol=RTOL, atol=0, err_msg=column)
-    return got[~has_ref]
 
 
 @pytest.mark.parametrize("design", DESIGNS)

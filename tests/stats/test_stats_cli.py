@@ -20,7 +20,15 @@ def test_anova_command_writes_the_afex_table_and_normality(tmp_path):
     has_gg = ref["p_gg"].notna()
     np.testing.assert_allclose(written.loc[has_gg, "p_gg"], ref.loc[has_gg, "p_gg"], rtol=1e-6)
     assert list(written["correction"]) == np.where(ref["mauchly_p"] < 0.05, "gg", "none").tolist()
-    assert len(pd.read_csv(normality_out)) == 16
+    normality = pd.read_csv(normality_out)
+    assert len(normality) == 16
+    # the per-cell table matches R (shapiro.test, ks.test D; tests/fixtures/anova/make_fixtures.R)
+    keys = ["group", "hcr", "ff"]
+    merged = normality.merge(pd.read_csv(FIXTURES / "mixed_4x2_normality.csv"), on=keys, suffixes=("", "_r"),
+                             validate="one_to_one")
+    assert len(merged) == 16
+    for column in ["n", "mean", "sd", "ks_d", "sw_w", "sw_p"]:
+        np.testing.assert_allclose(merged[column], merged[f"{column}_r"], rtol=1e-6, err_msg=column)
 
 
 def test_correction_option_overrides_params(tmp_path):

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
 from pipeline.stats.reliability import cronbach_alpha
 
@@ -19,6 +20,11 @@ def test_cronbach_alpha_by_hand_complete_rows_only():
     assert res["alpha"] == pytest.approx(33 / 38, rel=1e-12)
     assert (res["n"], res["n_excluded"], res["k"]) == (3, 1, 3)
     assert res["ci_low"] < res["alpha"] < res["ci_high"]
+    # Feldt et al. (1987): (1 - alpha_hat) / (1 - alpha) ~ F(n - 1, (n - 1)(k - 1)); n = 3, k = 3 -> F(2, 4).
+    # 95 %: ci = 1 - (1 - alpha) F_{.025 / .975 upper}; pingouin rounds the bounds to 3 decimals.
+    low = 1 - (5 / 38) * stats.f.isf(0.025, 2, 4)
+    high = 1 - (5 / 38) * stats.f.isf(0.975, 2, 4)
+    assert (res["ci_low"], res["ci_high"]) == pytest.approx((low, high), abs=5e-4)
 
 
 def test_cronbach_alpha_equals_the_formula_on_likert_items():

@@ -89,3 +89,24 @@ def test_valid_input_writes_every_table_and_figure(tmp_path, capsys):
                      & (descriptives["hcr"] == "R4L4") & (descriptives["ff"] == 0.5)].iloc[0]
     assert d["median"] == pytest.approx(np.median(sat[mask]))
     assert d["iqr"] == pytest.approx(np.subtract(*np.percentile(sat[mask], [75, 25])))
+
+    # Friedman over the four HCRs, all 8 participants, CARS at K = 0.5 (scipy on the input table)
+    at_half = df[df["ff"] == 0.5].pivot(index="participant", columns="hcr", values="cars")
+    chi2_ref, p_ref = scipy.stats.friedmanchisquare(*(at_half[h] for h in ("R4L4", "R3L5", "R2L1", "Personalised")))
+    f = friedman[(friedman["measure"] == "cars") & (friedman["group"] == "all") & (friedman["ff"] == 0.5)].iloc[0]
+    assert (f["chi2"], f["p"]) == pytest.approx((chi2_ref, p_ref), rel=1e-9)
+    assert f["kendall_w"] == pytest.approx(chi2_ref / (8 * 3), rel=1e-9) and (f["n"], f["df"]) == (8, 3)
+
+    # Cronbach's alpha of usefulness at R4L4-0.92 by its formula
+    items = df.loc[(df["hcr"] == "R4L4") & (df["ff"] == 0.92), ["q1", "q3", "q5", "q7", "q9"]].to_numpy(float)
+    alpha_ref = 5 / 4 * (1 - items.var(axis=0, ddof=1).sum() / items.sum(axis=1).var(ddof=1))
+    r = reliability[(reliability["scale"] == "usefulness") & (reliability["hcr"] == "R4L4")
+                    & (reliability["ff"] == 0.92)].iloc[0]
+    assert r["alpha"] == pytest.approx(alpha_ref, rel=1e-9) and r["n"] == 8
+
+    # one score row per input row: usefulness = mean of q1, q3, q5, q7, q9; CARS as given
+    scores = pd.read_csv(out / "tables" / "subjective_scores.csv")
+    assert len(scores) == len(df)
+    np.testing.assert_allclose(scores["usefulness"], df[["q1", "q3", "q5", "q7", "q9"]].mean(axis=1), rtol=1e-12)
+    np.testing.assert_allclose(scores["satisfaction"], sat, rtol=1e-12)
+    assert scores["cars"].tolist() == df["cars"].tolist()

@@ -63,3 +63,24 @@ def test_cli_writes_csv(tmp_path):
     table = pd.read_csv(out)
     assert len(table) == 4 * 10
     assert list(itertools.islice(table.columns, 6)) == ["participant", "group", "position", "training", "hcr", "ff"]
+
+
+def test_cli_continues_a_groups_balance_from_the_manifest(tmp_path):
+    # five R3L5 participants already ran day 2: the new one gets the sixth row of the group's sequence
+    (tmp_path / "log.csv").write_text("t\n0\n")
+    ids = [str(i) for i in range(1, 6)]
+    (tmp_path / "participants.csv").write_text("participant,group\n" + "".join(f"{i},R3L5\n" for i in ids) + "9,curve_cutters\n")
+    (tmp_path / "runs.csv").write_text("file,participant,day,hcr,ff,trial,training\n"
+                                       + "".join(f"log.csv,{i},2,R4L4,0.5,1,0\n" for i in ids) + "log.csv,9,1,,,1,0\n")
+    out = tmp_path / "order.csv"
+    assert main(["schedule", "--ids", "77", "--group", "R3L5", "--manifest", str(tmp_path / "runs.csv"), "--out", str(out)]) == 0
+    got = pd.read_csv(out, keep_default_na=False)
+    expected = schedule([str(i) for i in range(6)], ["R3L5"] * 6)
+    sixth = expected[expected["participant"] == "5"]
+    assert got["hcr"].tolist() == sixth["hcr"].tolist()
+    assert got["ff"].astype(str).tolist() == sixth["ff"].astype(object).fillna("").astype(str).tolist()
+    # an id that exists is refused
+    assert main(["schedule", "--ids", "3", "--group", "R3L5", "--manifest", str(tmp_path / "runs.csv"), "--out", str(out)]) == 2
+    # a count continues the numbering after the largest existing id
+    assert main(["schedule", "--participants", "2", "--group", "R3L5", "--manifest", str(tmp_path / "runs.csv"), "--out", str(out)]) == 0
+    assert pd.read_csv(out, dtype={"participant": str})["participant"].unique().tolist() == ["10", "11"]
