@@ -49,10 +49,10 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import PipelineError
+from pipeline.road.geometry import DIRECTION_SIGN
 
 INNER, BAND, OUTER = 1, 0, -1
 SIDE_NAME = {INNER: "inner", BAND: "band", OUTER: "outer"}
-DIRECTION_SIGN = {"left": 1.0, "right": -1.0}
 
 #: (entry side, min(transitions, 2)) -> class
 CLASS_TABLE = {
@@ -69,9 +69,6 @@ CLASS_NAMES = {
     6: "counter curve cutting",
     7: "severe counter curve cutting",
 }
-#: Reasons of classified curves; every other reason means class 0.
-CLASSIFIED_REASONS = ("ok", "entry_from_band", "stays_in_band")
-RESULT_COLUMNS = ["entry_side", "transitions", "class", "reason"]
 
 
 class CurveClass(NamedTuple):

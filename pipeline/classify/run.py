@@ -33,7 +33,7 @@ OUTPUT_NAMES = {
 def _classify_file(job: tuple) -> pd.DataFrame:
     """Per-curve classes of one canonical run file, with its metadata columns."""
     from pipeline.schema import read_run
-    from pipeline.segment import segment_run
+    from pipeline.segment import META_COLUMNS, segment_run
 
     path, cfg, segment_cfg, road, limit = job
     columns = ["t", "station", "lateral"] + (["curvature"] if segment_cfg.source == "curvature" else [])
@@ -42,7 +42,7 @@ def _classify_file(job: tuple) -> pd.DataFrame:
         table = classify_run(df, segment_run(df, segment_cfg, road), cfg, limit)
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-    for key in ("participant", "day", "hcr", "ff", "trial", "run_id", "training", "group", "synthetic"):
+    for key in META_COLUMNS:
         table[key] = getattr(meta, key)
     return table
 

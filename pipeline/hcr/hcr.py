@@ -167,7 +167,8 @@ def place_on_road(profile_left: Profile, profile_right: Profile, road: Any, stat
         prof = profile_left if row.direction == "left" else profile_right
         rel, lat = np.asarray(prof.station_rel_m, dtype=float), np.asarray(prof.lateral_m, dtype=float)
         if rel.size < 2 or not np.isfinite(lat).all():
-            raise PipelineError(f"the {row.direction} profile is empty or has NaN values")
+            raise PipelineError(f"the {row.direction} profile is empty or has NaN values (curve {row.curve})",
+                                hint="build it from classified day-1 curves whose windows are fully covered by the log")
         a, b = rel[0], rel[-1]
         slope_a = (lat[1] - lat[0]) / (rel[1] - rel[0])
         slope_b = (lat[-1] - lat[-2]) / (rel[-1] - rel[-2])

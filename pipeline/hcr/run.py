@@ -144,17 +144,17 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     read (with ``reuse``) to reuse the profiles of unchanged runs, and rewritten, when given.
     """
     from pipeline.cache import OutputRecord, content_key, read_previous, value_key
+    from pipeline.classify.run import read_curves
     from pipeline.io import write_csv, write_parquet
+    from pipeline.schema import list_runs
 
     curves_file = Path(curves_file)
     classes_file = curves_file.with_name("driver_classes.csv")
     for f in (curves_file, classes_file):
         if not f.exists():
             raise PipelineError("classification table not found", file=f, hint="run `hsc classify` first")
-    curves = pd.read_csv(curves_file, dtype={"participant": str, "run_id": str})
+    curves = read_curves(curves_file)
     driver_classes = pd.read_csv(classes_file, dtype={"participant": str})
-    from pipeline.schema import list_runs
-
     files = list_runs(runs_dir)
     grid = profile_grid(cfg.grid_step_m, road_cfg.speed_mps, segment_cfg.prepositioning_s, segment_cfg.curve_s)
     previous = read_previous(profiles_cache, pd.read_parquet) if reuse and profiles_cache is not None else None
@@ -180,4 +180,4 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     long["synthetic"] = bool(profiles.curves["synthetic"].any())
     write_csv(long, out_dir / "profiles.csv")
     write_csv(index, out_dir / "index.csv")
-    return {"index": index, "profiles": long, "n_curves_used": int(np.isfinite(profiles.lateral_m).all(axis=1).sum())}
+    return {"index": index, "profiles": long}

@@ -147,16 +147,10 @@ def run_key(raw_digest: str, meta: RunMeta, cfg: Any, road_cfg: Any) -> str:
                        road_cfg.model_dump(mode="json"), INGEST_VERSION)
 
 
+#: Record of the raw files' digests (pipeline.cache.file_digests): only files whose size or
+#: modification time changed are re-hashed; hashing ~1 GB of logs on every ingest would
+#: otherwise dominate re-running the pipeline after adding one participant.
 RAW_DIGESTS = "raw_digests.json"
-
-
-def raw_digests(paths: list[Path], record: Path) -> list[str]:
-    """Digest of each raw file, re-hashing only files whose size or modification time changed
-    (pipeline.cache.file_digests). Hashing ~1 GB of logs on every ingest would otherwise
-    dominate re-running the pipeline after adding one participant."""
-    from pipeline.cache import file_digests
-
-    return file_digests(paths, record)
 
 
 def _cached_samples(out_path: Path, key: str) -> int | None:
@@ -228,6 +222,7 @@ def ingest_manifest(
     nothing and is listed in the summary's ``failures``; the index lists the runs of this
     call's manifests that are ingested.
     """
+    from pipeline.cache import file_digests
     from pipeline.io import write_csv
     from pipeline.parallel import map_runs
 
@@ -255,7 +250,7 @@ def ingest_manifest(
         else:
             todo.append(run)
 
-    digests = raw_digests([run.path for run in todo], out_dir / RAW_DIGESTS)
+    digests = file_digests([run.path for run in todo], out_dir / RAW_DIGESTS)
     tasks = [(run.path, digest, run.meta, out_dir / f"{run.meta.run_id}.parquet", cfg, road_cfg)
              for run, digest in zip(todo, digests)]
     results = map_runs(_ingest_task, tasks, workers=cfg.workers, desc="ingest", progress=progress)

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from pipeline.errors import PipelineError
 from pipeline.schema import CHANNELS
 
@@ -27,7 +25,7 @@ ALIASES: dict[str, str] = {
     "sec": "s", "second": "s", "seconds": "s", "msec": "ms", "µs": "us",
     "meter": "m", "metre": "m", "meters": "m", "metres": "m",
     "degree": "deg", "degrees": "deg", "radian": "rad", "radians": "rad",
-    "m^-1": "1/m", "1/m ": "1/m", "km^-1": "1/km",
+    "m^-1": "1/m", "km^-1": "1/km",
     "N m": "Nm", "N*m": "Nm", "N.m": "Nm", "N·m": "Nm", "mN m": "mNm", "mN*m": "mNm", "N cm": "Ncm", "kN m": "kNm",
 }
 #: canonical unit of a channel -> its dimension
@@ -61,8 +59,3 @@ def factor_to_si(channel: str, unit: str, file: str | None = None, column: str |
         f"unknown unit '{unit}' for {where}",
         file=file, column=channel, hint=f"units for a {dim}: {allowed} (ingest.columns in params.yaml)",
     )
-
-
-def to_si(values: np.ndarray, channel: str, unit: str, file: str | None = None, column: str | None = None) -> np.ndarray:
-    factor = factor_to_si(channel, unit, file, column)
-    return values if factor == 1.0 else values * factor

@@ -218,10 +218,7 @@ def _segment_file(job: tuple) -> pd.DataFrame:
         seg = segment_run(df, cfg, road)
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-    values = dict(run_id=meta.run_id, participant=meta.participant, day=meta.day, hcr=meta.hcr,
-                  ff=meta.ff, trial=meta.trial, training=meta.training, group=meta.group,
-                  synthetic=meta.synthetic)
-    return pd.DataFrame({**{k: [v] * len(seg) for k, v in values.items()}, **{c: seg[c] for c in seg.columns}})
+    return pd.DataFrame({**{k: [getattr(meta, k)] * len(seg) for k in META_COLUMNS}, **{c: seg[c] for c in seg.columns}})
 
 
 def segment_keys(run_files: list[Path], cfg: Any, road: Road | None = None) -> list[str]:
@@ -241,8 +238,8 @@ def segment_runs(run_files: list[Path], cfg: Any, road: Road | None = None,
 
     keys = segment_keys(run_files, cfg, road)
     # a run segments in milliseconds: not worth a process pool
-    (parts,), n_computed = map_runs_reusing(_segment_file, [(p, cfg, road) for p in run_files], keys, previous,
-                                            workers=1, desc="segment")
+    (parts,), _ = map_runs_reusing(_segment_file, [(p, cfg, road) for p in run_files], keys, previous,
+                                   workers=1, desc="segment")
     parts = [p for p in parts if len(p)]
     if not parts:
         return pd.DataFrame(columns=META_COLUMNS + SEGMENT_COLUMNS + [RUN_KEY])

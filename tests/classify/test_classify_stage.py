@@ -82,8 +82,10 @@ def test_hcr_stage_reference_files(study):
     run_classify(tmp / "runs", out, ClassifyConfig(), seg, road, road_cfg)
     result = run_hcr(out, tmp / "runs", tmp / "hcr", HcrConfig(), seg, road, road_cfg, VehicleConfig())
     index = result["index"].set_index("file")
-    assert set(index.index) >= {"centreline.parquet", "class_R4L4.parquet", "class_R3L5.parquet",
-                                "class_R2L1.parquet", "personalised_p1.parquet", "personalised_p2.parquet"}
+    assert sorted(index.index) == sorted({"centreline.parquet", "class_R4L4.parquet", "class_R3L5.parquet",
+                                          "class_R2L1.parquet", "personalised_p1.parquet", "personalised_p2.parquet"})
+    assert (index["status"] == "ok").all()
+    assert sorted(p.name for p in (tmp / "hcr").glob("*.parquet")) == sorted(index.index)
     ref = pd.read_parquet(tmp / "hcr" / "class_R3L5.parquet")
     assert list(ref.columns[:6]) == ["station", "lateral", "x", "y", "psi", "steer"]
     # R3L5 on the left curve 1: participant 1's left curves are biased outer at -0.3 m in the

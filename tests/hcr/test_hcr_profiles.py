@@ -46,7 +46,12 @@ def test_curve_profiles_resample_a_known_lateral_function_of_station():
     lateral_nan = lateral.copy()
     lateral_nan[np.argmin(np.abs(station - 310))] = np.nan
     prof_nan = curve_profiles(pd.DataFrame({"station": station, "lateral": lateral_nan}), segments, grid)
-    assert 0 < np.isnan(prof_nan[0]).sum() <= 2
+    k = np.argmin(np.abs(station - 310))
+    target = 300 + grid
+    spoiled = (target > station[k - 1]) & (target < station[k + 1])  # between the NaN's neighbours
+    assert 0 < spoiled.sum() <= 2
+    np.testing.assert_array_equal(np.isnan(prof_nan[0]), spoiled)
+    assert np.allclose(prof_nan[0][~spoiled], 0.001 * grid[~spoiled])
 
 
 def profiles_table():

@@ -62,23 +62,23 @@ def test_run_in_two_manifests_is_an_error_for_both(tmp_path, short_log):
 
 
 def test_raw_digests_rehash_only_files_whose_size_or_mtime_changed(tmp_path):
+    # ingest records its raw files' digests with pipeline.cache.file_digests
     import os
 
-    from pipeline.cache import file_digest
-    from pipeline.ingest.ingest import raw_digests
+    from pipeline.cache import file_digest, file_digests
 
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
     a.write_text("t\n0\n")
     b.write_text("t\n1\n")
     record = tmp_path / "digests.json"
-    assert raw_digests([a, b], record) == [file_digest(a), file_digest(b)]
+    assert file_digests([a, b], record) == [file_digest(a), file_digest(b)]
     st = b.stat()
     b.write_text("t\n2\n")  # same size; put the old mtime back: taken as unchanged (raw data are immutable)
     os.utime(b, ns=(st.st_atime_ns, st.st_mtime_ns))
-    old_b = raw_digests([a, b], record)[1]
+    old_b = file_digests([a, b], record)[1]
     assert old_b != file_digest(b)
     os.utime(b, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))  # a new modification time: re-hashed
-    assert raw_digests([a, b], record)[1] == file_digest(b)
+    assert file_digests([a, b], record)[1] == file_digest(b)
 
 
 def test_digest_record_serves_calls_over_different_files(tmp_path):
