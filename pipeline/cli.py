@@ -32,6 +32,16 @@ STAGE_CLI_MODULES = [
 ]
 
 
+def add_runs_option(parser: argparse.ArgumentParser) -> None:
+    """``--runs DIR``, the folder of canonical runs, shared by every stage that reads them."""
+    parser.add_argument("--runs", default=None, help="folder of canonical runs (default: ingest.out_dir)")
+
+
+def runs_folder(args: argparse.Namespace, params) -> str:
+    """The folder given by ``--runs``, else the ingest stage's output folder."""
+    return args.runs or params.ingest.out_dir
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="hsc",

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from pipeline.cli import add_runs_option, runs_folder
+
 DEFAULT_OUT = "data/processed/curves.csv"
 DEFAULT_FIGURES = "reports/figures"
 
@@ -16,7 +18,7 @@ def register(subparsers) -> None:
         "driver_classes.csv, driver_labels.csv, reclassification.csv, reclassification_drivers.csv and "
         "consistency_by_group.csv; then the figures.",
     )
-    p.add_argument("--runs", default=None, help="folder of canonical runs (default: ingest.out_dir)")
+    add_runs_option(p)
     p.add_argument("--out", default=DEFAULT_OUT, help=f"per-curve table (CSV, default: {DEFAULT_OUT})")
     p.add_argument("--figures-dir", default=DEFAULT_FIGURES, help=f"where the figures go (default: {DEFAULT_FIGURES})")
     p.add_argument("--no-figures", action="store_true", help="write the tables only")
@@ -30,7 +32,7 @@ def handle(args, params) -> int:
     from pipeline.classify.run import run_classify
     from pipeline.road.geometry import road_from_config
 
-    runs_dir = args.runs or params.ingest.out_dir
+    runs_dir = runs_folder(args, params)
     tables = run_classify(runs_dir, args.out, params.classify, params.segment, road_from_config(params.road), params.road,
                           reuse=not args.recompute)
     curves = tables["curves"]

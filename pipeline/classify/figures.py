@@ -16,10 +16,6 @@ from pipeline.figures import style
 CLASSES = np.arange(1, 8)
 
 
-def _title(text: str, synthetic: bool) -> str:
-    return f"{text} (synthetic data)" if synthetic else text
-
-
 def _count_matrix(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     mat = np.zeros((CLASSES.size, CLASSES.size), dtype=int)
     ok = (rows >= 1) & (rows <= 7) & (cols >= 1) & (cols <= 7)
@@ -52,7 +48,7 @@ def classification_heatmap(labels: pd.DataFrame, synthetic: bool = False):
     _matrix_axes(ax, mat, "left-curve class [-]", "right-curve class [-]")
     unclassified = int(((labels["right_class"] == 0) | (labels["left_class"] == 0)).sum())
     note = f"; {unclassified} without a class not shown" if unclassified else ""
-    ax.set_title(_title(f"Day-1 classes of {len(labels)} drivers{note}", synthetic))
+    ax.set_title(style.synthetic_title(f"Day-1 classes of {len(labels)} drivers{note}", synthetic))
     style.mark_synthetic(fig, synthetic)
     return fig
 
@@ -76,7 +72,7 @@ def consistency_figure(classes: pd.DataFrame, synthetic: bool = False):
     ax.set_xlim(-0.5 / max(n_max, 1), 1 + 0.5 / max(n_max, 1))
     ax.set_xlabel("consistency: share of curves in the dominant class [-]")
     ax.set_ylabel("drivers [-]")
-    ax.set_title(_title("Consistency of the day-1 class", synthetic))
+    ax.set_title(style.synthetic_title("Consistency of the day-1 class", synthetic))
     ax.legend()
     style.mark_synthetic(fig, synthetic)
     return fig
@@ -99,7 +95,7 @@ def reclassification_figure(by_driver: pd.DataFrame, hcr: str, synthetic: bool =
             ax.plot([-0.5, 6.5], [-0.5, 6.5], color="#999999", lw=0.6, ls=":")
             kept = int(cell["kept"].sum())
             ax.set_title(f"{direction}, K$_{{LoHS}}$={ff:g}: {kept}/{len(cell)} kept", fontsize=8)
-    fig.suptitle(_title(f"Reclassification day 1 -> day 2 with HCR {style.HCR_LABEL.get(hcr, hcr)}", synthetic))
+    fig.suptitle(style.synthetic_title(f"Reclassification day 1 -> day 2 with HCR {style.HCR_LABEL.get(hcr, hcr)}", synthetic))
     fig.tight_layout()
     style.mark_synthetic(fig, synthetic)
     return fig

@@ -59,6 +59,11 @@ def apply() -> None:
     })
 
 
+def synthetic_title(text: str, synthetic: bool) -> str:
+    """A figure title that says so when the figure shows synthetic data."""
+    return f"{text} (synthetic data)" if synthetic else text
+
+
 def mark_synthetic(fig, synthetic: bool) -> None:
     """Stamp a figure made from synthetic data, so it cannot be mistaken for real results."""
     if synthetic:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from pipeline.cli import add_runs_option, runs_folder
+
 DEFAULT_CURVES = "data/processed/curves.csv"
 DEFAULT_OUT_DIR = "data/processed/hcr"
 DEFAULT_FIGURES = "reports/figures"
@@ -20,7 +22,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("--curves", default=DEFAULT_CURVES, help=f"per-curve classes from `hsc classify` (default: {DEFAULT_CURVES}); "
                    "driver_classes.csv is read from the same folder")
-    p.add_argument("--runs", default=None, help="folder of canonical runs (default: ingest.out_dir)")
+    add_runs_option(p)
     p.add_argument("--out-dir", default=DEFAULT_OUT_DIR, help=f"output folder (default: {DEFAULT_OUT_DIR})")
     p.add_argument("--figures-dir", default=DEFAULT_FIGURES, help=f"where the figure goes (default: {DEFAULT_FIGURES})")
     p.add_argument("--no-figures", action="store_true", help="write the references only")
@@ -35,7 +37,7 @@ def handle(args, params) -> int:
     from pipeline.hcr.run import run_hcr
     from pipeline.road.geometry import road_from_config
 
-    runs_dir = args.runs or params.ingest.out_dir
+    runs_dir = runs_folder(args, params)
     result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road),
                      params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute)
     index = result["index"]

@@ -41,7 +41,7 @@ def hcr_traces(profiles: pd.DataFrame, band_m: float = 0.1, synthetic: bool = Fa
         ax.set_xlabel("station from curve start [m]")
     axes[0].set_ylabel("lateral offset, positive left [m]")
     axes[1].legend(loc="best", fontsize=7)
-    fig.suptitle("HCR profiles: personalised vs class average" + (" (synthetic data)" if synthetic else ""))
+    fig.suptitle(style.synthetic_title("HCR profiles: personalised vs class average", synthetic))
     fig.tight_layout()
     style.mark_synthetic(fig, synthetic)
     return fig

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import sys
 
+from pipeline.cli import add_runs_option, runs_folder
+
 DEFAULT_OUT = "data/processed/curve_metrics.parquet"
-DEFAULT_RUNS = "data/processed/runs"
 
 
 def register(subparsers) -> None:
@@ -17,7 +18,7 @@ def register(subparsers) -> None:
         "(curve_conflict_definitions.parquet beside it) and their aggregation per participant x "
         "condition x direction x phase over the measured day-2 curves (condition_metrics.csv beside it).",
     )
-    p.add_argument("--runs", default=DEFAULT_RUNS, help=f"folder of canonical runs (default: {DEFAULT_RUNS})")
+    add_runs_option(p)
     p.add_argument("--out", default=DEFAULT_OUT, help=f"curve table (Parquet, default: {DEFAULT_OUT})")
     p.add_argument("--definition", default=None, help="conflict definition (default: metrics.conflict_definition)")
     p.add_argument("--conditions-out", default=None, help="condition table (CSV, default: condition_metrics.csv beside --out)")
@@ -35,7 +36,7 @@ def handle(args, params) -> int:
 
     definition = args.definition or params.metrics.conflict_definition
     get_definition(definition)
-    written = run_metrics(args.runs, args.out, params.metrics, params.segment, params.road, definition,
+    written = run_metrics(runs_folder(args, params), args.out, params.metrics, params.segment, params.road, definition,
                           args.conditions_out, args.workers, reuse=not args.recompute)
     table = pd.read_parquet(written["curve_metrics"], columns=["run_id"])
     print(f"hsc metrics: {len(table)} curve-phase rows from {table['run_id'].nunique()} runs "

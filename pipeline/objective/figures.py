@@ -27,10 +27,6 @@ _CONFLICT_CMAP = _conflict_cmap()
 _MAX_LINE_POINTS = 3000
 
 
-def _title(text: str, synthetic: bool) -> str:
-    return f"{text} (synthetic data)" if synthetic else text
-
-
 def _levels(values, order) -> list:
     present = list(pd.unique(values))
     return [v for v in order if v in present] + [v for v in present if v not in order]
@@ -88,7 +84,7 @@ def overview(conditions: pd.DataFrame, measure: str, interval: str = "iqr", synt
                       label=f"K$_{{LoHS}}$={f:g}") for f in ffs]
     centre = "median, IQR" if interval == "iqr" else "mean, SEM"
     fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False, bbox_to_anchor=(0.5, -0.04))
-    fig.suptitle(_title(f"{MEASURE_TITLE.get(measure, measure)} per group and condition ({centre} over drivers)", synthetic))
+    fig.suptitle(style.synthetic_title(f"{MEASURE_TITLE.get(measure, measure)} per group and condition ({centre} over drivers)", synthetic))
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     style.mark_synthetic(fig, synthetic)
     return fig
@@ -137,7 +133,7 @@ def timeseries(runs: list[tuple[dict, pd.DataFrame, np.ndarray]], participant: s
             ax.legend(loc="upper right", ncol=5)
     for ax in axes[-1]:
         ax.set_xlabel("station [km]")
-    fig.suptitle(_title(f"Driver {participant}: lateral position, torques and conflict per condition", synthetic))
+    fig.suptitle(style.synthetic_title(f"Driver {participant}: lateral position, torques and conflict per condition", synthetic))
     fig.tight_layout()
     style.mark_synthetic(fig, synthetic)
     return fig
@@ -177,7 +173,7 @@ def trajectories(profiles: pd.DataFrame, participant: str, synthetic: bool = Fal
         if j == 0:
             ax.set_ylabel("lateral position [m]")
     axes[0, -1].legend(loc="best", fontsize=7)
-    fig.suptitle(_title(f"Driver {participant}: driven trajectories per condition", synthetic))
+    fig.suptitle(style.synthetic_title(f"Driver {participant}: driven trajectories per condition", synthetic))
     fig.tight_layout()
     style.mark_synthetic(fig, synthetic)
     return fig
@@ -225,7 +221,7 @@ def conflict_subgroups(conditions: pd.DataFrame, labels: pd.DataFrame, subgroups
             if i == 1:
                 ax.set_xlabel("condition (HCR, K$_{LoHS}$)")
     axes[0, 0].legend(loc="best")
-    fig.suptitle(_title("Conflict per driver sub-group (median, IQR over drivers; both directions)", synthetic))
+    fig.suptitle(style.synthetic_title("Conflict per driver sub-group (median, IQR over drivers; both directions)", synthetic))
     fig.tight_layout()
     style.mark_synthetic(fig, synthetic)
     return fig

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from pipeline.cli import add_runs_option, runs_folder
+
 DEFAULT_OUT = "data/processed/segments.csv"
 
 
@@ -14,7 +16,7 @@ def register(subparsers) -> None:
         description="Segment every canonical run of --runs (default: ingest.out_dir) into curves "
         "and write one row per run and curve.",
     )
-    p.add_argument("--runs", default=None, help="folder of canonical runs (default: ingest.out_dir)")
+    add_runs_option(p)
     p.add_argument("--out", default=DEFAULT_OUT, help=f"per-curve table (CSV, default: {DEFAULT_OUT})")
     p.add_argument("--recompute", action="store_true",
                    help="segment every run (default: keep the rows of runs whose content and parameters are unchanged)")
@@ -25,7 +27,7 @@ def handle(args, params) -> int:
     from pipeline.road.geometry import road_from_config
     from pipeline.segment.segment import run_segment
 
-    runs_dir = args.runs or params.ingest.out_dir
+    runs_dir = runs_folder(args, params)
     table = run_segment(runs_dir, args.out, params.segment, road_from_config(params.road), reuse=not args.recompute)
     n_runs = table["run_id"].nunique() if len(table) else 0
     n_incomplete = int((~table["complete"].astype(bool)).sum()) if len(table) else 0
