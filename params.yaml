@@ -1,3 +1,23 @@
+# The experiment analysed: this repository is the demo project (synthetic logs + the thesis's real questionnaires).
+experiment:
+  # manifest = a lab's own logs listed in `manifest`; synthetic = the demo (hsc synth generates the logs and their manifest first)
+  source: synthetic
+  # manifest of runs (file, participant, day, the within factors, trial, training); participants.csv beside it
+  manifest: data/raw/synthetic/runs.csv
+  # long-format questionnaire answers; null = no subjective stage
+  questionnaires: data/raw/questionnaires.csv
+
+# The experiment's design: between-subject groups, within factors of the haptic session, sessions.
+design:
+  # between-subject groups (values of participants.csv `group`), in table and figure order; 1 group = within-only analyses
+  groups: [R3L5, curve_cutters]
+  # within factors of the haptic session -> their levels, in order (manifest and questionnaire columns of these names)
+  within: {hcr: [R4L4, R3L5, R2L1, Personalised], ff: [0.5, 0.92]}
+  # the manifest's `day` values of the manual and the haptic session; manual: null = no manual session
+  sessions: {manual: 1, haptic: 2}
+  # training conditions of the haptic session (run first by hsc schedule; excluded from the analyses)
+  training: [{hcr: R4L4, ff: 0.92}]
+
 # Road geometry (METHOD.md section 3): the default 12-curve road unless a road file is given.
 road:
   # CSV of curves (start_station, end_station, direction, radius); null = default road
@@ -21,8 +41,6 @@ road:
 
 # Ingest of raw simulator logs into canonical Parquet runs (METHOD.md section 2).
 ingest:
-  # manifest of runs (file, participant, day, hcr, ff, trial, training)
-  runs_manifest: data/raw/synthetic/runs.csv
   # folder of the canonical Parquet runs
   out_dir: data/processed/runs
   # canonical channel -> {column, unit}; channels not listed are read under their canonical name and unit
@@ -134,8 +152,6 @@ objective:
 
 # Analysis of the CARS and Van der Laan questionnaires (METHOD.md section 8).
 subjective:
-  # long-format questionnaire answers, one row per participant and condition
-  questionnaires: data/raw/questionnaires.csv
   # the two driver groups compared by Kruskal-Wallis (values of the 'group' column), in table and figure order
   groups: [curve_cutters, R3L5]
   # participants each group had in the experiment; a group with fewer in the file is labelled incomplete in the figures

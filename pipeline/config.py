@@ -14,21 +14,15 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import ValidationError
 
+from pipeline._config_base import StageConfig
 from pipeline.errors import PipelineError
 
 DEFAULT_PARAMS = Path("params.yaml")
 
 
-class StageConfig(BaseModel):
-    """Base of every stage section: unknown keys are errors, values are immutable."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
-
-
 def _sections() -> dict[str, type[StageConfig]]:
-    # Imported here so that a stage's config module can import StageConfig from this module.
     from pipeline.classify.config import Config as ClassifyConfig
     from pipeline.hcr.config import Config as HcrConfig
     from pipeline.ingest.config import Config as IngestConfig
@@ -42,7 +36,11 @@ def _sections() -> dict[str, type[StageConfig]]:
     from pipeline.subjective.config import Config as SubjectiveConfig
     from pipeline.synth.config import Config as SynthConfig
 
+    from pipeline.experiment import DesignConfig, ExperimentConfig
+
     return {
+        "experiment": ExperimentConfig,
+        "design": DesignConfig,
         "road": RoadConfig,
         "ingest": IngestConfig,
         "segment": SegmentConfig,
@@ -91,11 +89,28 @@ def _format_validation_error(err: ValidationError, section: str, source: str) ->
     return f"{source}: invalid parameters: " + "; ".join(lines)
 
 
+# Options that moved: (section, key) -> where they are now. A params file that still has one
+# is an error saying so, rather than an "unknown option".
+MOVED_OPTIONS: dict[tuple[str, str], str] = {
+    ("ingest", "runs_manifest"): "experiment.manifest",
+    ("subjective", "questionnaires"): "experiment.questionnaires",
+}
+
+
+def _check_moved(raw: dict[str, Any], source: str) -> None:
+    moved = [f"'{section}.{key}' is now '{new}'" for (section, key), new in MOVED_OPTIONS.items()
+             if isinstance(raw.get(section), dict) and key in raw[section]]
+    if moved:
+        raise PipelineError("moved option(s): " + "; ".join(moved), file=source,
+                            hint="move each value to its new place in params.yaml (see `hsc init` for a complete file)")
+
+
 def parse_params(raw: dict[str, Any] | None, source: str = "params") -> Params:
     """Validate a params mapping (as read from YAML) into :class:`Params`."""
     raw = raw or {}
     if not isinstance(raw, dict):
         raise PipelineError("the top level must be a mapping of section names", file=source)
+    _check_moved(raw, source)
     models = _sections()
     unknown = sorted(set(raw) - set(models))
     if unknown:

@@ -1,6 +1,6 @@
 from pydantic import Field, model_validator
 
-from pipeline.config import StageConfig
+from pipeline._config_base import StageConfig
 
 
 class Config(StageConfig):

@@ -2,7 +2,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator
 
-from pipeline.config import StageConfig
+from pipeline._config_base import StageConfig
 
 
 class Config(StageConfig):

@@ -13,7 +13,7 @@ def register(subparsers) -> None:
         "to the canonical channels and units, and write one Parquet per run plus index.csv. "
         "Runs that fail are listed with what to do; the others are still written.",
     )
-    p.add_argument("runs", nargs="?", default=None, metavar="RUNS.csv", help="run manifest (default: ingest.runs_manifest)")
+    p.add_argument("runs", nargs="?", default=None, metavar="RUNS.csv", help="run manifest (default: experiment.manifest)")
     p.add_argument("--participants", default=None, help="participant table (default: participants.csv beside RUNS.csv)")
     p.add_argument("--out", default=None, help="output folder (default: ingest.out_dir)")
     p.add_argument("--extra-manifests", default=None, metavar="DIR",
@@ -25,7 +25,7 @@ def register(subparsers) -> None:
 def handle(args, params) -> int:
     from pipeline.ingest.ingest import find_manifests, ingest_manifest
 
-    manifests = [args.runs or params.ingest.runs_manifest]
+    manifests = [args.runs or params.experiment.manifest]
     if args.extra_manifests:
         manifests += find_manifests(args.extra_manifests)
     summary = ingest_manifest(

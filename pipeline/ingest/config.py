@@ -1,6 +1,6 @@
 from pydantic import Field
 
-from pipeline.config import StageConfig
+from pipeline._config_base import StageConfig
 
 
 class ChannelMapping(StageConfig):
@@ -13,7 +13,6 @@ class ChannelMapping(StageConfig):
 class Config(StageConfig):
     """Ingest of raw simulator logs into canonical Parquet runs (METHOD.md section 2)."""
 
-    runs_manifest: str = Field("data/raw/synthetic/runs.csv", description="manifest of runs (file, participant, day, hcr, ff, trial, training)")
     out_dir: str = Field("data/processed/runs", description="folder of the canonical Parquet runs")
     columns: dict[str, ChannelMapping] = Field(default_factory=dict, description="canonical channel -> {column, unit}; channels not listed are read under their canonical name and unit")
     sample_rate_hz: float = Field(100.0, gt=0, description="declared sampling rate of the logs [Hz]")

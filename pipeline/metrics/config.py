@@ -1,7 +1,7 @@
 """Stage: metrics."""
 from pydantic import Field
 
-from pipeline.config import StageConfig
+from pipeline._config_base import StageConfig
 
 
 class Config(StageConfig):

@@ -4,7 +4,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from pipeline.config import StageConfig
+from pipeline._config_base import StageConfig
 
 TUNING_NAMES = ("centreline", "curve_cutting", "counter_curve_cutting")
 

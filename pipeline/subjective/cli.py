@@ -17,7 +17,7 @@ def register(subparsers) -> None:
         ),
     )
     parser.add_argument("--data", metavar="FILE", default=None,
-                        help="questionnaire CSV (default: subjective.questionnaires of params.yaml)")
+                        help="questionnaire CSV (default: experiment.questionnaires of params.yaml)")
     parser.add_argument("--out-dir", metavar="DIR", default="reports", help="output folder (default: reports)")
     parser.set_defaults(handler=_handle)
 
@@ -26,7 +26,7 @@ def _handle(args, params) -> int:
     from pipeline.subjective.run import run_subjective
 
     cfg = params.subjective
-    data = Path(args.data if args.data is not None else cfg.questionnaires)
+    data = Path(args.data if args.data is not None else params.experiment.questionnaires)
     out = Path(args.out_dir)
     written = run_subjective(cfg, data, out / "tables", out / "figures")
     for path in written.values():

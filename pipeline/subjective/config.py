@@ -1,13 +1,12 @@
 """Stage: subjective."""
 from pydantic import Field, model_validator
 
-from pipeline.config import StageConfig
+from pipeline._config_base import StageConfig
 
 
 class Config(StageConfig):
     """Analysis of the CARS and Van der Laan questionnaires (METHOD.md section 8)."""
 
-    questionnaires: str = Field("data/raw/questionnaires.csv", description="long-format questionnaire answers, one row per participant and condition")
     groups: list[str] = Field(["curve_cutters", "R3L5"], min_length=2, max_length=2, description="the two driver groups compared by Kruskal-Wallis (values of the 'group' column), in table and figure order")
     participants_per_group: dict[str, int] = Field({"curve_cutters": 16, "R3L5": 16}, description="participants each group had in the experiment; a group with fewer in the file is labelled incomplete in the figures")
     hcrs: list[str] = Field(["R4L4", "R3L5", "R2L1", "Personalised"], min_length=3, description="reference trajectories (values of the 'hcr' column): the within factor of the Friedman tests, in table and figure order")

@@ -50,7 +50,7 @@ class _Problems:
 
 def _read_raw(path: Path) -> pd.DataFrame:
     if not path.exists():
-        raise PipelineError("questionnaire file not found", file=path, hint="pass the file with --data or set subjective.questionnaires")
+        raise PipelineError("questionnaire file not found", file=path, hint="pass the file with --data or set experiment.questionnaires")
     try:
         raw = pd.read_csv(path, dtype=str, keep_default_na=False, na_filter=False, skip_blank_lines=False, encoding="utf-8-sig")
     except pd.errors.EmptyDataError:

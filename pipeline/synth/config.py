@@ -2,7 +2,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from pipeline.config import StageConfig
+from pipeline._config_base import StageConfig
 
 
 def _full_mix() -> dict[str, float]:

@@ -123,7 +123,7 @@ def _add_participant(args, params) -> int:
         if not sep or not key.strip():
             raise PipelineError(f"--info {item!r} is not KEY=VALUE")
         info[key.strip()] = value.strip()
-    folder = add_participant(args.id, args.group, args.logs, main_manifest=Path(params.ingest.runs_manifest),
+    folder = add_participant(args.id, args.group, args.logs, main_manifest=Path(params.experiment.manifest),
                              added_dir=Path(args.added_dir), ingest_cfg=params.ingest, road_cfg=params.road,
                              info=info, runs_file=args.runs)
     print(f"added participant {args.id} ({args.group}) -> {folder}")
