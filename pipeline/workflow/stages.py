@@ -213,3 +213,8 @@ def run_pipeline(params, params_path: str, only: list[str] | None = None, force:
         ran.append(stage.name)
         log(f"[{stage.name}] done in {time.perf_counter() - t0:.1f} s")
     return ran
+
+
+def stages_for(params) -> list[Stage]:
+    """The stage graph of the experiment that ``params`` describes (each stage's name, deps, params, outs)."""
+    return list(STAGES)
