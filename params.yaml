@@ -175,6 +175,8 @@ subjective:
 
 # Offline simulation of driver + FDCA controller + steering wheel (METHOD.md section 10).
 sim:
+  # run the offline simulation stage (hsc simulate) as part of hsc run / dvc repro
+  enabled: true
   # simulation time step [s] (100 Hz)
   dt_s: 0.01
   # how exogenous inputs (curvature, reference) vary within a step of the exact discretisation: zero-order hold (constant) or first-order hold (linear, exact for the piecewise-linear clothoid curvature)

@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from pipeline.config import load_params
 
-        params = load_params(args.params)
+        params = load_params(args.params) if getattr(args, "needs_params", True) else None
         result = args.handler(args, params)
     except PipelineError as err:
         print(f"hsc {args.command}: error: {err}", file=sys.stderr)

@@ -74,6 +74,9 @@ class Params:
         except KeyError:
             raise AttributeError(name) from None
 
+    def section_names(self) -> list[str]:
+        return list(self.__dict__["_sections"])
+
     def as_dict(self) -> dict[str, Any]:
         return {k: v.model_dump(mode="json") for k, v in self._sections.items()}
 

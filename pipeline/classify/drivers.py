@@ -67,15 +67,15 @@ def _dominant_table(curves: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=keys + list(Dominant._fields) + ["n_unclassified"])
 
 
-def measured(curves: pd.DataFrame, day: int) -> pd.DataFrame:
-    """The curves of non-training runs of ``day``."""
+def measured(curves: pd.DataFrame, haptic: bool) -> pd.DataFrame:
+    """The curves of non-training runs of the haptic session (a condition is set) or of the manual session."""
     train = curves["training"].astype(str).str.lower().isin(["true", "1"])
-    return curves[(curves["day"].astype(int) == day) & ~train]
+    return curves[(curves["hcr"].notna() == haptic) & ~train]
 
 
 def driver_classes(curves: pd.DataFrame) -> pd.DataFrame:
     """Dominant class and consistency per participant and direction over day-1 measured curves."""
-    table = _dominant_table(measured(curves, 1), ["participant", "direction"])
+    table = _dominant_table(measured(curves, haptic=False), ["participant", "direction"])
     return table[DRIVER_CLASS_COLUMNS].reset_index(drop=True)
 
 
@@ -115,7 +115,7 @@ def reclassification_by_driver(curves: pd.DataFrame, day1_classes: pd.DataFrame,
     ``kept`` is True when both are classified and equal. Participants without a day-1
     dominant class get ``day1_class`` 0 (never kept).
     """
-    day2 = measured(curves, 2)
+    day2 = measured(curves, haptic=True)
     day2 = day2[day2["hcr"].notna()]
     if day2.empty:
         return pd.DataFrame(columns=RECLASS_DRIVER_COLUMNS)

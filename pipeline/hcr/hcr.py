@@ -114,10 +114,11 @@ def curve_profiles(df: pd.DataFrame, segments: pd.DataFrame, station_rel_m: np.n
 
 
 def eligible(profiles: CurveProfiles) -> np.ndarray:
-    """Curves that may enter an HCR: day 1, not training, classified, fully covered window."""
+    """Curves that may enter an HCR: manual session, not training, classified, fully covered window."""
     c = profiles.curves
     train = c["training"].astype(str).str.lower().isin(["true", "1"]).to_numpy()
-    return ((c["day"].astype(int) == 1).to_numpy() & ~train & (c["class"].astype(int) != 0).to_numpy()
+    manual = c["hcr"].isna().to_numpy() if "hcr" in c else np.ones(len(c), bool)
+    return (manual & ~train & (c["class"].astype(int) != 0).to_numpy()
             & np.isfinite(profiles.lateral_m).all(axis=1))
 
 

@@ -29,7 +29,7 @@ INDEX_COLUMNS = ["hcr", "kind", "participant", "file", "status", "left_n_curves"
 #: Bump when the profile of the same run and parameters changes, so earlier rows are redone.
 PROFILES_VERSION = 1
 #: Columns of one curve's row in the profile cache, before its lateral values (one column per grid point).
-PROFILE_META = ["participant", "day", "trial", "training", "run_id", "synthetic", "curve", "direction"]
+PROFILE_META = ["participant", "day", "hcr", "trial", "training", "run_id", "synthetic", "curve", "direction"]
 
 
 def _grid_columns(n_grid: int) -> list[str]:
@@ -44,7 +44,7 @@ def _profile_rows(job: tuple) -> pd.DataFrame:
     path, grid, segment_cfg, road = job
     df, meta = read_run(path, columns=["t", "station", "lateral"] + (["curvature"] if segment_cfg.source == "curvature" else []))
     seg = segment_run(df, segment_cfg, road)
-    rows = pd.DataFrame({"participant": meta.participant, "day": meta.day, "trial": meta.trial,
+    rows = pd.DataFrame({"participant": meta.participant, "day": meta.day, "hcr": meta.hcr, "trial": meta.trial,
                          "training": meta.training, "run_id": meta.run_id, "synthetic": meta.synthetic,
                          "curve": seg["curve"].to_numpy(), "direction": seg["direction"].to_numpy()})
     return pd.concat([rows, pd.DataFrame(curve_profiles(df, seg, grid), columns=_grid_columns(grid.size))], axis=1)
@@ -61,7 +61,7 @@ def day1_profile_rows(run_files: list[Path], grid: np.ndarray, segment_cfg: Any,
     day1 = []
     for path in run_files:
         meta = read_run_meta(path)
-        if meta.day == 1 and not meta.training:
+        if not meta.haptic and not meta.training:
             day1.append(path)
     if not day1:
         raise PipelineError("no day-1 measured runs among the canonical runs", hint="ingest day-1 runs first")

@@ -35,6 +35,7 @@ def handle(args, params) -> int:
         params.ingest,
         params.road,
         progress=not args.no_progress,
+        design=params.design,
     )
     print(summary.text(), file=sys.stdout if summary.ok else sys.stderr)
     return 0 if summary.ok else 1

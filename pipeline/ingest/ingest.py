@@ -211,6 +211,7 @@ def ingest_manifest(
     cfg: Any,
     road_cfg: Any,
     progress: bool = True,
+    design: Any = None,
 ) -> IngestSummary:
     """Validate and convert every run of ``runs_csv``; write ``out_dir/<run_id>.parquet`` and ``index.csv``.
 
@@ -231,7 +232,7 @@ def ingest_manifest(
     manifests = list(runs_csv) if isinstance(runs_csv, (list, tuple)) else [runs_csv]
     runs: list[ManifestRun] = []
     for k, manifest in enumerate(manifests):
-        runs += read_manifest(manifest, participants_csv if k == 0 else None)
+        runs += read_manifest(manifest, participants_csv if k == 0 else None, design=design)
     seen: dict[str, ManifestRun] = {}
     for run in runs:
         if run.error is None and run.meta is not None:

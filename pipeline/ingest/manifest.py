@@ -69,7 +69,8 @@ def read_participants(path: str | Path) -> pd.DataFrame:
     return table.set_index("participant")
 
 
-def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default: bool) -> RunMeta:
+def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default: bool,
+              days: tuple[int, ...] | None = DAYS) -> RunMeta:
     """RunMeta of a manifest row; raises PipelineError(column=...) for a bad value."""
     participant = rec["participant"]
     if not participant:
@@ -81,13 +82,14 @@ def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default
         day = int(rec["day"])
     except ValueError:
         day = None
-    if day not in DAYS:
-        raise PipelineError(f"day {rec['day']!r} is not one of {DAYS}", column="day", hint="day 1 = manual, day 2 = haptic shared control")
+    if day is None or (days is not None and day not in days):
+        raise PipelineError(f"day {rec['day']!r} is not one of {days or 'the sessions'}", column="day",
+                            hint="the session's number, as in params.yaml design.sessions (thesis: 1 = manual, 2 = haptic)")
     hcr, ff_text = rec["hcr"], rec["ff"]
     if bool(hcr) != bool(ff_text):
         raise PipelineError(f"hcr {hcr!r} and ff {ff_text!r}: give both (haptic run) or neither (manual run)",
                             column="ff" if hcr else "hcr", hint="a haptic condition is a reference trajectory and a feedforward gain")
-    if day == 1 and hcr:
+    if days is not None and day == 1 and hcr:
         raise PipelineError("day-1 runs are manual: hcr and ff must be empty", column="hcr", hint="clear hcr/ff or set day to 2")
     ff = None
     if ff_text:
@@ -121,8 +123,50 @@ def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default
     )
 
 
-def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = None) -> list[ManifestRun]:
-    """Every row of runs.csv with its metadata or its error (see the module docstring)."""
+def check_against_design(meta: RunMeta, design) -> RunMeta:
+    """``meta`` with its levels spelt as ``design`` declares them; a day, group or level it does not declare raises.
+
+    ``day`` must be one of ``design.sessions``; a manual-session run has no condition, a
+    haptic-session run has one; a measured (non-training) run's levels must be declared in
+    ``design.within`` (compared numerically where both parse as numbers); the participant's group
+    must be one of ``design.groups``.
+    """
+    sessions = design.sessions
+    days = {d: name for name, d in (("manual", sessions.manual), ("haptic", sessions.haptic)) if d is not None}
+    if meta.day not in days:
+        raise PipelineError(f"day {meta.day} is not a session of the design (design.sessions: "
+                            + ", ".join(f"{name} = day {d}" for d, name in days.items()) + ")",
+                            column="day", hint="fix the day, or declare the session in params.yaml design.sessions")
+    if days[meta.day] == "manual" and meta.haptic:
+        raise PipelineError(f"day {meta.day} is the manual session: hcr and ff must be empty", column="hcr",
+                            hint=f"clear hcr/ff, or set day to the haptic session ({sessions.haptic})")
+    if days[meta.day] == "haptic" and not meta.haptic:
+        raise PipelineError(f"day {meta.day} is the haptic session: the run needs its condition (hcr and ff)", column="hcr",
+                            hint="give the run's hcr and ff levels")
+    group = design.group(meta.group) if meta.group is not None else None
+    if group is None:
+        raise PipelineError(f"group {meta.group!r} of participant {meta.participant} is not a group of the design "
+                            f"(design.groups: {', '.join(design.groups)})", column="group",
+                            hint="fix the group in participants.csv (a typo makes a new ANOVA group) or declare it in design.groups")
+    values = {"group": group}
+    if meta.haptic:
+        for factor, value in (("hcr", meta.hcr), ("ff", meta.ff)):
+            if factor not in design.within:
+                continue
+            level = design.level(factor, value)
+            if level is None and not meta.training:
+                raise PipelineError(f"{factor} {value!r} is not a level of the design (design.within.{factor}: "
+                                    f"{', '.join(map(str, design.within[factor]))})", column=factor,
+                                    hint="fix the level (levels compare numerically where both are numbers) or declare it in params.yaml")
+            if level is not None:
+                values[factor] = str(level) if factor == "hcr" else float(level)
+    return dataclasses.replace(meta, **values)
+
+
+def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = None, design=None) -> list[ManifestRun]:
+    """Every row of runs.csv with its metadata or its error (see the module docstring).
+
+    With ``design`` (params.design), each row is checked against it (:func:`check_against_design`)."""
     runs_csv = Path(runs_csv)
     table = _read_table(runs_csv, RUN_COLUMNS, "runs.csv")
     participants = read_participants(participants_csv if participants_csv is not None else runs_csv.parent / "participants.csv")
@@ -133,8 +177,10 @@ def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = No
         try:
             if not rec["file"]:
                 raise PipelineError("file is empty", column="file", hint="give the log's path relative to runs.csv")
-            meta = _row_meta(rec, participants, synthetic_default=False)
+            meta = _row_meta(rec, participants, synthetic_default=False, days=None if design is not None else DAYS)
             meta = dataclasses.replace(meta, source_file=rec["file"])
+            if design is not None:
+                meta = check_against_design(meta, design)
             if not path.is_file():
                 raise PipelineError(f"log file {rec['file']!r} not found (looked for {path})", column="file",
                                     hint="fix the path (relative to runs.csv) or remove the row")

@@ -12,8 +12,8 @@ CONDITION_KEYS = ["participant", "group", "hcr", "ff", "direction", "phase"]
 
 
 def measured_haptic_curves(curves: pd.DataFrame) -> pd.DataFrame:
-    """The curves the objective analysis uses: day 2, haptic, not training, complete."""
-    keep = (curves["day"] == 2) & curves["hcr"].notna() & ~curves["training"].astype(bool)
+    """The curves the objective analysis uses: haptic session (a condition is set), not training, complete."""
+    keep = curves["hcr"].notna() & ~curves["training"].astype(bool)
     if "complete" in curves:
         keep &= curves["complete"].astype(bool)
     return curves.loc[keep]

@@ -133,6 +133,6 @@ def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: An
     written = {"curve_metrics": write_parquet(table, out)}
     written["conflict_definitions"] = write_parquet(conflicts, conflicts_out)
     conditions_out = Path(conditions_out) if conditions_out else out.with_name("condition_metrics.csv")
-    if ((table["day"] == 2) & table["hcr"].notna() & ~table["training"].astype(bool)).any():
+    if (table["hcr"].notna() & ~table["training"].astype(bool)).any():
         written["condition_metrics"] = write_csv(aggregate_conditions(table, cfg.aggregate), conditions_out)
     return written

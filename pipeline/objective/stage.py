@@ -89,7 +89,7 @@ def _participant_runs(runs_dir: Path, participant: str) -> list[tuple[Any, Path]
     chosen: dict[tuple, tuple[Any, Path]] = {}
     for path in list_runs(runs_dir):
         meta = read_run_meta(path)
-        if meta.participant != participant or meta.day != 2 or meta.hcr is None or meta.training:
+        if meta.participant != participant or meta.hcr is None or meta.training:
             continue
         key = (meta.hcr, meta.ff)
         if key not in chosen or meta.trial < chosen[key][0].trial:

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from pipeline.workflow.stages import STAGES, Stage
+from pipeline.workflow.stages import Stage, stages_for
 
 SYNTHETIC_STAGES = {"synth", "ingest", "segment", "classify", "hcr", "metrics", "objective"}
 
@@ -42,8 +42,11 @@ HYPOTHESES = [
 
 def _stage_of(path: Path, root: Path) -> Stage | None:
     rel = path.relative_to(root).as_posix() if path.is_absolute() else path.as_posix()
+    from pipeline.config import load_params
+
+    params_file = root / "params.yaml"
     best = None
-    for s in STAGES:
+    for s in stages_for(load_params(params_file if params_file.exists() else None)):
         for o in s.outs:
             if rel == o or rel.startswith(o.rstrip("/") + "/"):
                 if best is None or len(o) > len(best[1]):
@@ -127,7 +130,7 @@ def sample_summary(run_index: pd.DataFrame | None, manifest_dirs: list[Path]) ->
         return None
     parts = pd.concat(frames, ignore_index=True)
     if run_index is not None:
-        day2 = set(run_index.loc[run_index["day"] == 2, "participant"])
+        day2 = set(run_index.loc[run_index["hcr"].notna(), "participant"])
         parts["session"] = np.where(parts["participant"].isin(day2), "day 1 + day 2", "day 1 only")
     else:
         parts["session"] = "?"

@@ -79,6 +79,7 @@ class ControllerConfig(StageConfig):
 class Config(StageConfig):
     """Offline simulation of driver + FDCA controller + steering wheel (METHOD.md section 10)."""
 
+    enabled: bool = Field(True, description="run the offline simulation stage (hsc simulate) as part of hsc run / dvc repro")
     dt_s: float = Field(0.01, gt=0, description="simulation time step [s] (100 Hz)")
     input_hold: Literal["zoh", "foh"] = Field("zoh", description="how exogenous inputs (curvature, reference) vary within a step of the exact discretisation: zero-order hold (constant) or first-order hold (linear, exact for the piecewise-linear clothoid curvature)")
     vehicle: VehicleConfig = Field(default_factory=VehicleConfig, description="linear bicycle model parameters")

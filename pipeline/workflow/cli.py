@@ -73,7 +73,15 @@ def register_run(sub) -> None:
     p.add_argument("--scheduler", default=None, help="Dask scheduler address for per-run stages (default: local processes)")
     p.set_defaults(handler=_run)
 
-    p = sub.add_parser("dvc-yaml", help="write dvc.yaml from the stage declarations in pipeline/workflow/stages.py")
+    p = sub.add_parser("code-stamps", help="record the package version and each stage's code digest in .hsc/code (the first DVC stage)")
+    p.set_defaults(handler=_code_stamps)
+
+    p = sub.add_parser("init", help="create a new experiment project folder (params.yaml, dvc.yaml, data/raw templates)")
+    p.add_argument("dir", help="folder of the new project (created; must be empty or absent)")
+    p.add_argument("--force", action="store_true", help="write into a non-empty folder (existing files are kept)")
+    p.set_defaults(handler=_init, needs_params=False)
+
+    p = sub.add_parser("dvc-yaml", help="write dvc.yaml from the stage declarations (pipeline/<stage>/step.py) and params.yaml")
     p.add_argument("--out", default="dvc.yaml")
     p.add_argument("--check", action="store_true", help="exit 1 if the file differs instead of writing it")
     p.set_defaults(handler=_dvc_yaml)
@@ -81,14 +89,50 @@ def register_run(sub) -> None:
 
 def _run(args, params) -> int:
     from pipeline import parallel
-    from pipeline.workflow.stages import STAGES, run_pipeline, stage_by_name
+    from pipeline.workflow.stages import run_pipeline, stage_by_name, stages_for
 
     for name in args.stages:
-        stage_by_name(name)  # unknown names are an error before anything runs
+        stage_by_name(name, params)  # unknown names are an error before anything runs
     if args.scheduler:
         parallel.set_scheduler(args.scheduler)
+    _refresh_dvc_yaml(params)
     ran = run_pipeline(params, args.params, only=args.stages or None, force=args.force)
-    print(f"hsc run: {len(ran)} of {len(args.stages) or len(STAGES)} stage(s) ran: {', '.join(ran) or 'nothing to do'}")
+    total = len(args.stages) or len(stages_for(params)) - 1
+    print(f"hsc run: {len(ran)} of {total} stage(s) ran: {', '.join(ran) or 'nothing to do'}")
+    return 0
+
+
+def _refresh_dvc_yaml(params, path: str = "dvc.yaml") -> None:
+    """Keep dvc.yaml the graph of this experiment (it changes with `experiment` and `design`)."""
+    from pathlib import Path
+
+    from pipeline.io import write_text
+    from pipeline.workflow.stages import dvc_yaml
+
+    target = Path(path)
+    if not target.exists():
+        return
+    text = dvc_yaml(params)
+    if target.read_text() != text:
+        write_text(text, target)
+        print(f"hsc run: {path} regenerated for this experiment's stages")
+
+
+def _code_stamps(args, params) -> int:
+    from pipeline.workflow.stages import write_code_stamps
+
+    stamps = write_code_stamps(params)
+    print(f"hsc code-stamps: {len(stamps)} stage code stamps in .hsc/code")
+    return 0
+
+
+def _init(args, params) -> int:
+    from pipeline.workflow.init import init_project
+
+    folder = init_project(args.dir, force=args.force)
+    print(f"hsc init: new experiment project in {folder}\n"
+          f"next: put your logs and runs.csv, participants.csv, questionnaires.csv in {folder}/data/raw "
+          f"(see its README.md), edit {folder}/params.yaml (experiment, design, ingest.columns), then `cd {folder} && hsc run`")
     return 0
 
 
@@ -98,7 +142,7 @@ def _dvc_yaml(args, params) -> int:
     from pipeline.io import write_text
     from pipeline.workflow.stages import dvc_yaml
 
-    text = dvc_yaml()
+    text = dvc_yaml(params)
     if args.check:
         current = Path(args.out).read_text() if Path(args.out).exists() else ""
         if current != text:

@@ -1,22 +1,29 @@
-"""The stage graph, declared once.
+"""The stage graph of an experiment, assembled from the stages' own declarations.
 
-``dvc.yaml`` is generated from :data:`STAGES` (``hsc dvc-yaml``; a test checks the committed
-file matches), and ``hsc run`` executes the same stages in the same order without DVC,
-skipping a stage whose dependencies, parameters and outputs are unchanged since its last
-successful run. Each stage lists exactly the files it reads (``deps``), the params.yaml
-sections it reads (``params``) and what it writes (``outs``), so a change re-runs only the
-stages it touches. Per-run stages additionally cache per run by content (pipeline.cache), and
-figures are redrawn only when their data change (pipeline.figures.render), which is why
-those outputs are ``persist``-ent.
+Each stage package declares its stage next to its code, in ``pipeline/<stage>/step.py``: a
+``declare(params)`` function returning a :class:`Stage` (its ``hsc`` command, the files it reads
+and writes, the params.yaml sections it reads, the package modules whose code it runs), or None
+when the experiment has no use for it (no synthetic data, no manual session, no questionnaires,
+simulation disabled). :func:`stages_for` assembles them in :data:`STAGE_PACKAGES` order.
+``dvc.yaml`` is generated from the same list (``hsc dvc-yaml``), and ``hsc run`` executes it
+without DVC, skipping a stage whose dependencies, parameters, code and outputs are unchanged
+since its last successful run.
+
+A stage depends on the installed package, not on source paths (a project made by ``hsc init``
+has none): the first stage, ``code``, writes one stamp per stage (``.hsc/code/<stage>.json``:
+the package version and a digest of the stage's modules), and every stage depends on its stamp,
+so a code change re-runs what it touches under ``hsc run`` and ``dvc repro`` alike.
 """
 
 from __future__ import annotations
 
+import hashlib
+import importlib
+import importlib.util
 import json
 import shlex
-import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -24,6 +31,10 @@ import yaml
 from pipeline.cache import content_key, file_digests
 from pipeline.errors import PipelineError
 from pipeline.io import write_json
+from pipeline.workflow.paths import CODE_STAMPS
+
+#: Stage packages in pipeline order; each has a ``step.py`` with ``declare(params)``.
+STAGE_PACKAGES = ["synth", "ingest", "segment", "classify", "hcr", "metrics", "objective", "subjective", "sim", "report"]
 
 
 @dataclass(frozen=True)
@@ -35,127 +46,104 @@ class Stage:
     outs: tuple[str, ...]
     persist: tuple[str, ...] = ()  # outputs kept between runs (per-run caches)
     description: str = ""
-    code: tuple[str, ...] = field(default=())  # package folders whose code the stage runs
+    code: tuple[str, ...] = ()  # dotted package modules whose code the stage runs
+    always_changed: bool = False
+
+    @property
+    def code_stamp(self) -> str:
+        return f"{CODE_STAMPS}/{self.name}.json"
 
     def all_deps(self) -> tuple[str, ...]:
-        return tuple(dict.fromkeys([*self.code, *self.deps]))
+        return tuple(dict.fromkeys([*((self.code_stamp,) if self.code else ()), *self.deps]))
 
 
-RUNS = "data/processed/runs"
-SYNTH = "data/raw/synthetic"
-ADDED = "data/raw/added"
-T = "reports/tables"
-F = "reports/figures"
-
-STAGES: list[Stage] = [
-    Stage(
-        "synth", f"hsc synth --out {SYNTH}",
-        deps=(), params=("synth", "sim", "road"), outs=(SYNTH,),
-        code=("pipeline/synth", "pipeline/sim", "pipeline/classify", "pipeline/hcr", "pipeline/road"),
-        description="generate the labelled SYNTHETIC demo experiment (raw logs + manifest)",
-    ),
-    Stage(
-        "ingest", f"hsc ingest {SYNTH}/runs.csv --extra-manifests {ADDED} --out {RUNS}",
-        deps=(SYNTH, ADDED), params=("ingest", "road"), outs=(RUNS,), persist=(RUNS,),
-        code=("pipeline/ingest", "pipeline/schema.py"),
-        description="validate raw logs and convert them to canonical Parquet runs",
-    ),
-    Stage(
-        "segment", f"hsc segment --runs {RUNS} --out data/processed/segments.csv",
-        deps=(RUNS,), params=("segment", "road"), outs=("data/processed/segments.csv",),
-        persist=("data/processed/segments.csv",),
-        code=("pipeline/segment",),
-        description="cut every curve into prepositioning and curve phase",
-    ),
-    Stage(
-        "classify", f"hsc classify --runs {RUNS} --out data/processed/curves.csv --figures-dir {F}/classify",
-        deps=(RUNS,), params=("classify", "segment", "road"),
-        outs=("data/processed/curves.csv", "data/processed/driver_classes.csv", "data/processed/driver_labels.csv",
-              "data/processed/reclassification.csv", "data/processed/reclassification_drivers.csv",
-              "data/processed/consistency_by_group.csv", f"{F}/classify"),
-        persist=("data/processed/curves.csv", f"{F}/classify"),
-        code=("pipeline/classify", "pipeline/segment"),
-        description="7-class trajectory classification, dominant class and consistency, day-2 reclassification",
-    ),
-    Stage(
-        "hcr", f"hsc hcr --curves data/processed/curves.csv --runs {RUNS} --out-dir data/processed/hcr --figures-dir {F}/hcr "
-        "--profiles-cache data/processed/hcr_day1_profiles.parquet",
-        deps=(RUNS, "data/processed/curves.csv", "data/processed/driver_classes.csv"),
-        params=("hcr", "segment", "road", "sim"), outs=("data/processed/hcr", f"{F}/hcr", "data/processed/hcr_day1_profiles.parquet"),
-        persist=("data/processed/hcr", f"{F}/hcr", "data/processed/hcr_day1_profiles.parquet"),
-        code=("pipeline/hcr",),
-        description="class-average, personalised and centreline reference trajectories",
-    ),
-    Stage(
-        "metrics", f"hsc metrics --runs {RUNS} --out data/processed/curve_metrics.parquet",
-        deps=(RUNS,), params=("metrics", "segment", "road"),
-        outs=("data/processed/curve_metrics.parquet", "data/processed/curve_conflict_definitions.parquet",
-              "data/processed/condition_metrics.csv"),
-        persist=("data/processed/curve_metrics.parquet", "data/processed/curve_conflict_definitions.parquet"),
-        code=("pipeline/metrics", "pipeline/segment"),
-        description="torques, conflicts and driving metrics per curve and phase; per-condition aggregates",
-    ),
-    Stage(
-        "objective", "hsc objective",
-        deps=("data/processed/condition_metrics.csv", "data/processed/curve_conflict_definitions.parquet",
-              "data/processed/driver_labels.csv", RUNS),
-        params=("objective", "stats", "metrics", "segment", "road"),
-        outs=(f"{T}/objective_anova.csv", f"{T}/objective_normality.csv", f"{T}/objective_anova_thesis.csv",
-              f"{T}/objective_anova_thesis.md", f"{T}/conflict_definitions.csv", f"{F}/objective"),
-        # kept while their data are unchanged (pipeline.cache.OutputRecord)
-        persist=(f"{T}/objective_anova.csv", f"{T}/objective_normality.csv", f"{T}/objective_anova_thesis.csv",
-                 f"{T}/objective_anova_thesis.md", f"{T}/conflict_definitions.csv", f"{F}/objective"),
-        code=("pipeline/objective", "pipeline/stats"),
-        description="16 mixed ANOVAs of the objective measures; comparison of conflict definitions; figures",
-    ),
-    Stage(
-        "subjective", "hsc subjective --data data/raw/questionnaires.csv --out-dir reports",
-        deps=("data/raw/questionnaires.csv",), params=("subjective",),
-        outs=(f"{T}/subjective_kruskal.csv", f"{T}/subjective_friedman.csv", f"{T}/subjective_descriptives.csv",
-              f"{T}/subjective_reliability.csv", f"{F}/cars.png", f"{F}/cars.pdf",
-              f"{F}/satisfaction_usefulness.png", f"{F}/satisfaction_usefulness.pdf"),
-        code=("pipeline/subjective", "pipeline/stats"),
-        description="CARS and Van der Laan: Kruskal-Wallis, Friedman, reliability, figures (REAL data)",
-    ),
-    Stage(
-        "simulate", "hsc simulate --out-dir reports",
-        deps=(), params=("sim",),
-        outs=(f"{T}/simulation_conflicts.csv", f"{F}/simulation", f"{F}/simulation_grid.png", f"{F}/simulation_grid.pdf"),
-        code=("pipeline/sim", "pipeline/metrics/conflict.py"),
-        description="the thesis's 18-scenario offline simulation grid",
-    ),
-    Stage(
-        "report", "hsc report --out reports/index.html",
-        deps=("reports/tables", "reports/figures", "data/processed/driver_labels.csv", "data/processed/driver_classes.csv", "params.yaml"),
-        params=("report",), outs=("reports/index.html",),
-        code=("pipeline/report",),
-        description="self-contained HTML report",
-    ),
-]
+def _module_files(module: str) -> list[Path]:
+    """The source files of a module or package of the installed ``pipeline`` (without importing it)."""
+    spec = importlib.util.find_spec(module)
+    if spec is None or spec.origin is None:
+        raise PipelineError(f"stage code module {module!r} not found in the installed package",
+                            hint="reinstall hsc-pipeline (pip install -e .) or fix the stage's declaration")
+    origin = Path(spec.origin)
+    if spec.submodule_search_locations:
+        return sorted(p for p in origin.parent.rglob("*") if p.suffix in (".py", ".j2", ".html", ".css") and "__pycache__" not in p.parts)
+    return [origin]
 
 
-def stage_by_name(name: str) -> Stage:
-    for s in STAGES:
+def code_digest(modules: tuple[str, ...]) -> str:
+    """Digest of the source of ``modules`` (and the package version)."""
+    from pipeline import __version__
+
+    h = hashlib.sha256(__version__.encode())
+    for module in modules:
+        for path in _module_files(module):
+            h.update(f"{module}:{path.name}".encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _code_stage(stages: list[Stage]) -> Stage:
+    return Stage(
+        "code", "hsc code-stamps", deps=(), params=(), outs=tuple(s.code_stamp for s in stages if s.code),
+        description="record the installed package version and a digest of each stage's code (a change re-runs that stage)",
+        always_changed=True,
+    )
+
+
+def stages_for(params) -> list[Stage]:
+    """The stage graph of the experiment that ``params`` describes, in run order."""
+    stages = []
+    for package in STAGE_PACKAGES:
+        stage = importlib.import_module(f"pipeline.{package}.step").declare(params)
+        if stage is not None:
+            stages.append(stage)
+    return [_code_stage(stages), *stages]
+
+
+def write_code_stamps(params) -> list[Path]:
+    """Write ``.hsc/code/<stage>.json`` for every stage, rewriting only those whose content changed."""
+    from pipeline import __version__
+    from pipeline.io import write_text
+
+    written = []
+    for stage in stages_for(params)[1:]:
+        if not stage.code:
+            continue
+        text = json.dumps({"stage": stage.name, "version": __version__, "modules": list(stage.code),
+                           "code": code_digest(stage.code)}, indent=1) + "\n"
+        path = Path(stage.code_stamp)
+        if not path.exists() or path.read_text() != text:
+            write_text(text, path)
+        written.append(path)
+    return written
+
+
+def stage_by_name(name: str, params) -> Stage:
+    stages = stages_for(params)
+    for s in stages:
         if s.name == name:
             return s
-    raise PipelineError(f"no stage named {name!r}", hint=f"stages: {', '.join(s.name for s in STAGES)}")
+    raise PipelineError(f"no stage named {name!r} in this experiment", hint=f"stages: {', '.join(s.name for s in stages)}")
 
 
 # -- dvc.yaml ---------------------------------------------------------------------------------
-def dvc_yaml() -> str:
-    """The text of dvc.yaml for :data:`STAGES` (outputs not cached: they are rebuilt, not versioned)."""
+def dvc_yaml(params) -> str:
+    """The text of dvc.yaml for the experiment (outputs not cached: they are rebuilt, not versioned)."""
     stages = {}
-    for s in STAGES:
+    for s in stages_for(params):
         entry: dict = {"desc": s.description, "cmd": s.cmd}
         deps = list(s.all_deps())
         if deps:
             entry["deps"] = deps
-        entry["params"] = list(s.params)
+        if s.params:
+            entry["params"] = list(s.params)
         entry["outs"] = [
             {o: {"cache": False, **({"persist": True} if o in s.persist else {})}} for o in s.outs
         ]
+        if s.always_changed:
+            entry["always_changed"] = True
         stages[s.name] = entry
-    header = "# Generated by `hsc dvc-yaml` from pipeline/workflow/stages.py -- edit that file, not this one.\n"
+    header = ("# Generated by `hsc dvc-yaml` from the stage declarations (pipeline/<stage>/step.py) and params.yaml's\n"
+              "# experiment and design sections -- regenerate it after changing those, do not edit it.\n")
     return header + yaml.safe_dump({"stages": stages}, sort_keys=False, width=120)
 
 
@@ -169,7 +157,7 @@ def _path_digest(path: Path) -> str:
     if path.is_file():
         return file_digests([path], DIGESTS)[0]
     if path.is_dir():
-        files = sorted(p for p in path.rglob("*") if p.is_file() and not p.name.startswith("."))
+        files = sorted(p for p in path.rglob("*") if p.is_file() and not any(part.startswith(".") for part in p.relative_to(path).parts))
         digests = file_digests(files, DIGESTS)
         return content_key([(str(p.relative_to(path)), d) for p, d in zip(files, digests)])
     return "absent"
@@ -177,6 +165,8 @@ def _path_digest(path: Path) -> str:
 
 def stage_key(stage: Stage, params) -> str:
     sections = {name: getattr(params, name).model_dump(mode="json") for name in stage.params}
+    if stage.always_changed:
+        return f"always {time.time_ns()}"
     deps = {d: _path_digest(Path(d)) for d in stage.all_deps()}
     return content_key(stage.cmd, sections, deps)
 
@@ -185,8 +175,8 @@ def run_pipeline(params, params_path: str, only: list[str] | None = None, force:
                  log=print) -> list[str]:
     """Run the stages in order (all, or ``only`` those named); returns the names that ran.
 
-    A stage is skipped when its key (dependencies' content, its params sections, its
-    command) equals the key of its last successful run and its outputs exist. A failing stage
+    A stage is skipped when its key (dependencies' content incl. its code stamp, its params
+    sections, its command) equals the key of its last successful run and its outputs exist. A failing stage
     stops the run and leaves every earlier output in place; its own outputs are the
     previous ones (all writes are atomic), and its stamp is not updated.
     """
@@ -194,8 +184,11 @@ def run_pipeline(params, params_path: str, only: list[str] | None = None, force:
 
     stamps = json.loads(STAMPS.read_text()) if STAMPS.exists() else {}
     ran = []
-    selected = [s for s in STAGES if not only or s.name in only]
+    selected = [s for s in stages_for(params) if not only or s.name in only or s.name == "code"]
     for stage in selected:
+        if stage.name == "code":
+            write_code_stamps(params)  # cheap; a stamp is rewritten only when that stage's code changed
+            continue
         key = stage_key(stage, params)
         outs_exist = all(Path(o).exists() for o in stage.outs)
         if not force and stamps.get(stage.name) == key and outs_exist:
@@ -214,7 +207,3 @@ def run_pipeline(params, params_path: str, only: list[str] | None = None, force:
         log(f"[{stage.name}] done in {time.perf_counter() - t0:.1f} s")
     return ran
 
-
-def stages_for(params) -> list[Stage]:
-    """The stage graph of the experiment that ``params`` describes (each stage's name, deps, params, outs)."""
-    return list(STAGES)

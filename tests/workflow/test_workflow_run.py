@@ -23,7 +23,7 @@ def toy_graph(tmp_path, monkeypatch):
         Stage("subjective", "hsc subjective --data q.csv --out-dir out", deps=("q.csv", "plan.csv"),
               params=("subjective",), outs=("out/tables/subjective_kruskal.csv",)),
     ]
-    monkeypatch.setattr(stages, "STAGES", graph)
+    monkeypatch.setattr(stages, "stages_for", lambda params: graph)
     return tmp_path, q
 
 

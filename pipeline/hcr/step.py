@@ -1,0 +1,25 @@
+"""The hcr stage's declaration: its command, inputs, outputs and params sections (pipeline.workflow.stages assembles the graph from these)."""
+
+from __future__ import annotations
+
+from pipeline.workflow.stages import Stage
+from pipeline.workflow.paths import FIGURES, PROCESSED, RUNS
+
+OUT_DIR = f"{PROCESSED}/hcr"
+FIGURES_DIR = f"{FIGURES}/hcr"
+PROFILES_CACHE = f"{PROCESSED}/hcr_day1_profiles.parquet"
+
+
+def declare(params) -> Stage | None:
+    """Reference trajectories are built from the manual session."""
+    if params.design.sessions.manual is None:
+        return None
+    return Stage(
+        "hcr", f"hsc hcr --curves {PROCESSED}/curves.csv --runs {RUNS} --out-dir {OUT_DIR} --figures-dir {FIGURES_DIR} "
+        f"--profiles-cache {PROFILES_CACHE}",
+        deps=(RUNS, f"{PROCESSED}/curves.csv", f"{PROCESSED}/driver_classes.csv"),
+        params=("hcr", "segment", "road", "sim", "classify", "design"),
+        outs=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE), persist=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE),
+        code=("pipeline.hcr", "pipeline.sim", "pipeline.figures", "pipeline.schema"),
+        description="class-average, personalised and centreline reference trajectories",
+    )

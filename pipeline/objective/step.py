@@ -1,0 +1,25 @@
+"""The objective stage's declaration: its command, inputs, outputs and params sections (pipeline.workflow.stages assembles the graph from these)."""
+
+from __future__ import annotations
+
+from pipeline.workflow.stages import Stage
+from pipeline.workflow.paths import FIGURES, PROCESSED, RUNS, TABLES
+
+OUTPUT_TABLES = ("objective_anova.csv", "objective_normality.csv", "objective_anova_thesis.csv",
+                 "objective_anova_thesis.md", "conflict_definitions.csv")
+FIGURES_DIR = f"{FIGURES}/objective"
+
+
+def declare(params) -> Stage:
+    deps = [f"{PROCESSED}/condition_metrics.csv", f"{PROCESSED}/curve_conflict_definitions.parquet", RUNS]
+    if params.design.sessions.manual is not None:
+        deps.insert(2, f"{PROCESSED}/driver_labels.csv")
+    outs = (*(f"{TABLES}/{name}" for name in OUTPUT_TABLES), FIGURES_DIR)
+    return Stage(
+        "objective", "hsc objective", deps=tuple(deps),
+        params=("objective", "stats", "metrics", "segment", "road", "design"), outs=outs,
+        # kept while their data are unchanged (pipeline.cache.OutputRecord)
+        persist=outs,
+        code=("pipeline.objective", "pipeline.stats", "pipeline.figures"),
+        description="mixed ANOVAs of the objective measures; comparison of conflict definitions; figures",
+    )

@@ -1,0 +1,28 @@
+"""The subjective stage's declaration: its command, inputs, outputs and params sections (pipeline.workflow.stages assembles the graph from these)."""
+
+from __future__ import annotations
+
+from pipeline.workflow.stages import Stage
+from pathlib import Path
+
+from pipeline.workflow.paths import FIGURES, REPORTS, TABLES
+
+OUTPUT_TABLES = ("subjective_kruskal.csv", "subjective_friedman.csv", "subjective_descriptives.csv",
+                 "subjective_reliability.csv")
+OUTPUT_FIGURES = ("cars.png", "satisfaction_usefulness.png")
+
+
+def declare(params) -> Stage | None:
+    """Only when the experiment has questionnaires (``experiment.questionnaires``)."""
+    data = params.experiment.questionnaires
+    if data is None:
+        return None
+    participants = (Path(params.experiment.manifest).parent / "participants.csv").as_posix()
+    deps = (data,) if params.experiment.source == "synthetic" else (data, participants)
+    return Stage(
+        "subjective", f"hsc subjective --data {data} --out-dir {REPORTS}", deps=deps,
+        params=("subjective", "design", "experiment"),
+        outs=(*(f"{TABLES}/{name}" for name in OUTPUT_TABLES), *(f"{FIGURES}/{name}" for name in OUTPUT_FIGURES)),
+        code=("pipeline.subjective", "pipeline.stats", "pipeline.figures"),
+        description="CARS and Van der Laan: Kruskal-Wallis, Friedman, reliability, figures",
+    )
