@@ -70,7 +70,9 @@ def _dominant_table(curves: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
 def measured(curves: pd.DataFrame, haptic: bool) -> pd.DataFrame:
     """The curves of non-training runs of the haptic session (a condition is set) or of the manual session."""
     train = curves["training"].astype(str).str.lower().isin(["true", "1"])
-    return curves[(curves["hcr"].notna() == haptic) & ~train]
+    # a table without conditions (e.g. the synthetic generator's day-1 curves) is the thesis's day numbering
+    in_haptic = curves["hcr"].notna() if "hcr" in curves else curves["day"].astype(int) == 2
+    return curves[(in_haptic == haptic) & ~train]
 
 
 def driver_classes(curves: pd.DataFrame) -> pd.DataFrame:

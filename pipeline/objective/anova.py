@@ -64,7 +64,7 @@ def check_balanced(data: pd.DataFrame, measure: str, source: str = "condition_me
 
 
 def objective_anovas(conditions: pd.DataFrame, measures: list[str], correction: str = "auto", alpha: float = 0.05,
-                     source: str = "condition_metrics.csv") -> tuple[pd.DataFrame, pd.DataFrame]:
+                     source: str = "condition_metrics.csv", design=None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """All ANOVAs (measure x direction x phase) and the normality of every cell.
 
     Parameters
@@ -75,6 +75,9 @@ def objective_anovas(conditions: pd.DataFrame, measures: list[str], correction: 
     measures : list of str
         Dependent variables (``objective.measures``).
     correction, alpha : see :func:`pipeline.stats.anova.mixed_anova` (``stats`` section).
+    design : params.design, optional
+        Level order of the within factors, and whether there is a between factor (one group:
+        within-only ANOVAs). Without it: the levels as found, groups from the data.
 
     Returns
     -------
@@ -90,6 +93,11 @@ def objective_anovas(conditions: pd.DataFrame, measures: list[str], correction: 
     if missing:
         raise PipelineError(f"measure column(s) {missing} not in the condition table", file=source,
                             hint="check objective.measures against the columns of condition_metrics.csv")
+    between = BETWEEN
+    if design is not None and len(design.groups) == 1:
+        between = None
+    elif design is None and conditions[BETWEEN].nunique() < 2:
+        between = None
     anovas, normality = [], []
     for measure in measures:
         for direction in DIRECTIONS:
@@ -99,24 +107,31 @@ def objective_anovas(conditions: pd.DataFrame, measures: list[str], correction: 
                     raise PipelineError(f"no {direction} curves in the {phase} phase", file=source,
                                         hint="the condition table must have both directions and both phases")
                 check_balanced(subset, measure, source)
-                subset = subset.assign(hcr=_ordered(subset["hcr"]), ff=_ordered(subset["ff"]))
+                subset = subset.assign(hcr=_ordered(subset["hcr"], design, "hcr"), ff=_ordered(subset["ff"], design, "ff"))
                 label = dict(measure=measure, direction=direction, phase=phase)
-                res = mixed_anova(subset, dv=measure, subject=SUBJECT, within=WITHIN, between=BETWEEN,
+                res = mixed_anova(subset, dv=measure, subject=SUBJECT, within=WITHIN, between=between,
                                   correction=correction, alpha=alpha)
                 anovas.append(res.assign(**label))
-                norm = cell_normality(subset, dv=measure, subject=SUBJECT, within=WITHIN, between=BETWEEN)
+                norm = cell_normality(subset, dv=measure, subject=SUBJECT, within=WITHIN, between=between)
                 normality.append(norm.assign(**label))
     anova = pd.concat(anovas, ignore_index=True)
     norm = pd.concat(normality, ignore_index=True)
     return _front(anova), _front(norm)
 
 
-def _ordered(col: pd.Series) -> pd.Categorical:
+def _ordered(col: pd.Series, design=None, factor: str = "hcr") -> pd.Categorical:
     from pipeline.figures.style import HCR_ORDER
 
     levels = list(pd.unique(col))
-    order = {v: i for i, v in enumerate(HCR_ORDER)}
-    levels.sort(key=lambda v: (order.get(v, len(order)), str(v)) if isinstance(v, str) else (0, v))
+    declared = list(design.within.get(factor, [])) if design is not None else (HCR_ORDER if factor == "hcr" else [])
+    order = {}
+    for v in levels:
+        for i, d in enumerate(declared):
+            from pipeline.experiment import same_level
+
+            if same_level(v, d):
+                order[v] = i
+    levels.sort(key=lambda v: (order.get(v, len(declared)), str(v) if isinstance(v, str) else f"{v:020.6f}"))
     return pd.Categorical(col, categories=levels)
 
 

@@ -41,7 +41,7 @@ def handle(args, params) -> int:
     if conflicts is None:
         print(f"hsc objective: {args.conflicts} not found; conflict definitions not compared", file=sys.stderr)
     written = run_tables(conditions, params.objective, params.stats, args.tables, args.conditions, conflicts,
-                         params.metrics.aggregate, force=args.recompute)
+                         params.metrics.aggregate, force=args.recompute, design=params.design)
     n = len(params.objective.measures) * 4
     print(f"hsc objective: {n} ANOVAs -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
     if not args.no_figures:

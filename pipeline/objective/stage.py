@@ -32,7 +32,8 @@ def _is_synthetic(conditions: pd.DataFrame) -> bool:
 
 
 def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: str | Path, source: str,
-               conflicts: pd.DataFrame | None = None, aggregate: str = "median", force: bool = False) -> dict[str, Path]:
+               conflicts: pd.DataFrame | None = None, aggregate: str = "median", force: bool = False,
+               design: Any = None) -> dict[str, Path]:
     """Write the ANOVA, normality, thesis-layout and conflict-definition tables.
 
     The tables are kept, not recomputed, when they were written from the same data (the
@@ -47,25 +48,26 @@ def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: s
     files = {k: tables_dir / TABLES[k] for k in names}
     # only the measured day-2 rows enter the comparison: other rows (a new day-1 driver) change nothing
     used_conflicts = measured_haptic_curves(conflicts) if conflicts is not None else None
-    key = value_key("objective tables", conditions, used_conflicts, cfg, stats_cfg, source, aggregate)
+    key = value_key("objective tables", conditions, used_conflicts, cfg, stats_cfg, source, aggregate, design)
     record = OutputRecord(tables_dir / ".objective_tables.json", force=force)
     if record.current("tables", key, list(files.values())):
         record.keep("tables", key, list(files.values()))
         record.close()
         return files
-    written = _write_tables(conditions, cfg, stats_cfg, tables_dir, source, conflicts, aggregate)
+    written = _write_tables(conditions, cfg, stats_cfg, tables_dir, source, conflicts, aggregate, design)
     record.made("tables", key, list(written.values()))
     record.close()
     return written
 
 
 def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: Path, source: str,
-                  conflicts: pd.DataFrame | None, aggregate: str) -> dict[str, Path]:
+                  conflicts: pd.DataFrame | None, aggregate: str, design: Any = None) -> dict[str, Path]:
     from pipeline.io import write_csv, write_text
     from pipeline.objective.anova import objective_anovas, thesis_markdown, thesis_table
     from pipeline.objective.definitions import compare_definitions
 
-    anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source)
+    anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source,
+                                        design=design)
     thesis = thesis_table(anova)
     synthetic = _is_synthetic(conditions)
     # a table copied out of the report must still say where its numbers come from
