@@ -15,14 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import stats
-
 from pipeline.errors import PipelineError
+from pipeline.stats.distributions import chi2_sf, f_sf
 
 RESULT_COLUMNS = [
     "effect", "ss", "df1", "df2", "F", "p", "pes", "ges",
     "mauchly_w", "mauchly_p", "eps_gg", "df1_gg", "df2_gg", "p_gg", "eps_hf", "p_hf",
-    "correction", "ss_error",
+    "correction", "ss_error", "apa", "note",
 ]
 CORRECTIONS = ("auto", "none", "gg", "hf")
 
@@ -199,7 +198,7 @@ def mauchly(sscp_error: np.ndarray, error_df: int, n_cells: int) -> tuple[float,
     w2 = (d + 2) * (d - 1) * (d - 2) * (2 * d**3 + 6 * d**2 + 3 * n_cells + 2) / (288 * (error_df * d * rho) ** 2)
     z = -error_df * rho * log_w
     f = d * (d + 1) / 2 - 1
-    p1, p2 = stats.chi2.sf(z, f), stats.chi2.sf(z, f + 4)
+    p1, p2 = chi2_sf(z, f), chi2_sf(z, f + 4)
     return float(np.exp(log_w)), float(p1 + w2 * (p2 - p1))
 
 
@@ -248,7 +247,9 @@ def mixed_anova(data: pd.DataFrame, dv: str, subject: str, within, between: str 
         (effect sum of squares), ``df1``, ``df2``, ``F``, ``p``, ``pes`` (partial eta squared),
         ``ges`` (generalized eta squared), ``mauchly_w``, ``mauchly_p``, ``eps_gg``, ``df1_gg``,
         ``df2_gg``, ``p_gg``, ``eps_hf``, ``p_hf``, ``correction`` ('none', 'gg' or 'hf': the p
-        to quote) and ``ss_error``.
+        to quote), ``ss_error``, ``apa`` (the effect as APA text with the df and p of the
+        applied correction, :func:`pipeline.stats.apa.apa_anova_row`) and ``note`` (empty, or
+        why the effect is not testable).
         Between effects have NaN in all sphericity columns; within effects with df1 = 1 have
         NaN Mauchly, epsilon 1 and corrected = uncorrected values.
 
@@ -277,6 +278,12 @@ def mixed_anova(data: pd.DataFrame, dv: str, subject: str, within, between: str 
       capped at 1 as car does for the p-value;
     * Mauchly's W = det(E) / (tr(E) / d)^d with car's chi-square approximation (see
       :func:`mauchly`).
+
+    An effect whose error sum of squares is 0 (relative to the total sum of squares of the
+    data; e.g. a measure that is 0 in every cell) has no F: its row keeps ``ss``, ``df1``,
+    ``df2`` and ``ss_error``, has NaN F, p, effect sizes and sphericity values, an empty
+    ``apa`` and a ``note`` saying why (``not testable: conflict_time_pct is 0 in every cell``).
+    The other effects are tested as usual.
 
     Assumptions: normal residuals within cells (see
     :func:`pipeline.stats.normality.cell_normality`), equal covariance matrices of the
@@ -326,38 +333,54 @@ def mixed_anova(data: pd.DataFrame, dv: str, subject: str, within, between: str 
         strata.append((name, z.shape[1], ss_term, ss_group, sscp_error, float(np.trace(sscp_error))))
 
     ss_error_total = sum(stratum[-1] for stratum in strata)
+    tolerance = 1e-12 * max(float(np.sum((y - y.mean()) ** 2)), np.finfo(float).tiny)
+    every_error_zero = all(stratum[-1] <= tolerance for stratum in strata)
     rows = []
     for name, d, ss_term, ss_group, sscp_error, ss_error in strata:
         effects = [] if not name else [(name, d, ss_term)]
         if design.between:
             group_name = ":".join(filter(None, [design.between, name]))
             effects.append((group_name, d * (n_groups - 1), ss_group))
-        if effects and ss_error <= 1e-12 * max(ss_error_total, np.finfo(float).tiny):
-            raise PipelineError(
-                f"the error sum of squares of {', '.join(e[0] for e in effects)} is zero: the data fit "
-                "the model exactly, so F is undefined", column=dv,
-                hint="check that the dependent variable varies between subjects (is it constant?)")
-        if d > 1:
+        note = "" if ss_error > tolerance else _untestable_note(y, dv, name or design.between, every_error_zero)
+        if d > 1 and not note:
             w, p_w = mauchly(sscp_error, error_df, n_cells)
             eps_gg, eps_hf = epsilons(sscp_error, error_df)
         else:
             w = p_w = np.nan
-            eps_gg = eps_hf = np.nan if not name else 1.0
+            eps_gg = eps_hf = np.nan if (not name or note) else 1.0
         for effect, df1, ss in effects:
             df2 = d * error_df
-            f_value = (ss / df1) / (ss_error / df2)
+            if note:  # F = x / 0: report the sums of squares and why nothing is tested
+                f_value = pes = ges = np.nan
+            else:
+                f_value = (ss / df1) / (ss_error / df2)
+                pes, ges = ss / (ss + ss_error), ss / (ss + ss_error_total)
             rows.append({
                 "effect": effect, "ss": ss, "df1": df1, "df2": df2, "F": f_value,
-                "p": stats.f.sf(f_value, df1, df2),
-                "pes": ss / (ss + ss_error), "ges": ss / (ss + ss_error_total),
+                "p": f_sf(f_value, df1, df2),
+                "pes": pes, "ges": ges,
                 "mauchly_w": w, "mauchly_p": p_w,
                 "eps_gg": eps_gg, "df1_gg": eps_gg * df1, "df2_gg": eps_gg * df2,
-                "p_gg": stats.f.sf(f_value, eps_gg * df1, eps_gg * df2),
-                "eps_hf": eps_hf, "p_hf": stats.f.sf(f_value, eps_hf * df1, eps_hf * df2),
-                "correction": _applied_correction(correction, d, bool(name), p_w, alpha),
-                "ss_error": ss_error,
+                "p_gg": f_sf(f_value, eps_gg * df1, eps_gg * df2),
+                "eps_hf": eps_hf, "p_hf": f_sf(f_value, eps_hf * df1, eps_hf * df2),
+                "correction": "none" if note else _applied_correction(correction, d, bool(name), p_w, alpha),
+                "ss_error": ss_error, "note": note,
             })
-    return pd.DataFrame(rows, columns=RESULT_COLUMNS)
+    table = pd.DataFrame(rows, columns=RESULT_COLUMNS)
+    from pipeline.stats.apa import apa_anova_row
+
+    table["apa"] = [apa_anova_row(row) for row in table.to_dict("records")]
+    return table
+
+
+def _untestable_note(y: np.ndarray, dv: str, term: str, every_error_zero: bool) -> str:
+    """Why an error stratum gives no test: the dv is constant, has no subject variance, or this term's error is 0."""
+    if np.ptp(y) == 0:
+        return f"not testable: {dv} is {y.flat[0]:g} in every cell"
+    if every_error_zero:
+        return f"not testable: {dv} does not vary between subjects within any cell (every error sum of squares is 0)"
+    return (f"not testable: the error sum of squares of {term} is 0 (every subject's {term} contrasts equal "
+            "its group's mean), so F is undefined")
 
 
 def _applied_correction(policy: str, df_term: int, is_within: bool, mauchly_p: float, alpha: float) -> str:

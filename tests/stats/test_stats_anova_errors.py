@@ -3,6 +3,7 @@
 import numpy as np
 import pandas as pd
 import pytest
+from scipy.stats import f_oneway
 
 from pipeline.errors import PipelineError
 from pipeline.stats.anova import mixed_anova
@@ -83,9 +84,43 @@ def test_missing_column_and_empty_factor_value(data):
     assert (err.row, err.column) == (8, "hcr")
 
 
-def test_constant_dv_is_an_error_not_nan(data):
-    data["y"] = 1.0
-    _raises(data, "error sum of squares", "is zero")
+STATISTICS = ["F", "p", "pes", "ges", "p_gg", "p_hf"]
+
+
+def test_constant_dv_gives_every_effect_with_nan_and_a_note(data):
+    data["y"] = 0.0
+    result = mixed_anova(data, "y", "subject", WITHIN, "group")
+    assert list(result["effect"]) == ["group", "hcr", "group:hcr", "ff", "group:ff", "hcr:ff", "group:hcr:ff"]
+    assert result[STATISTICS].isna().all().all()
+    assert (result["note"] == "not testable: y is 0 in every cell").all()
+    assert (result["apa"] == "").all() and (result["correction"] == "none").all()
+    assert (result["ss"] == 0).all() and list(result["df1"]) == [1, 3, 3, 1, 1, 3, 3]
+
+
+def test_values_constant_within_cells_but_not_across_them(data):
+    cell_value = {("HCR1", "low"): 1.0, ("HCR2", "low"): 4.0}
+    data["y"] = [cell_value.get((h, f), 2.0) for h, f in zip(data.hcr, data.ff)]
+    result = mixed_anova(data, "y", "subject", WITHIN, "group")
+    assert result["F"].isna().all()
+    assert result["note"].str.contains("does not vary between subjects within any cell").all()
+    assert result.loc[result.effect == "hcr", "ss"].item() > 0  # the effect is there, untestable
+
+
+def test_only_the_stratum_without_error_is_untestable(data):
+    # y = subject effect + cell effect exactly: the within strata have no error, the between one has
+    subject_effect = {s: i for i, s in enumerate(pd.unique(data.subject))}
+    cell_effect = {h: i for i, h in enumerate(["HCR1", "HCR2", "HCR3", "HCR4"])}
+    data["y"] = [subject_effect[s] + cell_effect[h] + (f == "high") for s, h, f in zip(data.subject, data.hcr, data.ff)]
+    result = mixed_anova(data, "y", "subject", WITHIN, "group").set_index("effect")
+    within_rows = [e for e in result.index if e != "group"]
+    assert result.loc[within_rows, "F"].isna().all()
+    assert result.loc["hcr", "note"].startswith("not testable: the error sum of squares of hcr is 0")
+    assert result.loc["group:hcr", "note"] == result.loc["hcr", "note"]
+    # the between effect = the one-way ANOVA of the subject means (f_oneway, independently)
+    means = data.groupby("subject").agg(y=("y", "mean"), group=("group", "first"))
+    expected = f_oneway(*[g["y"] for _, g in means.groupby("group")])
+    assert result.loc["group", "note"] == ""
+    np.testing.assert_allclose([result.loc["group", "F"], result.loc["group", "p"]], expected, rtol=1e-10)
 
 
 def test_unknown_correction(data):

@@ -99,7 +99,8 @@ def test_results_do_not_depend_on_row_or_level_order():
     order = ["HCR3", "HCR1", "HCR4", "HCR2"]
     shuffled["hcr"] = pd.Categorical(shuffled["hcr"], categories=order)
     result = mixed_anova(shuffled, "y", "subject", ["hcr", "ff"], "group")
-    numeric = reference.columns.drop(["effect", "correction"])
+    numeric = reference.columns.drop(["effect", "correction", "apa", "note"])
+    assert list(result["apa"]) == list(reference["apa"])
     np.testing.assert_allclose(result[numeric].to_numpy(float), reference[numeric].to_numpy(float),
                                rtol=1e-10, equal_nan=True)
 
