@@ -2,6 +2,9 @@
 
 * :func:`kruskal_wallis`: independent groups (driver group) at one condition.
 * :func:`friedman`: one within factor (HCR) over the same subjects, with Kendall's W.
+* :func:`pairwise_wilcoxon`: follow-up of a Friedman test, every pair of levels (Holm).
+* :func:`dunn_test`: follow-up of a Kruskal-Wallis test with more than two groups (Holm).
+* :func:`correct_family`: adjust a column of p-values of several tests as one family.
 * :func:`significance_mark`: the thesis's ``**`` / ``*`` / ``-`` marks.
 
 Both tests take long-format data in the pingouin convention (``data, dv, within, subject,
@@ -20,7 +23,11 @@ import numpy as np
 import pandas as pd
 import scipy.stats
 
-__all__ = ["FriedmanResult", "friedman", "kruskal_wallis", "significance_mark"]
+from pipeline.stats.distributions import normal_two_sided_p
+from pipeline.stats.multitest import adjust_pvalues
+
+__all__ = ["FriedmanResult", "correct_family", "dunn_test", "friedman", "kruskal_wallis", "pairwise_wilcoxon",
+           "significance_mark"]
 
 
 def significance_mark(p: float, strong: float = 0.01, weak: float = 0.05) -> str:
@@ -139,6 +146,22 @@ def kruskal_wallis(data: pd.DataFrame, dv: str, between: str) -> pd.DataFrame:
     return pd.DataFrame([row], index=["Kruskal"])
 
 
+def _complete_wide(data: pd.DataFrame, dv: str, within: str, subject: str, levels: list, caller: str):
+    """Subjects x levels array of the subjects with a value at every level, and the excluded subjects."""
+    duplicated = data.duplicated([subject, within], keep=False)
+    if duplicated.any():
+        first = data.loc[duplicated, [subject, within]].iloc[0].tolist()
+        raise ValueError(f"{caller}: more than one row for {subject}={first[0]!r}, {within}={first[1]!r}")
+    values = pd.to_numeric(data[dv], errors="raise").astype(float)
+    wide = (
+        pd.DataFrame({"s": data[subject].to_numpy(), "w": data[within].to_numpy(), "v": values.to_numpy()})
+        .pivot(index="s", columns="w", values="v")
+        .reindex(columns=levels)
+    )
+    complete = wide.notna().all(axis=1)
+    return wide[complete].to_numpy(), tuple(wide.index[~complete])
+
+
 class _FriedmanFields(NamedTuple):
     chi2: float
     df: int
@@ -226,19 +249,7 @@ def friedman(data: pd.DataFrame, dv: str, within: str, subject: str) -> Friedman
     k = len(levels)
     if k < 3:
         raise ValueError(f"friedman needs at least three levels of '{within}', got {levels}")
-    duplicated = data.duplicated([subject, within], keep=False)
-    if duplicated.any():
-        first = data.loc[duplicated, [subject, within]].iloc[0].tolist()
-        raise ValueError(f"friedman: more than one row for {subject}={first[0]!r}, {within}={first[1]!r}")
-    values = pd.to_numeric(data[dv], errors="raise").astype(float)
-    wide = (
-        pd.DataFrame({"s": data[subject].to_numpy(), "w": within_col.to_numpy(), "v": values.to_numpy()})
-        .pivot(index="s", columns="w", values="v")
-        .reindex(columns=levels)
-    )
-    complete = wide.notna().all(axis=1)
-    used = wide[complete].to_numpy()
-    excluded = tuple(wide.index[~complete])
+    used, excluded = _complete_wide(data, dv, within, subject, levels, "friedman")
     n = used.shape[0]
     df = k - 1
     chi2 = p = w = math.nan
@@ -253,3 +264,210 @@ def friedman(data: pd.DataFrame, dv: str, within: str, subject: str) -> Friedman
             chi2, p = (float(v) for v in scipy.stats.friedmanchisquare(*used.T))
         w = chi2 / (n * (k - 1))
     return FriedmanResult(chi2, df, p, w, n, n_excluded=len(excluded), excluded=excluded, note=note)
+
+
+def pairwise_wilcoxon(data: pd.DataFrame, dv: str, within: str, subject: str, padjust: str = "holm") -> pd.DataFrame:
+    """Wilcoxon signed-rank test of every pair of levels of a within factor (after Friedman).
+
+    Parameters
+    ----------
+    data : :py:class:`pandas.DataFrame`
+        Long-format data, at most one row per subject and level of ``within``.
+    dv, within, subject : str
+        As :func:`friedman`. The same subjects as the Friedman test are used: those with a
+        value at every level (listwise deletion).
+    padjust : {'holm', 'bonferroni', 'none'}
+        Adjustment over the k (k - 1) / 2 pairs (one family).
+
+    Returns
+    -------
+    pairs : :py:class:`pandas.DataFrame`
+        One row per pair of levels, in level order: ``level_a``, ``level_b``, ``n`` (subjects
+        with a non-zero difference a - b), ``V`` (sum of the ranks of the positive
+        differences, R's statistic), ``z`` (continuity-corrected normal score, positive when a
+        tends to exceed b), ``p`` (two-sided), ``p_adj``, ``n_excluded`` (incomplete subjects
+        left out). ``V``, ``z`` and ``p`` are NaN when every difference is zero (not counted in
+        the family).
+
+    Notes
+    -----
+    Zero differences are dropped, the n others ranked by absolute value (mid-ranks for ties),
+    V = sum of the ranks of the positive ones, and with t the sizes of the tie groups
+
+    .. math::
+
+        z = \\frac{V - n(n+1)/4 - \\tfrac12 \\operatorname{sign}(V - n(n+1)/4)}
+                 {\\sqrt{n(n+1)(2n+1)/24 - \\sum (t^3 - t)/48}}, \\qquad p = 2\\,P(Z > |z|).
+
+    This is R ``wilcox.test(a, b, paired = TRUE, exact = FALSE, correct = TRUE)``; p is
+    computed with :py:func:`scipy.stats.wilcoxon` (``zero_method="wilcox"``,
+    ``correction=True``, ``method="asymptotic"``), which implements the same formula.
+
+    References
+    ----------
+    Wilcoxon, F. (1945). Individual comparisons by ranking methods. Biometrics Bulletin, 1(6),
+    80-83. Holm, S. (1979), see :func:`pipeline.stats.multitest.adjust_pvalues`.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"subj": [s for s in range(6) for _ in range(3)], "hcr": list("abc") * 6,
+    ...                    "rating": [1, 2, 4, 2, 3, 5, 1, 1, 3, 2, 4, 4, 3, 3, 5, 1, 2, 2]})
+    >>> pairwise_wilcoxon(df, "rating", "hcr", "subj")[["level_a", "level_b", "n", "V", "p", "p_adj"]].round(4)
+      level_a level_b  n    V       p   p_adj
+    0       a       b  4  0.0  0.0890  0.1437
+    1       a       c  6  0.0  0.0335  0.1005
+    2       b       c  4  0.0  0.0719  0.1437
+    """
+    levels = _declared_levels(data[within])
+    if len(levels) < 2:
+        raise ValueError(f"pairwise_wilcoxon needs at least two levels of '{within}', got {levels}")
+    used, excluded = _complete_wide(data, dv, within, subject, levels, "pairwise_wilcoxon")
+    rows = []
+    for i, j in _pairs(len(levels)):
+        differences = used[:, i] - used[:, j]
+        differences = differences[differences != 0]
+        n = len(differences)
+        V = z = p = math.nan
+        if n:
+            ranks = scipy.stats.rankdata(np.abs(differences))
+            V = float(ranks[differences > 0].sum())
+            _, ties = np.unique(ranks, return_counts=True)
+            sigma = math.sqrt(n * (n + 1) * (2 * n + 1) / 24 - np.sum(ties**3 - ties) / 48)
+            centred = V - n * (n + 1) / 4
+            z = (centred - 0.5 * np.sign(centred)) / sigma if sigma > 0 else math.nan
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # scipy's small-sample note
+                p = float(scipy.stats.wilcoxon(differences, zero_method="wilcox", correction=True,
+                                               method="asymptotic").pvalue)
+        rows.append(dict(level_a=levels[i], level_b=levels[j], n=n, V=V, z=z, p=p))
+    pairs = pd.DataFrame(rows, columns=["level_a", "level_b", "n", "V", "z", "p"])
+    pairs["p_adj"] = adjust_pvalues(pairs["p"], padjust)
+    pairs["n_excluded"] = len(excluded)
+    return pairs
+
+
+def dunn_test(data: pd.DataFrame, dv: str, between: str, padjust: str = "holm") -> pd.DataFrame:
+    """Dunn's test of every pair of groups (after a Kruskal-Wallis test), tie-corrected.
+
+    Parameters
+    ----------
+    data : :py:class:`pandas.DataFrame`
+        Long-format data, one row per observation; NaN ``dv`` rows are excluded (as in
+        :func:`kruskal_wallis`).
+    dv, between : str
+        Dependent variable and grouping column (groups in order of appearance or category
+        order).
+    padjust : {'holm', 'bonferroni', 'none'}
+        Adjustment over the g (g - 1) / 2 pairs (one family).
+
+    Returns
+    -------
+    pairs : :py:class:`pandas.DataFrame`
+        One row per pair of groups, in level order: ``level_a``, ``level_b``, ``n_a``,
+        ``n_b``, ``mean_rank_a``, ``mean_rank_b``, ``z`` (positive when a ranks higher),
+        ``p`` (two-sided), ``p_adj``. A pair with an empty group, or data that are all tied,
+        has NaN z and p.
+
+    Notes
+    -----
+    All N observations are ranked together (mid-ranks for ties); with R̄ the mean rank of a
+    group and t the sizes of the tie groups
+
+    .. math::
+
+        z_{ab} = \\frac{\\bar R_a - \\bar R_b}
+                       {\\sqrt{\\left(\\frac{N(N+1)}{12} - \\frac{\\sum (t^3 - t)}{12 (N - 1)}\\right)
+                              \\left(\\frac{1}{n_a} + \\frac{1}{n_b}\\right)}},
+        \\qquad p = 2\\,P(Z > |z|),
+
+    the ranks of the Kruskal-Wallis test, so the follow-up is consistent with it. This is the
+    statistic of R ``dunn.test`` and ``FSA::dunnTest`` (two-sided p); the tests compare with
+    the formula computed in base R in ``tests/fixtures/anova/make_fixtures.R``.
+
+    References
+    ----------
+    Dunn, O. J. (1964). Multiple comparisons using rank sums. Technometrics, 6(3), 241-252.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"rating": [1, 2, 2, 3, 3, 4, 5, 5, 6], "group": list("aaabbbccc")})
+    >>> dunn_test(df, "rating", "group")[["level_a", "level_b", "z", "p", "p_adj"]].round(4)
+      level_a level_b       z       p   p_adj
+    0       a       b -1.3587  0.1742  0.3485
+    1       a       c -2.7175  0.0066  0.0197
+    2       b       c -1.3587  0.1742  0.3485
+    """
+    values = pd.to_numeric(data[dv], errors="raise").astype(float)
+    groups = data[between]
+    levels = _declared_levels(groups)
+    if len(levels) < 2:
+        raise ValueError(f"dunn_test needs at least two groups in '{between}', got {levels}")
+    usable = values.notna().to_numpy()
+    x = values.to_numpy()[usable]
+    codes = pd.Categorical(groups[usable], categories=levels).codes
+    ranks = scipy.stats.rankdata(x)
+    N = len(x)
+    _, ties = np.unique(x, return_counts=True)
+    variance = N * (N + 1) / 12 - np.sum(ties.astype(float) ** 3 - ties) / (12 * (N - 1)) if N > 1 else 0.0
+    sizes = np.bincount(codes, minlength=len(levels))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_ranks = np.bincount(codes, weights=ranks, minlength=len(levels)) / sizes
+    rows = []
+    for i, j in _pairs(len(levels)):
+        z = math.nan
+        if sizes[i] and sizes[j] and variance > 0:
+            z = (mean_ranks[i] - mean_ranks[j]) / math.sqrt(variance * (1 / sizes[i] + 1 / sizes[j]))
+        rows.append(dict(level_a=levels[i], level_b=levels[j], n_a=int(sizes[i]), n_b=int(sizes[j]),
+                         mean_rank_a=mean_ranks[i], mean_rank_b=mean_ranks[j], z=z,
+                         p=float(normal_two_sided_p(z))))
+    pairs = pd.DataFrame(rows)
+    pairs["p_adj"] = adjust_pvalues(pairs["p"], padjust)
+    return pairs
+
+
+def correct_family(table: pd.DataFrame, p: str = "p", method: str = "holm", by=None,
+                   out: str | None = None) -> pd.DataFrame:
+    """Adjust a column of p-values of several tests as one family (or one family per ``by`` group).
+
+    Parameters
+    ----------
+    table : :py:class:`pandas.DataFrame`
+        One row per test (e.g. the Kruskal-Wallis tests of every measure x condition).
+    p : str
+        Column of the p-values. NaN (untested) rows are left NaN and not counted.
+    method : {'holm', 'bonferroni', 'none'}
+        Adjustment (:func:`pipeline.stats.multitest.adjust_pvalues`).
+    by : str or list of str, optional
+        Columns whose combinations are separate families; default: the whole table.
+    out : str, optional
+        Name of the new column (default ``p_<method>``).
+
+    Returns
+    -------
+    :py:class:`pandas.DataFrame`
+        A copy of ``table`` with the adjusted column added.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"measure": ["a", "a", "b", "b"], "p": [0.01, 0.04, 0.03, 0.005]})
+    >>> correct_family(t)["p_holm"].round(3).tolist()
+    [0.03, 0.06, 0.06, 0.02]
+    >>> correct_family(t, by="measure")["p_holm"].round(3).tolist()
+    [0.02, 0.04, 0.03, 0.01]
+    """
+    out = out or f"p_{method}"
+    result = table.copy()
+    if by is None:
+        result[out] = adjust_pvalues(result[p], method)
+        return result
+    result[out] = np.nan
+    for _, index in result.groupby(by, sort=False, dropna=False).groups.items():
+        result.loc[index, out] = adjust_pvalues(result.loc[index, p], method)
+    return result
+
+
+def _pairs(k: int):
+    return [(i, j) for i in range(k) for j in range(i + 1, k)]

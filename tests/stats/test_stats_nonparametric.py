@@ -135,3 +135,81 @@ def test_friedman_rejects_duplicated_subject_level_rows():
     df = pd.concat([df, df.iloc[[0]]])
     with pytest.raises(ValueError, match="more than one row"):
         friedman(df, dv="rating", within="hcr", subject="subject")
+
+
+# ---- follow-ups against base R (tests/fixtures/anova/make_fixtures.R) -----------------------------
+def _fixture(name, **kwargs):
+    from tests.stats._fixtures import FIXTURES
+
+    return pd.read_csv(FIXTURES / f"{name}.csv", **kwargs)
+
+
+def test_pairwise_wilcoxon_matches_r_wilcox_test():
+    from pipeline.stats.nonparametric import pairwise_wilcoxon
+    from scipy.special import ndtri
+
+    data = _fixture("nonparametric_paired_data")
+    ref = _fixture("nonparametric_wilcoxon")
+    ours = pairwise_wilcoxon(data, dv="rating", within="level", subject="subject")
+    assert ours[["level_a", "level_b"]].values.tolist() == ref[["level_a", "level_b"]].values.tolist()
+    assert ours["n"].tolist() == ref["n"].tolist()  # zero differences dropped, as R
+    np.testing.assert_allclose(ours["V"], ref["V"], rtol=1e-12)
+    np.testing.assert_allclose(ours["p"], ref["p"], rtol=1e-6)
+    np.testing.assert_allclose(ours["p_adj"], ref["p_holm"], rtol=1e-6)
+    # |z| is the normal quantile of R's p; sign: V above its mean n(n+1)/4 <=> a tends to exceed b
+    np.testing.assert_allclose(ours["z"].abs(), -ndtri(ref["p"] / 2), rtol=1e-6)
+    assert (np.sign(ours["z"]) == np.sign(ref["V"] - ref["n"] * (ref["n"] + 1) / 4)).all()
+    assert (ours["n_excluded"] == 0).all()
+
+
+def test_pairwise_wilcoxon_uses_the_friedman_subjects_and_nan_for_all_zero_differences():
+    from pipeline.stats.nonparametric import pairwise_wilcoxon
+
+    data = _fixture("nonparametric_paired_data")
+    dropped = data[~((data.subject == "P03") & (data.level == "R2L1"))]
+    ours = pairwise_wilcoxon(dropped, dv="rating", within="level", subject="subject")
+    assert (ours["n_excluded"] == 1).all()
+    same = data.assign(rating=1)
+    res = pairwise_wilcoxon(same, dv="rating", within="level", subject="subject")
+    assert res[["V", "z", "p", "p_adj"]].isna().all().all() and (res["n"] == 0).all()
+
+
+def test_dunn_matches_base_r_formula_and_kruskal_wallis():
+    from pipeline.stats.nonparametric import dunn_test
+
+    data = _fixture("nonparametric_groups_data")
+    ref = _fixture("nonparametric_dunn")
+    ours = dunn_test(data, dv="rating", between="group")
+    assert ours[["level_a", "level_b"]].values.tolist() == ref[["level_a", "level_b"]].values.tolist()
+    np.testing.assert_allclose(ours["z"], ref["z"], rtol=1e-6)
+    np.testing.assert_allclose(ours["p"], ref["p"], rtol=1e-6)
+    np.testing.assert_allclose(ours["p_adj"], ref["p_holm"], rtol=1e-6)
+    assert ours[["n_a", "n_b"]].values.tolist() == [[6, 8], [6, 7], [8, 7]]
+    kw = kruskal_wallis(data, dv="rating", between="group").iloc[0]
+    np.testing.assert_allclose([kw.H, kw.p], [ref.kruskal_H[0], ref.kruskal_p[0]], rtol=1e-6)
+
+
+def test_dunn_by_hand_without_ties():
+    from pipeline.stats.nonparametric import dunn_test
+
+    data = pd.DataFrame({"rating": [1.0, 2, 3, 4, 5, 6], "group": list("aabbcc")})
+    ours = dunn_test(data, dv="rating", between="group", padjust="none")
+    # ranks = values; mean ranks 1.5, 3.5, 5.5; variance N(N+1)/12 = 3.5; SE = sqrt(3.5 * (1/2 + 1/2))
+    np.testing.assert_allclose(ours["z"], [-2 / np.sqrt(3.5), -4 / np.sqrt(3.5), -2 / np.sqrt(3.5)], rtol=1e-12)
+    np.testing.assert_array_equal(ours["p"], ours["p_adj"])
+
+
+def test_correct_family_holm_over_kruskal_tests_matches_r():
+    from pipeline.stats.nonparametric import correct_family
+
+    ref = _fixture("nonparametric_padjust")
+    table = pd.DataFrame({"measure": [f"m{i}" for i in range(len(ref))], "p": ref["p"]})
+    np.testing.assert_allclose(correct_family(table)["p_holm"], ref["holm"], rtol=1e-12, equal_nan=True)
+    bonf = correct_family(table, method="bonferroni", out="p_bonf")
+    np.testing.assert_allclose(bonf["p_bonf"], ref["bonferroni"], rtol=1e-12, equal_nan=True)
+    # two families: each adjusted on its own
+    table["direction"] = ["left", "right"] * 3 + ["left"]
+    by = correct_family(table, by="direction")
+    for direction in ["left", "right"]:
+        rows = table.direction == direction
+        np.testing.assert_allclose(by.loc[rows, "p_holm"], correct_family(table[rows])["p_holm"], equal_nan=True)
