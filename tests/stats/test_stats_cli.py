@@ -76,3 +76,124 @@ def test_unreadable_or_absent_file(tmp_path, capsys):
         assert status == 2
         assert expected in capsys.readouterr().err
     assert not (tmp_path / "o.csv").exists()
+
+
+# ---- --pairwise, --where, --by ------------------------------------------------------------------
+def test_pairwise_writes_emmeans_tables_beside_out(tmp_path):
+    from tests.stats._fixtures import emmeans_means, emmeans_pairs
+
+    out = tmp_path / "anova.csv"
+    assert main(["anova", str(FIXTURES / "thesis_4x2_data.csv"), "--dv", "y", "--subject", "subject",
+                 "--within", "hcr,ff", "--between", "group", "--out", str(out),
+                 "--pairwise", "hcr|ff", "--pairwise", "ff", "--padjust", "bonferroni"]) == 0
+    pairs = pd.read_csv(tmp_path / "anova_pairwise.csv", dtype=str, keep_default_na=False)
+    assert list(pairs.columns) == ["spec", "by", "level_a", "level_b", "estimate", "se", "df", "t", "p", "p_adj"]
+    ref = emmeans_pairs("thesis_4x2").query("adjust == 'bonferroni' and spec in ['hcr|ff', 'ff']")
+    ref = pd.concat([ref[ref.spec == "hcr|ff"], ref[ref.spec == "ff"]], ignore_index=True)
+    assert pairs[["spec", "by", "level_a", "level_b"]].values.tolist() == ref[["spec", "by", "level_a", "level_b"]].values.tolist()
+    assert pairs["by"].iloc[0] == "ff=0.5" and pairs["by"].iloc[-1] == ""  # levels as in DATA
+    np.testing.assert_allclose(pairs["p_adj"].astype(float), ref["p_adj"], rtol=1e-6)
+    means = pd.read_csv(tmp_path / "anova_emmeans.csv", dtype={"by": str, "level": str}, keep_default_na=False)
+    ref_means = emmeans_means("thesis_4x2").query("spec in ['hcr|ff', 'ff']")
+    ref_means = pd.concat([ref_means[ref_means.spec == "hcr|ff"], ref_means[ref_means.spec == "ff"]], ignore_index=True)
+    np.testing.assert_allclose(means[["emmean", "se", "ci_low", "ci_high"]], ref_means[["emmean", "se", "ci_low", "ci_high"]],
+                               rtol=1e-6)
+    assert pd.read_csv(out)["apa"].notna().all()
+
+
+def test_levels_keep_the_spelling_of_the_file_and_design_order(tmp_path):
+    data = design_data("thesis_4x2")
+    data["ff"] = data["ff"].map({0.5: "0.50", 0.92: "0.92"})
+    data = data.iloc[::-1]  # appearance order Personalised first; params design order is R4L4 first
+    source = tmp_path / "d.csv"
+    data.to_csv(source, index=False)
+    out = tmp_path / "a.csv"
+    assert main(["anova", str(source), "--dv", "y", "--subject", "subject", "--within", "hcr,ff",
+                 "--between", "group", "--out", str(out), "--pairwise", "ff|hcr", "--pairwise", "hcr"]) == 0
+    pairs = pd.read_csv(tmp_path / "a_pairwise.csv", dtype=str, keep_default_na=False)
+    assert set(pairs.loc[pairs.spec == "ff|hcr", "level_a"]) == {"0.50"}  # numeric order, spelling kept
+    main_pairs = pairs[pairs.spec == "hcr"]
+    assert main_pairs[["level_a", "level_b"]].values.tolist()[:3] == [
+        ["R4L4", "R3L5"], ["R4L4", "R2L1"], ["R4L4", "Personalised"]]
+
+
+def _long_table_with_direction(tmp_path):
+    """Two copies of mixed_4x2 as direction left/right (right: y + 1 at HCR2) and a constant measure."""
+    left = design_data("mixed_4x2").assign(direction="left", conflict_time_pct=0.0)
+    right = left.assign(direction="right", y=left.y + (left.hcr == "HCR2"))
+    source = tmp_path / "conditions.csv"
+    pd.concat([left, right]).to_csv(source, index=False)
+    return source, left, right
+
+
+def test_by_runs_one_analysis_per_combination_with_leading_columns(tmp_path):
+    from pipeline.stats.anova import mixed_anova
+    from pipeline.stats.posthoc import pairwise_contrasts
+
+    source, left, right = _long_table_with_direction(tmp_path)
+    out = tmp_path / "anova.csv"
+    assert main(["anova", str(source), "--dv", "y", "--subject", "subject", "--within", "hcr,ff",
+                 "--between", "group", "--by", "direction", "--pairwise", "hcr", "--out", str(out)]) == 0
+    written = pd.read_csv(out)
+    assert list(written.columns[:2]) == ["direction", "effect"]
+    for direction, subset in [("left", left), ("right", right)]:
+        expected = mixed_anova(subset, "y", "subject", ["hcr", "ff"], "group")
+        got = written[written.direction == direction].reset_index(drop=True)
+        np.testing.assert_allclose(got["F"], expected["F"], rtol=1e-12)
+        pairs = pd.read_csv(tmp_path / "anova_pairwise.csv")
+        np.testing.assert_allclose(pairs.loc[pairs.direction == direction, "estimate"],
+                                   pairwise_contrasts(subset, "y", "subject", ["hcr", "ff"], "group", "hcr")["estimate"],
+                                   rtol=1e-12)
+    assert list(pd.read_csv(tmp_path / "anova_emmeans.csv").columns[:2]) == ["direction", "spec"]
+
+
+def test_where_filters_rows_numerically(tmp_path):
+    from pipeline.stats.anova import mixed_anova
+
+    source, _, right = _long_table_with_direction(tmp_path)
+    out = tmp_path / "anova.csv"
+    assert main(["anova", str(source), "--dv", "y", "--subject", "subject", "--within", "hcr",
+                 "--between", "group", "--where", "direction=right", "--where", "ff=low", "--out", str(out)]) == 0
+    expected = mixed_anova(right[right.ff == "low"], "y", "subject", ["hcr"], "group")
+    np.testing.assert_allclose(pd.read_csv(out)["F"], expected["F"], rtol=1e-12)
+    # numeric comparison: 0.50 in the file matches --where ff=0.5
+    data = design_data("thesis_4x2")
+    data["ff"] = data["ff"].map({0.5: "0.50", 0.92: "0.920"})
+    numeric = tmp_path / "numeric.csv"
+    data.to_csv(numeric, index=False)
+    assert main(["anova", str(numeric), "--dv", "y", "--subject", "subject", "--within", "hcr",
+                 "--between", "group", "--where", "ff=0.5", "--out", str(out)]) == 0
+    expected = mixed_anova(data[data.ff == "0.50"], "y", "subject", ["hcr"], "group")
+    np.testing.assert_allclose(pd.read_csv(out)["F"], expected["F"], rtol=1e-12)
+
+
+def test_where_without_match_and_constant_measure(tmp_path, capsys):
+    source, _, _ = _long_table_with_direction(tmp_path)
+    out = tmp_path / "anova.csv"
+    assert main(["anova", str(source), "--dv", "y", "--subject", "subject", "--within", "hcr,ff",
+                 "--where", "direction=up", "--out", str(out)]) == 2
+    assert "matches no row" in capsys.readouterr().err and not out.exists()
+    # a measure that is 0 everywhere: every row NaN with a note, exit 0 (the other analyses can run)
+    assert main(["anova", str(source), "--dv", "conflict_time_pct", "--subject", "subject", "--within", "hcr,ff",
+                 "--between", "group", "--by", "direction", "--out", str(out)]) == 0
+    written = pd.read_csv(out, keep_default_na=False)
+    assert (written["note"] == "not testable: conflict_time_pct is 0 in every cell").all()
+    assert len(written) == 14
+
+
+def test_by_error_names_the_combination(tmp_path, capsys):
+    source, left, right = _long_table_with_direction(tmp_path)
+    table = pd.read_csv(source)
+    table = table.drop(index=table.index[(table.direction == "right") & (table.subject == "S03")][:1])
+    table.to_csv(source, index=False)
+    assert main(["anova", str(source), "--dv", "y", "--subject", "subject", "--within", "hcr,ff",
+                 "--between", "group", "--by", "direction", "--out", str(tmp_path / "a.csv")]) == 2
+    message = capsys.readouterr().err
+    assert "direction=right" in message and "'S03'" in message and str(source) in message
+    assert not (tmp_path / "a.csv").exists()
+
+
+def test_bad_pairwise_spec_is_an_error_before_reading(tmp_path, capsys):
+    assert main(["anova", str(FIXTURES / "within_4x2_data.csv"), "--dv", "y", "--subject", "subject",
+                 "--within", "hcr,ff", "--pairwise", "group", "--out", str(tmp_path / "a.csv")]) == 2
+    assert "'group' is not a factor" in capsys.readouterr().err
