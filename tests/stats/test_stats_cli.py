@@ -197,3 +197,30 @@ def test_bad_pairwise_spec_is_an_error_before_reading(tmp_path, capsys):
     assert main(["anova", str(FIXTURES / "within_4x2_data.csv"), "--dv", "y", "--subject", "subject",
                  "--within", "hcr,ff", "--pairwise", "group", "--out", str(tmp_path / "a.csv")]) == 2
     assert "'group' is not a factor" in capsys.readouterr().err
+
+
+def test_docs_example_runs_on_a_condition_table(tmp_path, monkeypatch):
+    """The example command of docs/statistics.md, on a table with condition_metrics.csv's columns."""
+    import re
+    import shlex
+    from pathlib import Path
+
+    from pipeline.metrics.aggregate import CONDITION_KEYS
+
+    docs = (Path(__file__).resolve().parents[2] / "docs" / "statistics.md").read_text()
+    command = re.search(r"^hsc anova data/processed/condition_metrics\.csv.*?(?=\n```)", docs, re.S | re.M).group(0)
+    argv = shlex.split(command.replace("\\\n", " "))[1:]
+    base = design_data("thesis_4x2").rename(columns={"subject": "participant", "y": "driver_torque_nm"})
+    base["group"] = base["group"].map({"G1": "R3L5", "G2": "curve_cutters"})
+    table = pd.concat([base.assign(direction=d, phase=p, driver_torque_nm=base.driver_torque_nm + i)
+                       for i, (d, p) in enumerate([("left", "curve"), ("left", "prepositioning"),
+                                                   ("right", "curve"), ("right", "prepositioning")])])
+    assert set(CONDITION_KEYS) <= set(table.columns)
+    (tmp_path / "data" / "processed").mkdir(parents=True)
+    table.to_csv(tmp_path / "data" / "processed" / "condition_metrics.csv", index=False)
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 0  # no params.yaml here: the defaults
+    anova = pd.read_csv(tmp_path / "reports" / "tables" / "anova_driver_torque.csv")
+    assert len(anova) == 4 * 7 and list(anova.columns[:3]) == ["direction", "phase", "effect"]
+    pairs = pd.read_csv(tmp_path / "reports" / "tables" / "anova_driver_torque_pairwise.csv")
+    assert len(pairs) == 4 * (6 + 2 * 6)  # per direction x phase: 6 hcr pairs, 6 at each ff level
