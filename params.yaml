@@ -152,14 +152,6 @@ objective:
 
 # Analysis of the CARS and Van der Laan questionnaires (METHOD.md section 8).
 subjective:
-  # the two driver groups compared by Kruskal-Wallis (values of the 'group' column), in table and figure order
-  groups: [curve_cutters, R3L5]
-  # participants each group had in the experiment; a group with fewer in the file is labelled incomplete in the figures
-  participants_per_group: {R3L5: 16, curve_cutters: 16}
-  # reference trajectories (values of the 'hcr' column): the within factor of the Friedman tests, in table and figure order
-  hcrs: [R4L4, R3L5, R2L1, Personalised]
-  # feedforward gains K_LoHS (values of the 'ff' column), in table and figure order
-  ff_gains: [0.5, 0.92]
   # Van der Laan items averaged into usefulness (only complete item sets are scored)
   usefulness_items: [q1, q3, q5, q7, q9]
   # Van der Laan items averaged into satisfaction (only complete item sets are scored)

@@ -94,6 +94,10 @@ def _format_validation_error(err: ValidationError, section: str, source: str) ->
 MOVED_OPTIONS: dict[tuple[str, str], str] = {
     ("ingest", "runs_manifest"): "experiment.manifest",
     ("subjective", "questionnaires"): "experiment.questionnaires",
+    ("subjective", "groups"): "design.groups",
+    ("subjective", "hcrs"): "design.within",
+    ("subjective", "ff_gains"): "design.within",
+    ("subjective", "participants_per_group"): "participants.csv (participants per group are counted from it)",
 }
 
 

@@ -3,32 +3,38 @@
 The scored table is the output of :func:`~pipeline.subjective.questionnaire.score_van_der_laan`
 (one row per participant and condition; NaN = unknown). Every test uses the values that are
 available and reports its n: missing answers are excluded, never filled in.
+
+The layout comes from the design (``design`` section of params.yaml): the groups
+(``design.groups``, in order) and the within factors (``design.within``, first factor
+slowest). Tables have one column per within factor, named after it, holding the declared
+levels.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 import pandas as pd
 
 from pipeline.stats.nonparametric import friedman, kruskal_wallis, significance_mark
 from pipeline.stats.reliability import cronbach_alpha
+from pipeline.subjective.questionnaire import ALL_GROUPS, conditions
 
 #: The measures analysed, in table order.
 MEASURES = ("cars", "satisfaction", "usefulness")
-#: The label of "both groups together" in the tables.
-ALL_GROUPS = "all"
 #: Columns of the reliability table taken from :func:`~pipeline.stats.reliability.cronbach_alpha`.
 _RELIABILITY_COLUMNS = ("alpha", "n", "n_excluded", "k", "ci_low", "ci_high", "note")
+#: Friedman's statistic needs this many levels of the within factor (scipy and the chi-squared approximation).
+_FRIEDMAN_MIN_LEVELS = 3
 
 
-def conditions(cfg) -> list[tuple[str, float]]:
-    """The (hcr, ff) conditions in table and figure order: HCRs slowest, gains within each."""
-    return [(hcr, ff) for hcr in cfg.hcrs for ff in cfg.ff_gains]
-
-
-def condition_rows(scored: pd.DataFrame, hcr: str, ff: float) -> pd.DataFrame:
-    """The rows of one condition."""
-    return scored[(scored["hcr"] == hcr) & (scored["ff"] == ff)]
+def condition_rows(scored: pd.DataFrame, design, condition: tuple) -> pd.DataFrame:
+    """The rows of one condition (a tuple of declared levels, one per factor)."""
+    mask = np.ones(len(scored), dtype=bool)
+    for factor, level in zip(design.factors, condition):
+        mask &= (scored[factor] == level).to_numpy()
+    return scored[mask]
 
 
 def group_rows(scored: pd.DataFrame, group: str) -> pd.DataFrame:
@@ -36,82 +42,131 @@ def group_rows(scored: pd.DataFrame, group: str) -> pd.DataFrame:
     return scored if group == ALL_GROUPS else scored[scored["group"] == group]
 
 
-def descriptives(scored: pd.DataFrame, cfg) -> pd.DataFrame:
+def table_groups(design, all_first: bool = False) -> list[str]:
+    """The groups of the per-group tables: each design group and 'all' (only 'all' with one group)."""
+    if len(design.groups) == 1:
+        return [ALL_GROUPS]
+    return [ALL_GROUPS, *design.groups] if all_first else [*design.groups, ALL_GROUPS]
+
+
+def _levels(design, condition: tuple) -> dict:
+    return dict(zip(design.factors, condition))
+
+
+def descriptives(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
     """Median, quartiles, IQR and mean per measure, group and condition, on available values.
 
-    Groups are ``cfg.groups`` and ``'all'`` (both together). Quartiles use
-    :py:func:`numpy.quantile` with ``cfg.quantile_method`` (default ``'linear'``, R's type 7).
+    Groups are ``design.groups`` and ``'all'`` (every participant; the only group when the
+    design has one). Quartiles use :py:func:`numpy.quantile` with ``cfg.quantile_method``
+    (default ``'linear'``, R's type 7).
 
-    Columns ``measure, group, hcr, ff, n, median, q1, q3, iqr, mean, n_missing``
+    Columns ``measure, group, <factors>, n, median, q1, q3, iqr, mean, n_missing``
     (``n`` values available, ``n_missing`` unknown; all statistics NaN when n = 0).
     """
     rows = []
     for measure in MEASURES:
-        for group in [*cfg.groups, ALL_GROUPS]:
+        for group in table_groups(design):
             in_group = group_rows(scored, group)
-            for hcr, ff in conditions(cfg):
-                values = condition_rows(in_group, hcr, ff)[measure]
+            for condition in conditions(design):
+                values = condition_rows(in_group, design, condition)[measure]
                 available = values.dropna().to_numpy(dtype=float)
                 stats = dict.fromkeys(("median", "q1", "q3", "iqr", "mean"), np.nan)
                 if available.size:
                     q1, median, q3 = np.quantile(available, [0.25, 0.5, 0.75], method=cfg.quantile_method)
                     stats = {"median": median, "q1": q1, "q3": q3, "iqr": q3 - q1, "mean": available.mean()}
                 rows.append({
-                    "measure": measure, "group": group, "hcr": hcr, "ff": ff, "n": int(available.size),
+                    "measure": measure, "group": group, **_levels(design, condition), "n": int(available.size),
                     **stats, "n_missing": int(values.size - available.size),
                 })
     return pd.DataFrame(rows)
 
 
-def reliability(scored: pd.DataFrame, cfg) -> pd.DataFrame:
+def reliability(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
     """Cronbach's alpha per Van der Laan scale and condition, all participants, complete item sets.
 
-    Columns ``scale, hcr, ff, alpha, n, n_excluded, k, ci_low, ci_high, note``.
+    Columns ``scale, <factors>, alpha, n, n_excluded, k, ci_low, ci_high, note``.
     """
     rows = []
     for scale, items in (("usefulness", cfg.usefulness_items), ("satisfaction", cfg.satisfaction_items)):
-        for hcr, ff in conditions(cfg):
-            res = cronbach_alpha(condition_rows(scored, hcr, ff)[list(items)])
-            rows.append({"scale": scale, "hcr": hcr, "ff": ff, **{c: res[c] for c in _RELIABILITY_COLUMNS}})
+        for condition in conditions(design):
+            res = cronbach_alpha(condition_rows(scored, design, condition)[list(items)])
+            rows.append({"scale": scale, **_levels(design, condition), **{c: res[c] for c in _RELIABILITY_COLUMNS}})
     return pd.DataFrame(rows)
 
 
-def kruskal_between_groups(scored: pd.DataFrame, cfg) -> pd.DataFrame:
-    """Kruskal-Wallis between the two driver groups, per measure and condition.
+def kruskal_between_groups(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
+    """Kruskal-Wallis between the design's groups, per measure and condition.
 
-    Columns ``measure, hcr, ff, H, df, p, sig, n_<group> ..., note`` (available values only).
+    H (tie-corrected, Kruskal & Wallis 1952, via :func:`~pipeline.stats.nonparametric.kruskal_wallis`)
+    over the G groups of ``design.groups``, chi-squared p with df = G - 1, on the values
+    available in the cell. With one group there is nothing to compare: every row has H and p
+    NaN, df 0 and a note saying so (the table keeps its shape for the report).
+
+    Columns ``measure, <factors>, H, df, p, sig, n_<group> ..., note``, one ``n_<group>`` per
+    design group, named by the group.
     """
     rows = []
+    single = len(design.groups) == 1
     for measure in MEASURES:
-        for hcr, ff in conditions(cfg):
-            res = kruskal_wallis(condition_rows(scored, hcr, ff), dv=measure, between="group").iloc[0]
+        for condition in conditions(design):
+            cell = condition_rows(scored, design, condition)
+            counts = {f"n_{g}": int(cell.loc[cell["group"] == g, measure].notna().sum()) for g in design.groups}
+            if single:
+                res = {"H": np.nan, "df": 0, "p": np.nan,
+                       "note": f"one group ({design.groups[0]}) in the design: no between-group test"}
+            else:
+                res = kruskal_wallis(cell, dv=measure, between="group").iloc[0]
             rows.append({
-                "measure": measure, "hcr": hcr, "ff": ff, "H": res["H"], "df": int(res["df"]), "p": res["p"],
+                "measure": measure, **_levels(design, condition), "H": res["H"], "df": int(res["df"]), "p": res["p"],
                 "sig": significance_mark(res["p"], cfg.significance_strong, cfg.significance_weak),
-                **{f"n_{g}": int(res[f"n_{g}"]) for g in cfg.groups},
-                "note": res["note"],
+                **counts, "note": res["note"],
             })
     return pd.DataFrame(rows)
 
 
-def friedman_across_hcr(scored: pd.DataFrame, cfg) -> pd.DataFrame:
-    """Friedman across the HCRs at each feedforward gain, for all participants and per group.
+def friedman_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
+    """Friedman across the levels of the FIRST within factor, at each level of the other factors.
 
-    Participants without a value at every HCR (for that measure and gain) are excluded and
-    counted in ``n_excluded``.
+    For all participants together and per group (only 'all' with one group). Participants
+    without a value at every level of the first factor (for that measure and combination of
+    the other factors) are excluded and counted in ``n_excluded``. The statistic is
+    :func:`~pipeline.stats.nonparametric.friedman` (Friedman 1937, tie-corrected, with
+    Kendall's W); with fewer than 3 levels of the first factor it is not computed (NaN and a
+    note).
 
-    Columns ``measure, group, ff, chi2, df, p, kendall_w, n, n_excluded, sig, note``.
+    Columns ``measure, group, <other factors>, chi2, df, p, kendall_w, n, n_excluded, sig,
+    note``. For the thesis design (hcr first, then ff): one row per measure, group and ff.
     """
+    first, *others = design.factors
+    levels = list(design.within[first])
     rows = []
     for measure in MEASURES:
-        for group in [ALL_GROUPS, *cfg.groups]:
+        for group in table_groups(design, all_first=True):
             in_group = group_rows(scored, group)
-            for ff in cfg.ff_gains:
-                res = friedman(in_group[in_group["ff"] == ff], dv=measure, within="hcr", subject="participant")
+            for rest in itertools.product(*(design.within[f] for f in others)):
+                mask = np.ones(len(in_group), dtype=bool)
+                for factor, level in zip(others, rest):
+                    mask &= (in_group[factor] == level).to_numpy()
+                data = in_group[mask]
+                if len(levels) < _FRIEDMAN_MIN_LEVELS:
+                    res = _friedman_not_computed(data, measure, first, len(levels))
+                else:
+                    within = pd.Categorical(data[first], categories=levels)
+                    res = friedman(data.assign(**{first: within}), dv=measure, within=first, subject="participant")
                 rows.append({
-                    "measure": measure, "group": group, "ff": ff, "chi2": res.chi2, "df": res.df, "p": res.p,
+                    "measure": measure, "group": group, **dict(zip(others, rest)),
+                    "chi2": res.chi2, "df": res.df, "p": res.p,
                     "kendall_w": res.kendall_w, "n": res.n, "n_excluded": res.n_excluded,
                     "sig": significance_mark(res.p, cfg.significance_strong, cfg.significance_weak),
                     "note": res.note,
                 })
     return pd.DataFrame(rows)
+
+
+def _friedman_not_computed(data: pd.DataFrame, measure: str, factor: str, k: int):
+    from pipeline.stats.nonparametric import FriedmanResult
+
+    wide = data.pivot(index="participant", columns=factor, values=measure)
+    complete = int(wide.notna().all(axis=1).sum()) if wide.shape[1] == k else 0
+    return FriedmanResult(np.nan, k - 1, np.nan, np.nan, complete, n_excluded=wide.shape[0] - complete,
+                          note=f"{factor} has {k} levels; the Friedman test needs at least {_FRIEDMAN_MIN_LEVELS}")

@@ -18,6 +18,9 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--data", metavar="FILE", default=None,
                         help="questionnaire CSV (default: experiment.questionnaires of params.yaml)")
+    parser.add_argument("--participants", metavar="FILE", default=None,
+                        help="participants.csv: the participants per group (default: the one beside experiment.manifest "
+                             "when experiment.source is manifest and it exists; else counted from the questionnaire file)")
     parser.add_argument("--out-dir", metavar="DIR", default="reports", help="output folder (default: reports)")
     parser.set_defaults(handler=_handle)
 
@@ -25,10 +28,24 @@ def register(subparsers) -> None:
 def _handle(args, params) -> int:
     from pipeline.subjective.run import run_subjective
 
-    cfg = params.subjective
-    data = Path(args.data if args.data is not None else params.experiment.questionnaires)
+    data = args.data if args.data is not None else params.experiment.questionnaires
+    if data is None:
+        from pipeline.errors import PipelineError
+
+        raise PipelineError("no questionnaire file: experiment.questionnaires is null", hint="pass --data FILE or set experiment.questionnaires")
     out = Path(args.out_dir)
-    written = run_subjective(cfg, data, out / "tables", out / "figures")
+    written = run_subjective(params.subjective, params.design, Path(data), out / "tables", out / "figures",
+                             participants=_participants_file(args, params))
     for path in written.values():
         print(path)
     return 0
+
+
+def _participants_file(args, params) -> Path | None:
+    """participants.csv to count the groups from; none for the demo (synthetic manifest, real questionnaires)."""
+    if args.participants is not None:
+        return Path(args.participants)
+    if params.experiment.source != "manifest":
+        return None
+    beside = Path(params.experiment.manifest).with_name("participants.csv")
+    return beside if beside.exists() else None

@@ -11,14 +11,86 @@ written here.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pandas as pd
 
+from pipeline.experiment import level_text
 from pipeline.figures import style
-from pipeline.subjective.analysis import MEASURES, condition_rows, conditions, group_rows
+from pipeline.subjective.analysis import MEASURES, condition_rows, group_rows
+from pipeline.subjective.questionnaire import ALL_GROUPS, conditions
 
-#: Horizontal offset of each group inside a condition's slot in the CARS figure.
+#: Half the horizontal span the groups of a condition take in the CARS figure (2 groups; 3+ use _WIDE_SPAN).
 _GROUP_OFFSET = 0.2
+_WIDE_SPAN = 0.3
+#: Half-width of a group's median bar in the CARS figure (2 groups).
+_MEDIAN_HALF_WIDTH = 0.14
+#: Okabe-Ito, the colour-blind-safe palette of :mod:`pipeline.figures.style`, for names it does not fix.
+_PALETTE = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#000000")
+_MARKERS = ("o", "s", "^", "D", "v", "P")
+#: Axis and legend wording of the thesis's factors; any other factor is named by itself.
+_FACTOR_LABEL = {"hcr": "reference trajectory (HCR)", "ff": "Feedforward gain K$_{LoHS}$ [-]"}
+_FACTOR_SHORT = {"hcr": "HCR", "ff": "gain"}
+
+
+def _colours(names: list[str], fixed: dict[str, str]) -> dict[str, str]:
+    """One colour per name, in order: the style's colour where it fixes one, else the next free palette colour.
+
+    The same design gives the same colours in every figure (they depend on the names and
+    their order only).
+    """
+    free = itertools.cycle([c for c in _PALETTE if c not in {fixed[n] for n in names if n in fixed}] or list(_PALETTE))
+    return {n: fixed[n] if n in fixed else next(free) for n in names}
+
+
+def group_colours(design) -> dict[str, str]:
+    """Colour of each design group (and of 'all')."""
+    return {**_colours(list(design.groups), style.GROUP_COLOR), ALL_GROUPS: style.GROUP_COLOR[ALL_GROUPS]}
+
+
+def _level_colours(design) -> dict:
+    first = design.factors[0]
+    names = design.level_names(first)
+    fixed = style.HCR_COLOR if first == "hcr" else {}
+    by_name = _colours(names, fixed)
+    return {level: by_name[name] for level, name in zip(design.within[first], names)}
+
+
+def _level_label(factor: str, level) -> str:
+    text = level_text(level)
+    return style.HCR_LABEL.get(text, text) if factor == "hcr" else text
+
+
+def _group_label(group: str) -> str:
+    return style.GROUP_LABEL.get(group, group)
+
+
+def _inner(design) -> tuple[list[str], list[tuple]]:
+    """The factors after the first and their combinations (one empty combination when none)."""
+    others = design.factors[1:]
+    return others, list(itertools.product(*(design.within[f] for f in others)))
+
+
+def _combo_text(others: list[str], combo: tuple) -> str:
+    return ", ".join(level_text(v) for v in combo)
+
+
+def _combo_label(others: list[str], combo: tuple) -> str:
+    if others == ["ff"]:
+        return f"K$_{{LoHS}}$ = {combo[0]:g}"
+    return ", ".join(f"{f} = {level_text(v)}" for f, v in zip(others, combo))
+
+
+def _combo_markers(others: list[str], combos: list[tuple]) -> list[str]:
+    if others == ["ff"]:
+        return [style.FF_MARKER.get(c[0], _MARKERS[i % len(_MARKERS)]) for i, c in enumerate(combos)]
+    return [_MARKERS[i % len(_MARKERS)] for i in range(len(combos))]
+
+
+def _stats_group(design, group: str) -> str:
+    """The descriptives' group of a design group ('all' when the design has one group)."""
+    return ALL_GROUPS if len(design.groups) == 1 else group
 
 
 def _spread(values: np.ndarray, half_width: float, step: float = 0.04) -> np.ndarray:
@@ -35,119 +107,140 @@ def _spread(values: np.ndarray, half_width: float, step: float = 0.04) -> np.nda
     return offsets
 
 
-def _incomplete_note(scored: pd.DataFrame, cfg) -> str:
+def _incomplete_note(scored: pd.DataFrame, design, expected: dict[str, int]) -> str:
     """e.g. 'R3L5 group incomplete: 13 of 16 participants, some cells missing'."""
     notes = []
-    for group in cfg.groups:
+    for group in design.groups:
         rows = scored[scored["group"] == group]
         n_participants = rows["participant"].nunique()
-        expected = cfg.participants_per_group.get(group, n_participants)
+        n_expected = expected.get(group, n_participants)
         cells_missing = rows[list(MEASURES)].isna().to_numpy().any()
-        if n_participants < expected or cells_missing:
-            parts = [f"{n_participants} of {expected} participants"] if n_participants < expected else []
+        if n_participants < n_expected or cells_missing:
+            parts = [f"{n_participants} of {n_expected} participants"] if n_participants < n_expected else []
             parts += ["some cells missing"] if cells_missing else []
-            notes.append(f"{style.GROUP_LABEL.get(group, group)} group incomplete: {', '.join(parts)}")
+            notes.append(f"{_group_label(group)} group incomplete: {', '.join(parts)}")
     return "; ".join(notes)
 
 
-def _group_subtitle(scored: pd.DataFrame, group: str, cfg) -> str:
+def _group_subtitle(scored: pd.DataFrame, group: str, expected: dict[str, int]) -> str:
     n = scored.loc[scored["group"] == group, "participant"].nunique()
-    label = style.GROUP_LABEL.get(group, group)
-    expected = cfg.participants_per_group
+    label = _group_label(group)
     if group in expected and expected[group] != n:
         return f"{label} ({n} of {expected[group]} participants)"
     return f"{label} ({n} participants)"
 
 
-def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg):
+def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, expected: dict[str, int]):
     """CARS ratings per condition: individual ratings as points, group medians as bars.
 
     Equal ratings of a group and condition are spread side by side (at most
     ``cfg.jitter_width`` either way), so the number of drivers giving each rating is visible.
 
-    Conditions on x in HCR order, the feedforward gains within each HCR; one colour per group.
-    Groups with fewer participants than ``cfg.participants_per_group`` say so ("13 of 16").
+    Conditions on x in design order: the levels of the first within factor, the combinations
+    of the other factors within each; one colour per group (:func:`group_colours`), groups in
+    ``design.groups`` order. ``expected`` gives each group's participants in the experiment;
+    a group with fewer in the file says so ("13 of 16").
     """
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
     style.apply()
-    slots = conditions(cfg)
-    fig, ax = plt.subplots(figsize=(7.2, 3.8))
-    offsets = np.linspace(-_GROUP_OFFSET, _GROUP_OFFSET, len(cfg.groups))
-    medians = descriptives[descriptives["measure"] == "cars"].set_index(["group", "hcr", "ff"])
-    for slot, (hcr, ff) in enumerate(slots):
-        for offset, group in zip(offsets, cfg.groups):
-            ratings = condition_rows(group_rows(scored, group), hcr, ff)["cars"].dropna()
-            x = slot + offset + _spread(ratings.to_numpy(), cfg.jitter_width)
-            colour = style.GROUP_COLOR.get(group, "#444444")
+    slots = conditions(design)
+    first = design.factors[0]
+    others, combos = _inner(design)
+    colours = group_colours(design)
+    n_groups = len(design.groups)
+    fig, ax = plt.subplots(figsize=(max(7.2, 0.9 * len(slots) * max(n_groups, 2) / 2), 3.8))
+    span = _GROUP_OFFSET if n_groups <= 2 else _WIDE_SPAN
+    offsets = np.linspace(-span, span, n_groups) if n_groups > 1 else np.zeros(1)
+    spacing = 2 * span / (n_groups - 1) if n_groups > 1 else 1.0
+    bar_half = min(_MEDIAN_HALF_WIDTH, 0.35 * spacing)
+    jitter = min(cfg.jitter_width, 0.45 * spacing)
+    medians = descriptives[descriptives["measure"] == "cars"].set_index(["group", *design.factors])
+    for slot, condition in enumerate(slots):
+        for offset, group in zip(offsets, design.groups):
+            ratings = condition_rows(group_rows(scored, group), design, condition)["cars"].dropna()
+            x = slot + offset + _spread(ratings.to_numpy(), jitter)
+            colour = colours[group]
             ax.scatter(x, ratings, s=14, color=colour, alpha=0.6, linewidths=0, zorder=4)
-            median = medians.loc[(group, hcr, ff), "median"]
+            median = medians.loc[(_stats_group(design, group), *condition), "median"]
             if np.isfinite(median):
-                ax.hlines(median, slot + offset - 0.14, slot + offset + 0.14, color=colour, linewidth=2.6, zorder=2)
-                ax.hlines(median, slot + offset - 0.14, slot + offset + 0.14, color="black", linewidth=0.6, zorder=3)
+                ax.hlines(median, slot + offset - bar_half, slot + offset + bar_half, color=colour, linewidth=2.6, zorder=2)
+                ax.hlines(median, slot + offset - bar_half, slot + offset + bar_half, color="black", linewidth=0.6, zorder=3)
             ax.text(slot + offset, 0.35, f"{len(ratings)}", ha="center", va="bottom", fontsize=6, color=colour)
-    n_ff = len(cfg.ff_gains)
-    for boundary in range(n_ff, len(slots), n_ff):
+    n_inner = len(combos)
+    for boundary in range(n_inner, len(slots), n_inner):
         ax.axvline(boundary - 0.5, color="#999999", linewidth=0.6, zorder=1)
     ax.set_xticks(range(len(slots)))
-    ax.set_xticklabels([f"{ff:g}" for _, ff in slots])
-    for i, hcr in enumerate(cfg.hcrs):
-        centre = i * n_ff + (n_ff - 1) / 2
-        ax.text(centre, -0.13, style.HCR_LABEL.get(hcr, hcr), transform=ax.get_xaxis_transform(),
-                ha="center", va="top", fontsize=8, color=style.HCR_COLOR.get(hcr, "black"), fontweight="bold")
+    level_colours = _level_colours(design)
+    if others:
+        ax.set_xticklabels([_combo_text(others, c) for _ in design.within[first] for c in combos])
+        for i, level in enumerate(design.within[first]):
+            centre = i * n_inner + (n_inner - 1) / 2
+            ax.text(centre, -0.13, _level_label(first, level), transform=ax.get_xaxis_transform(),
+                    ha="center", va="top", fontsize=8, color=level_colours[level], fontweight="bold")
+        inner_label = " x ".join(_FACTOR_LABEL.get(f, f) for f in others)
+        ax.set_xlabel(f"{inner_label} within each {_FACTOR_LABEL.get(first, first)}", labelpad=16)
+    else:
+        ax.set_xticklabels([_level_label(first, level) for level in design.within[first]])
+        ax.set_xlabel(_FACTOR_LABEL.get(first, first))
     ax.set_xlim(-0.6, len(slots) - 0.4)
     ax.set_ylim(0.2, 10.6)
     ax.set_yticks(range(1, 11))
     ax.grid(axis="x", visible=False)
-    ax.set_xlabel("Feedforward gain K$_{LoHS}$ [-] within each reference trajectory (HCR)", labelpad=16)
     ax.set_ylabel("CARS rating [1 = worst .. 10 = best]")
     handles = [
-        Line2D([], [], marker="o", linestyle="", color=style.GROUP_COLOR.get(g, "#444444"), alpha=0.7,
-               label=_group_subtitle(scored, g, cfg))
-        for g in cfg.groups
+        Line2D([], [], marker="o", linestyle="", color=colours[g], alpha=0.7, label=_group_subtitle(scored, g, expected))
+        for g in design.groups
     ] + [Line2D([], [], color="black", linewidth=2, label="group median"),
          Line2D([], [], linestyle="", label="small numbers: ratings available")]
     ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=False, borderaxespad=0.2)
-    note = _incomplete_note(scored, cfg)
+    note = _incomplete_note(scored, design, expected)
     title = "CARS per condition (real questionnaire data)"
-    ax.set_title(title + (f"\n{note}" if note else ""), pad=34, fontsize=9)
+    ax.set_title(title + (f"\n{note}" if note else ""), pad=34 + 10 * max(0, (n_groups - 1) // 2), fontsize=9)
     fig.tight_layout()
     return fig
 
 
-def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFrame, cfg):
+def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFrame, cfg, design, expected: dict[str, int]):
     """Van der Laan plane: median and IQR of usefulness (x) and satisfaction (y) per condition.
 
-    One panel per group; colour per HCR, marker per feedforward gain (filled for the highest
-    gain, open otherwise). Medians and IQRs of the two scales come from their own available
-    values, so a condition's n can differ between the axes.
+    One panel per group (``design.groups`` order); colour per level of the first within
+    factor, marker per combination of the other factors (filled for the last combination, e.g.
+    the highest gain, open otherwise). Medians and IQRs of the two scales come from their own
+    available values, so a condition's n can differ between the axes.
     """
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
     style.apply()
-    stats = descriptives.set_index(["measure", "group", "hcr", "ff"])
-    fig, axes = plt.subplots(1, len(cfg.groups), figsize=(7.2, 3.9), sharex=True, sharey=True)
+    stats = descriptives.set_index(["measure", "group", *design.factors])
+    first = design.factors[0]
+    others, combos = _inner(design)
+    markers = _combo_markers(others, combos)
+    level_colours = _level_colours(design)
+    n_panels = len(design.groups)
+    fig, axes = plt.subplots(1, n_panels, figsize=(max(7.2, 3.3 * n_panels), 3.9), sharex=True, sharey=True)
     axes = np.atleast_1d(axes)
-    top_gain = max(cfg.ff_gains)
-    for ax, group in zip(axes, cfg.groups):
+    last = len(combos) - 1
+    for ax, group in zip(axes, design.groups):
+        in_stats = _stats_group(design, group)
         ax.axhline(0, color="#777777", linewidth=0.6, zorder=1)
         ax.axvline(0, color="#777777", linewidth=0.6, zorder=1)
-        for hcr in cfg.hcrs:
-            for ff in cfg.ff_gains:
-                use = stats.loc[("usefulness", group, hcr, ff)]
-                sat = stats.loc[("satisfaction", group, hcr, ff)]
+        for level in design.within[first]:
+            for i, combo in enumerate(combos):
+                use = stats.loc[("usefulness", in_stats, level, *combo)]
+                sat = stats.loc[("satisfaction", in_stats, level, *combo)]
                 if not (np.isfinite(use["median"]) and np.isfinite(sat["median"])):
                     continue
-                colour = style.HCR_COLOR.get(hcr, "black")
+                colour = level_colours[level]
                 ax.errorbar(
                     use["median"], sat["median"],
                     xerr=[[use["median"] - use["q1"]], [use["q3"] - use["median"]]],
                     yerr=[[sat["median"] - sat["q1"]], [sat["q3"] - sat["median"]]],
                     color=colour, elinewidth=0.9, capsize=2, alpha=0.8, zorder=2,
-                    marker=style.FF_MARKER.get(ff, "o"), markersize=6.5,
-                    markerfacecolor=colour if ff == top_gain else "white", markeredgecolor=colour,
+                    marker=markers[i], markersize=6.5,
+                    markerfacecolor=colour if i == last else "white", markeredgecolor=colour,
                     markeredgewidth=1.3, linestyle="none",
                 )
         ax.set_xlim(-2.1, 2.1)
@@ -155,19 +248,20 @@ def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFr
         ax.set_xticks(np.arange(-2, 2.5, 1))
         ax.set_yticks(np.arange(-2, 2.5, 1))
         ax.set_aspect("equal")
-        n_cells = stats.loc[(["usefulness", "satisfaction"], group), "n"]
+        n_cells = stats.loc[(["usefulness", "satisfaction"], in_stats), "n"]
         n_text = f"n = {n_cells.min()}" if n_cells.min() == n_cells.max() else f"n = {n_cells.min()}-{n_cells.max()}"
-        ax.set_title(f"{_group_subtitle(scored, group, cfg)}\n{n_text} per scale and condition", fontsize=9)
+        ax.set_title(f"{_group_subtitle(scored, group, expected)}\n{n_text} per scale and condition", fontsize=9)
         ax.set_xlabel("Usefulness [-2 .. 2]")
     axes[0].set_ylabel("Satisfaction [-2 .. 2]")
-    hcr_handles = [Line2D([], [], color=style.HCR_COLOR.get(h, "black"), marker="o", linestyle="", label=style.HCR_LABEL.get(h, h))
-                   for h in cfg.hcrs]
-    ff_handles = [Line2D([], [], color="black", marker=style.FF_MARKER.get(f, "o"), linestyle="",
-                         markerfacecolor="black" if f == top_gain else "white", label=f"K$_{{LoHS}}$ = {f:g}")
-                  for f in cfg.ff_gains]
-    fig.legend(handles=hcr_handles + ff_handles, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False,
-               title="HCR / gain")
-    note = _incomplete_note(scored, cfg)
+    level_handles = [Line2D([], [], color=level_colours[level], marker="o", linestyle="", label=_level_label(first, level))
+                     for level in design.within[first]]
+    combo_handles = [Line2D([], [], color="black", marker=markers[i], linestyle="",
+                            markerfacecolor="black" if i == last else "white", label=_combo_label(others, combo))
+                     for i, combo in enumerate(combos)] if others else []
+    legend_title = " / ".join(_FACTOR_SHORT.get(f, f) for f in design.factors)
+    fig.legend(handles=level_handles + combo_handles, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False,
+               title=legend_title)
+    note = _incomplete_note(scored, design, expected)
     fig.suptitle("Van der Laan acceptance: median and IQR per condition (real questionnaire data)"
                  + (f"\n{note}" if note else ""), fontsize=9)
     fig.tight_layout()

@@ -8,7 +8,13 @@ import pandas as pd
 
 from pipeline.io import save_figure, write_csv
 from pipeline.subjective import analysis, figures
-from pipeline.subjective.questionnaire import read_questionnaires, score_van_der_laan
+from pipeline.experiment import level_text
+from pipeline.subjective.questionnaire import (
+    participants_per_group,
+    read_participant_groups,
+    read_questionnaires,
+    score_van_der_laan,
+)
 
 #: Output tables and figures, by key of the dict :func:`run_subjective` returns.
 TABLES = {
@@ -20,23 +26,48 @@ TABLES = {
 }
 FIGURES = {"cars": "cars", "satisfaction_usefulness": "satisfaction_usefulness"}
 
-_SCORE_COLUMNS = ["participant", "group", "manual_class", "hcr", "ff", "cars", "confidence",
-                  "usefulness", "satisfaction"]
+_SCORE_ID_COLUMNS = ["participant", "group", "manual_class"]
+_SCORE_ANSWER_COLUMNS = ["cars", "confidence", "usefulness", "satisfaction"]
 
 
-def analyse(scored: pd.DataFrame, cfg) -> dict[str, pd.DataFrame]:
+def analyse(scored: pd.DataFrame, cfg, design) -> dict[str, pd.DataFrame]:
     """All tables of the stage from the scored questionnaire table (pure)."""
+    ids = [c for c in _SCORE_ID_COLUMNS if c in scored.columns]
     return {
-        "kruskal": analysis.kruskal_between_groups(scored, cfg),
-        "friedman": analysis.friedman_across_hcr(scored, cfg),
-        "descriptives": analysis.descriptives(scored, cfg),
-        "reliability": analysis.reliability(scored, cfg),
-        "scores": scored[_SCORE_COLUMNS].astype({"group": str, "hcr": str, "cars": "Int64"}),
+        "kruskal": analysis.kruskal_between_groups(scored, cfg, design),
+        "friedman": analysis.friedman_within(scored, cfg, design),
+        "descriptives": analysis.descriptives(scored, cfg, design),
+        "reliability": analysis.reliability(scored, cfg, design),
+        "scores": scored[[*ids, *design.factors, *_SCORE_ANSWER_COLUMNS]].astype({"group": str, "cars": "Int64"}),
     }
 
 
-def run_subjective(cfg, questionnaires_path: str | Path, tables_dir: str | Path, figures_dir: str | Path) -> dict[str, Path]:
-    """Validate, score and analyse the questionnaires; write the tables and figures.
+def _as_written(table: pd.DataFrame, design) -> pd.DataFrame:
+    """Levels as the design writes them (a gain 1.0 declared as 1 is written 1, not 1.0)."""
+    factors = [f for f in design.factors if f in table.columns]
+    return table.assign(**{f: table[f].map(level_text) for f in factors})
+
+
+def run_subjective(
+    cfg,
+    design,
+    questionnaires_path: str | Path,
+    tables_dir: str | Path,
+    figures_dir: str | Path,
+    participants: str | Path | None = None,
+) -> dict[str, Path]:
+    """Validate, score and analyse the questionnaires against the design; write tables and figures.
+
+    Parameters
+    ----------
+    cfg : the ``subjective`` section (items, quartile method, significance marks, jitter).
+    design : the ``design`` section (groups, within factors and levels, in table order).
+    questionnaires_path : the questionnaire CSV.
+    tables_dir, figures_dir : output folders.
+    participants : participants.csv (normally the one beside the manifest), or None. When
+        given, the participants per group are counted from it (a group with fewer answers is
+        labelled incomplete) and every questionnaire participant must be in it, in the same
+        group; when None they are counted from the questionnaire file.
 
     Everything is read, validated, computed and drawn in memory before the first file is
     written, so invalid input (a :class:`~pipeline.errors.PipelineError`) leaves no output;
@@ -45,17 +76,19 @@ def run_subjective(cfg, questionnaires_path: str | Path, tables_dir: str | Path,
     Returns the written paths: keys of :data:`TABLES`, and ``<figure>_png`` / ``<figure>_pdf``
     for each of :data:`FIGURES`.
     """
-    table = read_questionnaires(questionnaires_path, cfg)
+    groups_of = read_participant_groups(participants, design) if participants is not None else None
+    table = read_questionnaires(questionnaires_path, design, groups_of)
+    expected = participants_per_group(table, design, groups_of)
     scored = score_van_der_laan(table, cfg)
-    tables = analyse(scored, cfg)
+    tables = analyse(scored, cfg, design)
     figs = {
-        "cars": figures.cars_figure(scored, tables["descriptives"], cfg),
-        "satisfaction_usefulness": figures.satisfaction_usefulness_figure(tables["descriptives"], scored, cfg),
+        "cars": figures.cars_figure(scored, tables["descriptives"], cfg, design, expected),
+        "satisfaction_usefulness": figures.satisfaction_usefulness_figure(tables["descriptives"], scored, cfg, design, expected),
     }
     written: dict[str, Path] = {}
     try:
         for key, name in TABLES.items():
-            written[key] = write_csv(tables[key], Path(tables_dir) / name)
+            written[key] = write_csv(_as_written(tables[key], design), Path(tables_dir) / name)
         for key, fig in list(figs.items()):
             png, pdf = save_figure(fig, Path(figures_dir) / FIGURES[key])
             figs.pop(key)

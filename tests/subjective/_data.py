@@ -5,8 +5,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pipeline.config import load_params
+
 ROOT = Path(__file__).resolve().parents[2]
 REAL_DATA = ROOT / "data" / "raw" / "questionnaires.csv"
+#: The demo's design (params.yaml): groups R3L5, curve_cutters; hcr R4L4, R3L5, R2L1, Personalised; ff 0.5, 0.92.
+DEMO_DESIGN = load_params(ROOT / "params.yaml").design
 HCRS = ["R4L4", "R3L5", "R2L1", "Personalised"]
 GAINS = [0.5, 0.92]
 COLUMNS = ["participant", "group", "manual_class", "hcr", "ff", "cars", "confidence", *[f"q{i}" for i in range(1, 10)]]

@@ -66,7 +66,7 @@ def test_valid_input_writes_every_table_and_figure(tmp_path, capsys):
 
     kruskal = pd.read_csv(out / "tables" / "subjective_kruskal.csv")
     assert list(kruskal.columns[:7]) == ["measure", "hcr", "ff", "H", "df", "p", "sig"]
-    assert list(kruskal.columns[7:9]) == ["n_curve_cutters", "n_R3L5"]
+    assert list(kruskal.columns[7:9]) == ["n_R3L5", "n_curve_cutters"]  # design.groups order (params.yaml)
     assert len(kruskal) == 3 * 8
     friedman = pd.read_csv(out / "tables" / "subjective_friedman.csv")
     assert list(friedman.columns[:8]) == ["measure", "group", "ff", "chi2", "df", "p", "kendall_w", "n"]

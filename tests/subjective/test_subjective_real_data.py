@@ -11,14 +11,15 @@ from pipeline.subjective import analysis
 from pipeline.subjective.config import Config
 from pipeline.subjective.questionnaire import read_questionnaires, score_van_der_laan
 
-from ._data import REAL_DATA
+from ._data import DEMO_DESIGN, REAL_DATA
 
 CFG = Config()
+DESIGN = DEMO_DESIGN
 
 
 @pytest.fixture(scope="module")
 def scored():
-    return score_van_der_laan(read_questionnaires(REAL_DATA, CFG), CFG)
+    return score_van_der_laan(read_questionnaires(REAL_DATA, DESIGN), CFG)
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +96,7 @@ def test_readme_curve_cutter_means(scored):
 def test_curve_cutters_friedman_not_significant(scored, raw):
     # README: curve cutters show no significant differences between conditions (Friedman on
     # CARS, satisfaction and usefulness, at both gains).
-    table = analysis.friedman_across_hcr(scored, CFG)
+    table = analysis.friedman_within(scored, CFG, DESIGN)
     cc = table[table["group"] == "curve_cutters"]
     assert len(cc) == 6
     assert (cc["p"] > 0.05).all() and (cc["sig"] == "-").all()
@@ -112,7 +113,7 @@ def test_curve_cutters_friedman_not_significant(scored, raw):
 
 
 def test_kruskal_uses_the_available_values_with_their_n(scored, raw):
-    table = analysis.kruskal_between_groups(scored, CFG)
+    table = analysis.kruskal_between_groups(scored, CFG, DESIGN)
     counts = raw.groupby(["group", "hcr", "ff"])["cars"].count()
     cars = table[table["measure"] == "cars"]
     for _, row in cars.iterrows():
@@ -134,7 +135,7 @@ def test_r3l5_cells_match_their_provenance(raw):
 
 
 def test_descriptives_reproduce_numpy_on_one_cell(scored, raw):
-    table = analysis.descriptives(scored, CFG)
+    table = analysis.descriptives(scored, CFG, DESIGN)
     row = table[(table["measure"] == "cars") & (table["group"] == "R3L5") & (table["hcr"] == "R2L1") & (table["ff"] == 0.92)].iloc[0]
     values = raw.loc[(raw["group"] == "R3L5") & (raw["hcr"] == "R2L1") & (raw["ff"] == 0.92), "cars"].dropna()
     assert row["n"] == len(values) == 11 and row["n_missing"] == 2

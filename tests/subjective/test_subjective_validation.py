@@ -9,15 +9,16 @@ from pipeline.errors import PipelineError
 from pipeline.subjective.config import Config
 from pipeline.subjective.questionnaire import read_questionnaires, score_van_der_laan
 
-from ._data import small_table, write_table
+from ._data import DEMO_DESIGN, small_table, write_table
 
 CFG = Config()
+DESIGN = DEMO_DESIGN
 
 
 def _error(tmp_path, df, name="bad.csv"):
     path = write_table(df, tmp_path / name)
     with pytest.raises(PipelineError) as info:
-        read_questionnaires(path, CFG)
+        read_questionnaires(path, DESIGN)
     err = info.value
     assert err.file == str(path)
     return err
@@ -94,7 +95,7 @@ def test_row_numbers_count_blank_lines(tmp_path):
     lines[5] = ",".join(bad)
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(PipelineError) as info:
-        read_questionnaires(path, CFG)
+        read_questionnaires(path, DESIGN)
     assert (info.value.row, info.value.column) == (5, "cars")
 
 
@@ -103,7 +104,7 @@ def test_empty_cells_are_missing_not_imputed(tmp_path):
     df.loc[0, ["cars", "confidence", "q3"]] = ""
     df.loc[1, "q8"] = ""
     path = write_table(df, tmp_path / "gaps.csv")
-    table = read_questionnaires(path, CFG)
+    table = read_questionnaires(path, DESIGN)
     assert math.isnan(table.loc[0, "cars"]) and table["confidence"].isna().sum() == 1
     scored = score_van_der_laan(table, CFG)
     # row 0 lacks q3 (usefulness item), row 1 lacks q8 (satisfaction item)
@@ -115,7 +116,7 @@ def test_empty_cells_are_missing_not_imputed(tmp_path):
 
 def test_missing_file(tmp_path):
     with pytest.raises(PipelineError, match="not found"):
-        read_questionnaires(tmp_path / "nope.csv", CFG)
+        read_questionnaires(tmp_path / "nope.csv", DESIGN)
 
 
 def test_inconsistent_config_is_an_error():
