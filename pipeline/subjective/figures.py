@@ -178,7 +178,9 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, e
         for i, level in enumerate(design.within[first]):
             centre = i * n_inner + (n_inner - 1) / 2
             ax.text(centre, -0.13, _level_label(first, level), transform=ax.get_xaxis_transform(),
-                    ha="center", va="top", fontsize=8, color=level_colours[level], fontweight="bold")
+                    ha="center", va="top", fontsize=8, fontweight="bold",
+                    # coloured only with the style's fixed HCR colours: palette colours here would read as groups
+                    color=level_colours[level] if first == "hcr" else "black")
         inner_label = " x ".join(_FACTOR_LABEL.get(f, f) for f in others)
         ax.set_xlabel(f"{inner_label} within each {_FACTOR_LABEL.get(first, first)}", labelpad=16)
     else:
