@@ -19,7 +19,11 @@ def register(sub) -> None:
     who.add_argument("--participants", type=int, metavar="N",
                      help="how many new participants: ids 1..N, or, with --manifest, numbered after the largest existing id")
     who.add_argument("--ids", help="comma-separated ids of the new participants (e.g. 86 or 86,87)")
-    p.add_argument("--group", default="all", help="group of these participants (each group is balanced on its own)")
+    p.add_argument("--group", default=None,
+                   help="group of these participants, one of design.groups (each group is balanced on its own; "
+                        "may be left out when the design has one group)")
+    p.add_argument("--no-manual-warmup", action="store_true",
+                   help="no manual (unsupported) warm-up drive before the design's training conditions")
     p.add_argument("--manifest", default=None,
                    help="existing runs.csv + participants.csv: continue each group's balance after the participants already there")
     p.add_argument("--out", default="-", help="output CSV (default: standard output)")
@@ -32,8 +36,16 @@ def _schedule(args, params) -> int:
 
     from pipeline.errors import PipelineError
     from pipeline.io import write_csv
-    from pipeline.workflow.schedule import schedule
+    from pipeline.workflow.schedule import as_written, declared_group, schedule
 
+    design = params.design
+    if args.group is None:
+        if len(design.groups) > 1:
+            raise PipelineError("--group is needed: the design has several groups",
+                                hint=f"one of {', '.join(design.groups)} (design.groups in params.yaml)")
+        group = design.groups[0]
+    else:
+        group = declared_group(design, args.group)
     start: dict[str, int] = {}
     existing: list[str] = []
     if args.manifest:
@@ -42,8 +54,13 @@ def _schedule(args, params) -> int:
         parts_file = Path(args.manifest).with_name("participants.csv")
         parts = read_participants(parts_file)
         existing = list(parts.index)
-        day2 = {r.meta.participant for r in read_manifest(args.manifest) if r.meta is not None and r.meta.day == 2}
-        start = parts.loc[parts.index.isin(day2), "group"].value_counts().to_dict()
+        haptic_day = design.sessions.haptic
+        haptic = {r.meta.participant for r in read_manifest(args.manifest) if r.meta is not None and r.meta.day == haptic_day}
+        counts = parts.loc[parts.index.isin(haptic), "group"].value_counts()
+        for name, count in counts.items():
+            declared = design.group(name)
+            if declared is not None:
+                start[declared] = start.get(declared, 0) + int(count)
     if args.ids is not None:
         ids = [s.strip() for s in args.ids.split(",") if s.strip()]
         if not ids:
@@ -57,7 +74,7 @@ def _schedule(args, params) -> int:
     if clash:
         raise PipelineError(f"participant(s) {clash} already exist", file=Path(args.manifest).with_name("participants.csv"),
                             hint="choose new ids")
-    table = schedule(ids, [args.group] * len(ids), start)
+    table = as_written(schedule(ids, [group] * len(ids), design, start, manual_warmup=not args.no_manual_warmup), design)
     if args.out == "-":
         table.to_csv(sys.stdout, index=False)
     else:
