@@ -1,16 +1,28 @@
-"""reports/index.html: one self-contained page with every table and figure of the pipeline.
+"""reports/index.html: one self-contained page describing what was analysed and what came out.
 
-The report never presents stale numbers as current: every table and figure carries the time
-it was computed and the inputs of the stage that made it (from the stage graph), and is
-flagged STALE when any of those inputs is newer than it. Data provenance (real vs synthetic)
-is stated at the top and on every figure and table that comes from synthetic logs.
+The report is rendered with jinja2 from a template (``report.template``; null = the package's
+generic ``pipeline/report/templates/report.html.j2``), from a context built here out of the files
+on disk and the params actually used: nothing about a particular study is written in this
+module. Sections follow a paper (provenance, methods, sample, manual driving, subjective,
+objective, hypotheses, sensitivity, simulation, parameters); tables and figures are numbered and
+captioned (pipeline.report.captions), tables compact with the full CSV linked, figures embedded
+downscaled with the full resolution linked.
+
+The report never presents stale numbers as current: every table and figure carries the time it
+was computed and the inputs of the stage that made it (from the stage graph), and is flagged
+STALE when any of those inputs is newer than it. Whether the logs are synthetic comes from the
+ingested run index's ``synthetic`` column; a failing stage marks an existing report with
+:func:`mark_report_failed`.
 """
 
 from __future__ import annotations
 
 import base64
 import html
+import io
 import math
+import re
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -18,32 +30,18 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from pipeline.workflow.stages import STAGES, Stage
+from pipeline.report import captions
+from pipeline.report.hypotheses import apa_anova, applied_anova, evaluate_hypotheses, fmt_p
 
-SYNTHETIC_STAGES = {"synth", "ingest", "segment", "classify", "hcr", "metrics", "objective"}
-
-CAPTIONS = {
-    "cars": "CARS rating per condition (points: participants; bars: group medians). REAL questionnaire data; the R3L5 group is incomplete (13 of 16 participants, some cells missing).",
-    "satisfaction_usefulness": "Van der Laan usefulness vs satisfaction: median and IQR per condition, one panel per group. REAL questionnaire data; R3L5 group incomplete.",
-    "simulation_grid": "Offline simulation (model, not participants): conflict time and torque for every driver tuning x HCR tuning, per feedforward gain.",
-    "classification_heatmap": "Dominant day-1 class, right x left curves, with counts.",
-    "consistency": "Consistency (share of a driver's curves in their dominant class) per curve direction.",
-    "hcr_traces": "Personalised vs class-average reference trajectories (lateral offset vs station from curve start).",
-}
-
-HYPOTHESES = [
-    ("H1", "A personalised reference trajectory gives less conflict than the other references."),
-    ("H2", "The higher feedforward gain (K_LoHS = 0.92) gives less conflict than 0.5."),
-    ("H3", "Drivers accept the personalised reference trajectory most (CARS)."),
-    ("H4", "Drivers' acceptance differs between reference trajectories within a group (Friedman), i.e. trajectory type matters."),
-    ("H5", "The two driver groups rate the controller differently (Kruskal-Wallis between groups)."),
-]
+TEMPLATES = Path(__file__).parent / "templates"
+GENERIC_TEMPLATE = "report.html.j2"
+RUN_INDEX = "data/processed/runs/index.csv"
 
 
-def _stage_of(path: Path, root: Path) -> Stage | None:
-    rel = path.relative_to(root).as_posix() if path.is_absolute() else path.as_posix()
+# -- provenance -----------------------------------------------------------------------------------
+def _stage_of(rel: str, stages) -> object | None:
     best = None
-    for s in STAGES:
+    for s in stages:
         for o in s.outs:
             if rel == o or rel.startswith(o.rstrip("/") + "/"):
                 if best is None or len(o) > len(best[1]):
@@ -60,9 +58,21 @@ def _newest_mtime(path: Path) -> float:
     return 0.0
 
 
-def provenance(path: Path, root: Path) -> dict:
-    """When a file was computed, by which stage, from which inputs, and whether it is stale."""
-    stage = _stage_of(path, root)
+def provenance(path: Path, root: Path, stages=None) -> dict:
+    """When a file was computed, by which stage, from which inputs, and whether it is stale.
+
+    ``stages``: the graph (``pipeline.workflow.stages.stages_for(params)``; objects with
+    ``name, deps, outs``); default the graph of the default params.
+    """
+    if stages is None:
+        from pipeline.config import parse_params
+        from pipeline.workflow.stages import stages_for
+
+        stages = stages_for(parse_params({}))
+    root = Path(root)
+    path = Path(path)
+    rel = path.relative_to(root).as_posix() if path.is_absolute() or str(path).startswith(str(root)) else path.as_posix()
+    stage = _stage_of(rel, stages)
     computed = path.stat().st_mtime
     info = {
         "computed_at": datetime.fromtimestamp(computed, timezone.utc).isoformat(timespec="seconds"),
@@ -78,299 +88,439 @@ def provenance(path: Path, root: Path) -> dict:
     return info
 
 
-def _fmt(v) -> str:
-    if isinstance(v, float):
+def _read_optional(path: Path, **kwargs) -> pd.DataFrame | None:
+    """The table at ``path``, or None when the stage that writes it has not run."""
+    if not path.exists():
+        return None
+    try:
+        return pd.read_csv(path, **kwargs)
+    except pd.errors.EmptyDataError:
+        return pd.DataFrame()
+
+
+def _truthy(col: pd.Series) -> pd.Series:
+    return col.astype(str).str.strip().str.lower().isin(["true", "1", "yes"])
+
+
+def data_provenance(run_index: pd.DataFrame | None) -> dict:
+    """Whether the ingested simulator logs are synthetic: True, False, "mixed" or None (none ingested)."""
+    if run_index is None or run_index.empty:
+        return {"synthetic_logs": None, "n_runs": 0, "n_synthetic": 0, "n_participants": 0}
+    n_syn = int(_truthy(run_index["synthetic"]).sum()) if "synthetic" in run_index else 0
+    n = len(run_index)
+    state = True if n_syn == n else (False if n_syn == 0 else "mixed")
+    return {"synthetic_logs": state, "n_runs": n, "n_synthetic": n_syn,
+            "n_participants": int(run_index["participant"].nunique()) if "participant" in run_index else 0}
+
+
+def participants_table(root: Path, params) -> pd.DataFrame | None:
+    """participants.csv beside the manifest plus those of data/raw/added/* (hsc add-participant)."""
+    root = Path(root)
+    dirs = [root / Path(params.experiment.manifest).parent]
+    dirs += sorted(p for p in (root / "data/raw/added").glob("*") if p.is_dir())
+    frames = [pd.read_csv(d / "participants.csv", dtype={"participant": str, "group": str})
+              for d in dirs if (d / "participants.csv").exists()]
+    frames = [f for f in frames if len(f)]
+    return pd.concat(frames, ignore_index=True).drop_duplicates("participant", keep="last") if frames else None
+
+
+# -- sample -----------------------------------------------------------------------------------------
+def _median_iqr(values: pd.Series) -> str:
+    v = pd.to_numeric(values, errors="coerce").dropna()
+    if v.empty:
+        return ""
+    q1, med, q3 = np.quantile(v, [0.25, 0.5, 0.75])
+    return f"{med:g} [{q1:g}, {q3:g}]"
+
+
+def _mean_sd(values: pd.Series) -> str:
+    v = pd.to_numeric(values, errors="coerce").dropna()
+    if v.empty:
+        return ""
+    return f"{v.mean():.1f} ({v.std(ddof=1):.1f})" if len(v) > 1 else f"{v.mean():.1f}"
+
+
+def sample_summary(participants: pd.DataFrame | None, run_index: pd.DataFrame | None, design) -> pd.DataFrame | None:
+    """Per session and group: n, age and licence years as median [Q1, Q3] and mean (SD), gender counts.
+
+    Sessions are the design's (``design.sessions``: the manifest's ``day`` values); a participant
+    is in a session when the run index has a run of theirs on that day. Quartiles: numpy's
+    linear interpolation (R type 7). Without a run index the table has one session, ``all``.
+    """
+    if participants is None or participants.empty:
+        return None
+    sessions = []
+    if run_index is not None and "day" in run_index:
+        days = {"manual": design.sessions.manual, "haptic": design.sessions.haptic}
+        for name, day in days.items():
+            if day is None:
+                continue
+            ids = set(run_index.loc[pd.to_numeric(run_index["day"], errors="coerce") == day, "participant"].astype(str))
+            sessions.append((f"{name} (day {day})", participants[participants["participant"].isin(ids)]))
+    else:
+        sessions.append(("all", participants))
+    rows = []
+    for session, part in sessions:
+        groups = part["group"].fillna("") if "group" in part else pd.Series([""] * len(part), index=part.index)
+        for group, d in part.groupby(groups, sort=False):
+            row = {"session": session, "group": group, "n": len(d)}
+            for col, label in (("age", "age"), ("licence_years", "licence years")):
+                if col in d:
+                    row[f"{label}: median [IQR]"] = _median_iqr(d[col])
+                    row[f"{label}: mean (SD)"] = _mean_sd(d[col])
+            if "gender" in d:
+                row["gender"] = ", ".join(f"{k} {v}" for k, v in d["gender"].value_counts().sort_index().items())
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def questionnaire_summary(root: Path, params, participants: pd.DataFrame | None) -> dict | None:
+    """Respondents per group in the questionnaire file, against the group's size in participants.csv."""
+    path = params.experiment.questionnaires
+    if path is None:
+        return None
+    q = _read_optional(Path(root) / path, dtype={"participant": str, "group": str})
+    if q is None:
+        return {"path": path, "exists": False, "groups": [], "n_rows": 0, "n_empty": 0}
+    expected = participants["group"].value_counts() if participants is not None and "group" in participants else pd.Series(dtype=int)
+    groups = []
+    names = list(dict.fromkeys([*params.design.groups, *q["group"].dropna().unique()])) if "group" in q else []
+    for g in names:
+        n = int(q.loc[q["group"] == g, "participant"].nunique())
+        e = int(expected.get(g, 0)) or None
+        groups.append({"group": g, "respondents": n, "participants": e, "complete": e is None or n >= e})
+    items = [c for c in q.columns if c not in {"participant", "group", "manual_class", *params.design.within}]
+    return {"path": path, "exists": True, "groups": groups, "n_rows": len(q),
+            "n_empty": int(q[items].isna().sum().sum()) if items else 0}
+
+
+# -- methods ---------------------------------------------------------------------------------------
+def methods_context(params) -> dict:
+    """The parameter values the Methods paragraph states (those actually used by this run)."""
+    from pipeline.metrics.conflict import DEFINITIONS
+
+    m = params.metrics
+    definition = DEFINITIONS.get(m.conflict_definition)
+    doc = (definition.__doc__ or "").strip().splitlines()[0] if definition else ""
+    extra = {k: getattr(m, k) for k in ("conflict_max_window", "conflict_torque") if hasattr(m, k)}
+    return {
+        "prepositioning_s": params.segment.prepositioning_s,
+        "curve_s": params.segment.curve_s,
+        "segment_source": params.segment.source,
+        "band_m": params.classify.band_m,
+        "hysteresis_m": params.classify.hysteresis_m,
+        "weber_fraction": m.weber_fraction,
+        "conflict_definition": m.conflict_definition,
+        "conflict_definition_text": doc,
+        "conflict_options": extra,
+        "aggregate": m.aggregate,
+        "correction": params.stats.correction,
+        "alpha": params.stats.alpha,
+        "measures": list(params.objective.measures),
+        "sample_rate_hz": params.ingest.sample_rate_hz,
+    }
+
+
+# -- tables ----------------------------------------------------------------------------------------
+def fmt_value(v, column: str = "") -> str:
+    """A cell for reading: p-values in APA style, other floats to 3 significant digits."""
+    if isinstance(v, (bool, np.bool_)):
+        return "yes" if v else "no"
+    if isinstance(v, (float, np.floating)):
         if math.isnan(v):
             return ""
-        if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e5):
-            return f"{v:.3g}"
-        return f"{v:.3f}".rstrip("0").rstrip(".") if abs(v) < 1000 else f"{v:.1f}"
+        if re.fullmatch(r"p(_.*)?|.*_p", column):
+            return fmt_p(float(v)).removeprefix("p = ").removeprefix("p ")
+        if float(v).is_integer() and abs(v) < 1e6:
+            return f"{v:.0f}"
+        return f"{v:.3g}" if abs(v) < 1e4 else f"{v:,.0f}"
     return html.escape(str(v))
 
 
-def table_html(df: pd.DataFrame, max_rows: int) -> str:
+def table_html(df: pd.DataFrame, max_rows: int, bold: pd.Series | None = None) -> str:
+    """An HTML table of ``df`` (the first ``max_rows`` rows; the CSV keeps all)."""
+    df = df.drop(columns=[c for c in ("synthetic",) if c in df])
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
     rows = []
-    for rec in df.head(max_rows).itertuples(index=False):
-        rows.append("<tr>" + "".join(f"<td>{_fmt(v)}</td>" for v in rec) + "</tr>")
+    for i, rec in enumerate(df.head(max_rows).itertuples(index=False)):
+        cells = "".join(f"<td>{fmt_value(v, c)}</td>" for v, c in zip(rec, df.columns))
+        rows.append(f"<tr{' class=sig' if bold is not None and bool(bold.iloc[i]) else ''}>{cells}</tr>")
     more = f"<p class='note'>{len(df) - max_rows} more rows in the CSV.</p>" if len(df) > max_rows else ""
     return f"<div class='scroll'><table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table></div>{more}"
 
 
-def _prov_html(info: dict, synthetic: bool) -> str:
-    tag = " <span class='synthetic'>SYNTHETIC DATA</span>" if synthetic else ""
-    stale = (f" <span class='stale'>STALE: {', '.join(info['stale'])} changed after this was computed; re-run `hsc run`</span>"
-             if info["stale"] else "")
-    inputs = ", ".join(f"<code>{html.escape(i)}</code>" for i in info["inputs"]) or "none"
-    return (f"<p class='prov'>stage <code>{info['stage']}</code>, computed {info['computed_at']} from {inputs}{tag}{stale}</p>")
+def anova_apa_html(anova: pd.DataFrame, alpha: float) -> str:
+    """The ANOVA table compactly: one block per direction x phase, effects x measures, APA text.
+
+    A cell is the table's ``apa`` text when present, else formatted from F, the quoted df
+    (corrected where ``correction`` applies), p and partial eta squared; bold where p < alpha.
+    """
+    keys = [k for k in ("direction", "phase") if k in anova]
+    blocks = anova.groupby(keys, sort=False) if keys else [((), anova)]
+    parts = []
+    for key, block in blocks:
+        key = key if isinstance(key, tuple) else (key,)
+        measures = list(pd.unique(block["measure"]))
+        head = "<th>effect</th>" + "".join(f"<th>{html.escape(captions.MEASURE_NAMES.get(m, m))}</th>" for m in measures)
+        rows = []
+        for effect in pd.unique(block["effect"]):
+            cells = []
+            for m in measures:
+                r = block[(block["effect"] == effect) & (block["measure"] == m)]
+                if r.empty:
+                    cells.append("<td></td>")
+                    continue
+                rec = r.iloc[0].to_dict()
+                _, _, p = applied_anova(rec)
+                strong = p is not None and math.isfinite(p) and p < alpha
+                text = html.escape(apa_anova(rec))
+                cells.append(f"<td class='apa'>{'<b>' + text + '</b>' if strong else text}</td>")
+            rows.append(f"<tr><td>{html.escape(str(effect).replace(':', ' × '))}</td>{''.join(cells)}</tr>")
+        title = ", ".join(f"{v}" for v in key)
+        parts.append(f"<p class='block'>{html.escape(title)}</p><div class='scroll'><table><thead><tr>{head}</tr></thead>"
+                     f"<tbody>{''.join(rows)}</tbody></table></div>")
+    return "".join(parts)
 
 
-def _read_optional(path: Path, **kwargs) -> pd.DataFrame | None:
-    """The table at ``path``, or None when that stage has not run."""
-    return pd.read_csv(path, **kwargs) if path.exists() else None
+#: Tables shown only as a link (their content is another table's in another layout).
+LINK_ONLY = {"objective_anova_thesis"}
 
 
-def data_provenance(run_index: pd.DataFrame | None) -> dict:
-    """Whether the ingested simulator logs are synthetic (None: no logs ingested yet)."""
-    if run_index is None:
-        return {"synthetic_logs": None, "n_runs": 0}
-    synthetic = None
-    if "synthetic" in run_index:
-        synthetic = bool(run_index["synthetic"].astype(str).str.lower().isin(["true", "1"]).any())
-    return {"synthetic_logs": synthetic, "n_runs": len(run_index)}
+# -- figures ---------------------------------------------------------------------------------------
+def screen_image(path: Path, max_width: int) -> tuple[str, int, int]:
+    """A data URI of the figure downscaled to ``max_width`` px (Lanczos), as the smaller of a
+    64-colour PNG and a quality-75 JPEG; returns (uri, width, height)."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        im.load()
+        rgb = im.convert("RGB")
+    w, h = rgb.size
+    if w > max_width:
+        rgb = rgb.resize((max_width, max(1, round(h * max_width / w))), Image.LANCZOS)
+    png, jpg = io.BytesIO(), io.BytesIO()
+    rgb.quantize(colors=64).save(png, "PNG", optimize=True)
+    rgb.save(jpg, "JPEG", quality=75, optimize=True)
+    data, mime = min((png.getvalue(), "image/png"), (jpg.getvalue(), "image/jpeg"), key=lambda x: len(x[0]))
+    return f"data:{mime};base64," + base64.b64encode(data).decode(), rgb.size[0], rgb.size[1]
 
 
-def sample_summary(run_index: pd.DataFrame | None, manifest_dirs: list[Path]) -> pd.DataFrame | None:
-    """n per session and group (and age, gender, licence years when participants.csv has them)."""
-    frames = [pd.read_csv(d / "participants.csv", dtype={"participant": str}) for d in manifest_dirs if (d / "participants.csv").exists()]
-    if not frames:
-        return None
-    parts = pd.concat(frames, ignore_index=True)
-    if run_index is not None:
-        day2 = set(run_index.loc[run_index["day"] == 2, "participant"])
-        parts["session"] = np.where(parts["participant"].isin(day2), "day 1 + day 2", "day 1 only")
-    else:
-        parts["session"] = "?"
-    rows = []
-    for (session, group), d in parts.groupby(["session", "group"], dropna=False):
-        row = {"session": session, "group": group, "n": len(d)}
-        if "age" in d:
-            row["age_mean"] = d["age"].mean()
-            row["age_sd"] = d["age"].std()
-        if "gender" in d:
-            row["gender"] = ", ".join(f"{k}: {v}" for k, v in d["gender"].value_counts().sort_index().items())
-        if "licence_years" in d:
-            row["licence_years_mean"] = d["licence_years"].mean()
-        rows.append(row)
-    return pd.DataFrame(rows)
+@dataclass
+class Item:
+    """A numbered table or figure of the report."""
+
+    kind: str  # table | figure
+    key: str  # stem (tables) or path under reports/figures without suffix (figures)
+    section: str
+    caption: str
+    prov: dict
+    synthetic: bool
+    number: int = 0
+    html: str = ""  # tables: the compact table
+    csv: str = ""  # tables: relative link to the CSV
+    src: str = ""  # figures: embedded or relative image
+    full: str = ""  # figures: relative link to the full resolution
+    pdf: str = ""
+    gallery: bool = False
+    anchor: str = ""
 
 
-def _anova_effect(anova: pd.DataFrame, measure: str, effect: str) -> pd.DataFrame:
-    sel = anova[(anova["measure"] == measure) & (anova["effect"] == effect)]
-    return sel
+@dataclass
+class Section:
+    id: str
+    title: str
+    number: int
+    items: list[Item] = field(default_factory=list)
 
 
-def _p_applied(row) -> float:
-    return row["p_gg"] if str(row.get("correction", "")) == "gg" else (row["p_hf"] if str(row.get("correction", "")) == "hf" else row["p"])
+def _rel(path: Path, out: Path) -> str:
+    import os
+
+    return Path(os.path.relpath(path, out.parent)).as_posix()
 
 
-def _all_significant(anova: pd.DataFrame | None, effect: str, alpha: float = 0.05) -> bool:
-    if anova is None:
-        return False
-    sel = _anova_effect(anova, "conflict_time_pct", effect)
-    return len(sel) > 0 and all(_p_applied(r) <= alpha for r in sel.to_dict("records"))
+def _is_synthetic_table(df: pd.DataFrame | None, info: dict, synthetic_stages: set[str], logs_synthetic) -> bool:
+    if df is not None and "synthetic" in df and len(df):
+        return bool(_truthy(df["synthetic"]).any())
+    return bool(logs_synthetic) and info["stage"] in synthetic_stages
 
 
-def _verdict(direction_as_predicted: bool, significant: bool) -> str:
-    if not direction_as_predicted:
-        return "not supported"
-    return "supported" if significant else "in the predicted direction, not significant"
-
-
-def evaluate_hypotheses(root: Path) -> list[dict]:
-    """Each hypothesis with the result that bears on it, computed from the tables at hand."""
-    T = root / "reports/tables"
-    out = []
-    anova = _read_optional(T / "objective_anova.csv")
-    cond = _read_optional(root / "data/processed/condition_metrics.csv")
-    fried = _read_optional(T / "subjective_friedman.csv")
-    krus = _read_optional(T / "subjective_kruskal.csv")
-    desc = _read_optional(T / "subjective_descriptives.csv")
-
-    def anova_text(effect: str) -> str:
-        if anova is None:
-            return "objective ANOVA not computed"
-        sel = _anova_effect(anova, "conflict_time_pct", effect)
-        parts = []
-        for r in sel.to_dict("records"):
-            p = _p_applied(r)
-            parts.append(f"{r['direction']}/{r['phase']}: F({r['df1']:.3g}, {r['df2']:.3g}) = {r['F']:.2f}, p = {p:.3g}{' (GG)' if r.get('correction') == 'gg' else ''}")
-        return "; ".join(parts) or "no rows"
-
-    # H1
-    text = anova_text("hcr")
-    if cond is not None and "conflict_time_pct" in cond:
-        means = cond.groupby("hcr")["conflict_time_pct"].mean().sort_values()
-        text += f". Mean conflict time per HCR: " + ", ".join(f"{k} {v:.1f} %" for k, v in means.items())
-        verdict = _verdict(means.index[0] == "Personalised", _all_significant(anova, "hcr"))
-    else:
-        verdict = "not evaluated"
-    out.append({"id": "H1", "text": HYPOTHESES[0][1], "evidence": "Main effect of HCR on conflict time: " + text, "verdict": verdict, "data": "synthetic logs"})
-    # H2
-    text = anova_text("ff")
-    if cond is not None and "conflict_time_pct" in cond:
-        means = cond.groupby("ff")["conflict_time_pct"].mean()
-        text += ". Mean conflict time: " + ", ".join(f"K_LoHS {k:g}: {v:.1f} %" for k, v in means.items())
-        verdict = _verdict(means.idxmin() == max(means.index), _all_significant(anova, "ff"))
-    else:
-        verdict = "not evaluated"
-    out.append({"id": "H2", "text": HYPOTHESES[1][1], "evidence": "Main effect of FF on conflict time: " + text, "verdict": verdict, "data": "synthetic logs"})
-    # H3
-    if desc is not None:
-        cars = desc[(desc["measure"] == "cars") & (desc["group"] == "all")] if "all" in set(desc["group"]) else desc[desc["measure"] == "cars"]
-        med = cars.groupby("hcr")["median"].mean().sort_values(ascending=False)
-        friedman_all = fried[(fried["measure"] == "cars") & (fried["group"] == "all")] if fried is not None else None
-        significant = friedman_all is not None and len(friedman_all) and bool((friedman_all["p"] <= 0.05).any())
-        verdict = _verdict(len(med) > 0 and med.index[0] == "Personalised", significant)
-        evidence = "Median CARS per HCR (mean over gains" + (", all participants" if "all" in set(desc["group"]) else ", over groups") + "): " + ", ".join(f"{k} {v:.1f}" for k, v in med.items())
-    else:
-        verdict, evidence = "not evaluated", "subjective analysis not computed"
-    out.append({"id": "H3", "text": HYPOTHESES[2][1], "evidence": evidence, "verdict": verdict, "data": "real questionnaires"})
-    # H4
-    if fried is not None:
-        sel = fried[fried["measure"] == "cars"]
-        parts = [f"{r['group']}, K_LoHS {r['ff']:g}: chi2({r['df']:.0f}) = {r['chi2']:.2f}, p = {r['p']:.3g}, W = {r['kendall_w']:.2f}, n = {r['n']:.0f}" for r in sel.to_dict("records")]
-        sig = (sel["p"] <= 0.05).any()
-        verdict = "supported for some groups/gains" if sig else "not supported"
-        evidence = "Friedman on CARS across the 4 HCRs: " + "; ".join(parts)
-    else:
-        verdict, evidence = "not evaluated", "subjective analysis not computed"
-    out.append({"id": "H4", "text": HYPOTHESES[3][1], "evidence": evidence, "verdict": verdict, "data": "real questionnaires"})
-    # H5
-    if krus is not None:
-        sel = krus[krus["measure"] == "cars"]
-        n_sig = int((sel["p"] <= 0.05).sum())
-        parts = [f"{r['hcr']}-{r['ff']:g}: H({r['df']:.0f}) = {r['H']:.2f}, p = {r['p']:.3g}" for r in sel.to_dict("records")]
-        verdict = f"supported in {n_sig} of {len(sel)} conditions" if n_sig else "not supported"
-        evidence = "Kruskal-Wallis on CARS between groups per condition: " + "; ".join(parts)
-    else:
-        verdict, evidence = "not evaluated", "subjective analysis not computed"
-    out.append({"id": "H5", "text": HYPOTHESES[4][1], "evidence": evidence, "verdict": verdict, "data": "real questionnaires"})
-    return out
-
-
-CSS = """
-body{font-family:-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}
-h1{font-size:1.6em} h2{border-bottom:2px solid #ddd;padding-bottom:.2em;margin-top:2em} h3{margin-top:1.5em}
-table{border-collapse:collapse;font-size:.82em;margin:.5em 0} th,td{border:1px solid #ccc;padding:.2em .5em;text-align:right}
-th{background:#f2f2f2;position:sticky;top:0} td:first-child,th:first-child{text-align:left}
-.scroll{max-height:420px;overflow:auto;display:inline-block;max-width:100%}
-.prov{font-size:.8em;color:#555;margin:.2em 0} .note{font-size:.85em;color:#555}
-.synthetic{background:#b00000;color:#fff;padding:0 .4em;border-radius:3px;font-weight:bold;font-size:.85em}
-.real{background:#1b7f3b;color:#fff;padding:0 .4em;border-radius:3px;font-weight:bold;font-size:.85em}
-.stale{background:#ffcc00;color:#000;padding:0 .4em;border-radius:3px;font-weight:bold}
-.banner{border:2px solid #b00000;padding:.6em 1em;border-radius:6px;background:#fff5f5}
-figure{display:inline-block;margin:.6em;vertical-align:top;max-width:100%} figure img{max-width:100%;border:1px solid #eee}
-figcaption{font-size:.82em;color:#333;max-width:800px}
-pre{background:#f7f7f7;padding:.6em;overflow:auto;font-size:.8em;max-height:400px}
-"""
-
-METHODS = """
-<p>Logs are validated and converted to a canonical format (channels and sign conventions of
-METHOD.md section 2). Every curve is cut into a 5 s prepositioning phase and a 6 s curve phase.
-Each curve is classified with the rule-based 7-class classifier of Barendswaard et al. (2019)
-(centreline band +-0.1 m; entry side and band transitions); each driver's dominant class per
-direction gives the label R&lt;r&gt;L&lt;l&gt;. Reference trajectories (HCR) are the class average,
-the driver's own average (personalised) and the centreline. Per curve and phase the pipeline
-computes mean absolute driver, controller, feedback and feedforward torque and the conflict
-metrics (driver and controller torque of opposite sign, driver torque above a Weber fraction of
-0.1 of the window's maximum controller torque), aggregated per participant x condition x
-direction x phase (median). Objective measures are analysed with mixed ANOVAs (within: HCR x
-feedforward gain; between: driver group; Type III, as R afex), with Mauchly's test and the
-Greenhouse-Geisser correction applied where Mauchly p &lt; .05 ({gg}). Questionnaires (CARS; Van
-der Laan usefulness and satisfaction) are analysed with Kruskal-Wallis between groups per
-condition and Friedman across HCRs per gain. Significance: ** p &lt; .01, * p &lt;= .05.</p>
-"""
-
-
-def build_report(root: Path, cfg, params_dict: dict, manifest_dirs: list[Path], out: Path) -> str:
-    """Assemble the HTML text of the report from what is in ``root``."""
-    root = Path(root)
-    tables_dir = root / "reports/tables"
-    figures_dir = root / "reports/figures"
-    run_index = _read_optional(root / "data/processed/runs/index.csv", dtype={"participant": str})
-    prov = data_provenance(run_index)
-    synthetic = prov["synthetic_logs"]
-    now = datetime.now(timezone.utc).isoformat(timespec="seconds")
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(cfg.title)}</title><style>{CSS}</style></head><body>"]
-    parts.append(f"<h1>{html.escape(cfg.title)}</h1><p class='note'>Generated {now} by hsc-pipeline.</p>")
-    if synthetic:
-        banner = ("<b>Simulator logs: <span class='synthetic'>SYNTHETIC DATA</span></b> generated by the pipeline's own "
-                  "simulation (<code>hsc synth</code>), because no raw logs of the thesis are public. Every objective "
-                  "result (classification, reference trajectories, torques, conflicts, their ANOVAs) describes the "
-                  "model-generated drivers, not real participants.")
-    elif synthetic is None:
-        banner = "<b>Simulator logs:</b> none ingested yet."
-    else:
-        banner = "<b>Simulator logs: <span class='real'>REAL</span></b> (from the ingested manifest)."
-    banner += (f" ({prov['n_runs']} runs)<br><b>Questionnaires: <span class='real'>REAL</span></b> answers of the thesis "
-               "(Appendix C, Ghys 2020), transcribed; the R3L5 group is incomplete (13 of 16 participants, some cells "
-               "unreadable and left missing, never imputed). See <code>data/raw/README.md</code>.")
-    parts.append(f"<div class='banner'>{banner}</div>")
-    parts.append("<h2>Methods</h2>" + METHODS)
-
-    parts.append("<h2>Sample</h2>")
-    sample = sample_summary(run_index, manifest_dirs)
-    if sample is not None:
-        parts.append(("<p><span class='synthetic'>SYNTHETIC</span> participants of the simulator logs.</p>" if synthetic else "") + table_html(sample, cfg.max_table_rows))
-    else:
-        parts.append("<p class='note'>No participants.csv found.</p>")
-    q = root / "data/raw/questionnaires.csv"
-    if q.exists():
-        qd = pd.read_csv(q)
-        n = qd.groupby("group")["participant"].nunique()
-        parts.append("<p>Questionnaire respondents (real): " + ", ".join(f"{k}: {v}" for k, v in n.items()) + ".</p>")
-
-    parts.append("<h2>Hypotheses</h2><p class='note'>The wording of the thesis's five hypotheses is not among this project's sources (docs/METHOD.md); the five below are reconstructed from the thesis's design and abstract, and should be checked against the thesis before citing. Each verdict is computed from the tables of this run: 'supported' needs the predicted direction and a significant test.</p>")
-    hyp = evaluate_hypotheses(root)
-    rows = "".join(
-        f"<tr><td>{h['id']}</td><td>{html.escape(h['text'])}</td><td>{html.escape(h['evidence'])}</td><td><b>{html.escape(h['verdict'])}</b></td>"
-        f"<td>{'<span class=synthetic>SYNTHETIC</span>' if ('synthetic' in h['data'] and synthetic) else html.escape(h['data'])}</td></tr>"
-        for h in hyp)
-    parts.append(f"<table><thead><tr><th>id</th><th>hypothesis</th><th>result</th><th>verdict</th><th>data</th></tr></thead><tbody>{rows}</tbody></table>")
-
-    intended = root / "data/raw/synthetic/intended_classes.csv"
-    classes = root / "data/processed/driver_classes.csv"
-    if intended.exists() and classes.exists():
-        ic = pd.read_csv(intended, dtype={"participant": str})
-        dc = pd.read_csv(classes, dtype={"participant": str})
-        m = ic.merge(dc, on=["participant", "direction"], how="left")
-        agree = (m["intended_class"] == m["dominant_class"])
-        summary = m.assign(agree=agree).groupby("direction")["agree"].agg(["mean", "size"]).reset_index()
-        summary.columns = ["direction", "share_classified_as_intended", "n_drivers"]
-        parts.append("<h2>Synthetic drivers: intended vs classified class</h2><p><span class='synthetic'>SYNTHETIC</span> "
-                     "The classes below come out of the classifier run on the generated logs, compared with the class the "
-                     "generator intended.</p>" + table_html(summary, cfg.max_table_rows))
-        cross = pd.crosstab(m["intended_class"], m["dominant_class"].fillna(-1).astype(int), rownames=["intended"], colnames=["classified"]).reset_index()
-        parts.append("<p>Intended (rows) x classified (columns) dominant class, driver x direction:</p>" + table_html(cross, cfg.max_table_rows))
-        wide = m.pivot_table(index="participant", columns="direction", values=["intended_class", "dominant_class"], aggfunc="first")
-        per_driver = pd.DataFrame({
-            "participant": wide.index,
-            "intended": [f"R{int(r)}L{int(l)}" for r, l in zip(wide[("intended_class", "right")], wide[("intended_class", "left")])],
-            "classified": [f"R{int(r)}L{int(l)}" if pd.notna(r) and pd.notna(l) else "unclassified"
-                           for r, l in zip(wide[("dominant_class", "right")], wide[("dominant_class", "left")])],
-        })
-        per_driver["agree"] = per_driver["intended"] == per_driver["classified"]
-        per_driver = per_driver.iloc[np.argsort(pd.to_numeric(per_driver["participant"], errors="coerce").fillna(np.inf).to_numpy(), kind="stable")]
-        parts.append(f"<p>Per driver ({int(per_driver['agree'].sum())} of {len(per_driver)} labels as intended):</p>"
-                     + table_html(per_driver, cfg.max_table_rows))
-
-    parts.append("<h2>Tables</h2>")
+def collect_items(root: Path, params, out: Path, stages, logs_synthetic) -> list[Item]:
+    """Every table of reports/tables and figure of reports/figures, captioned and assigned a section."""
+    cfg = params.report
+    tables_dir, figures_dir = root / "reports/tables", root / "reports/figures"
+    # stages whose outputs derive from the logs (not from questionnaires or the model alone)
+    log_free = {"subjective", "simulate", "report"}
+    synthetic_stages = {s.name for s in stages} - log_free
+    items = []
     for path in sorted(tables_dir.glob("*.csv")):
-        info = provenance(path, root)
-        syn = bool(synthetic) and info["stage"] in SYNTHETIC_STAGES
-        parts.append(f"<h3 id='{path.stem}'>{html.escape(path.stem)}</h3>" + _prov_html(info, syn))
-        try:
-            parts.append(table_html(pd.read_csv(path), cfg.max_table_rows))
-        except pd.errors.EmptyDataError:
-            parts.append("<p class='note'>empty table</p>")
-
-    parts.append("<h2>Figures</h2>")
-    for path in sorted(figures_dir.rglob("*.png")):
-        info = provenance(path, root)
-        syn = bool(synthetic) and info["stage"] in SYNTHETIC_STAGES
-        caption = CAPTIONS.get(path.stem, path.relative_to(figures_dir).with_suffix("").as_posix().replace("_", " "))
-        if syn:
-            caption = "SYNTHETIC DATA. " + caption
-        if cfg.embed_figures:
-            src = "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode()
+        stem = path.stem
+        info = provenance(path, root, stages)
+        df = _read_optional(path)
+        syn = _is_synthetic_table(df, info, synthetic_stages, logs_synthetic)
+        item = Item("table", stem, captions.section_of(stem), captions.table_caption(stem), info, syn,
+                    csv=_rel(path, out), anchor=f"table-{stem}")
+        if df is None or df.empty:
+            item.html = "<p class='note'>empty table</p>"
+        elif stem in LINK_ONLY:
+            item.html = ""
+        elif stem == "objective_anova":
+            item.html = anova_apa_html(df, params.stats.alpha)
         else:
-            src = path.relative_to(out.parent).as_posix()
-        pdf = path.with_suffix(".pdf")
-        pdf_link = f" <a href='{pdf.relative_to(out.parent).as_posix()}'>PDF</a>" if pdf.exists() else ""
-        parts.append(f"<figure><img src='{src}' alt='{html.escape(path.stem)}'><figcaption>{html.escape(caption)}{pdf_link}"
-                     f"{_prov_html(info, syn)}</figcaption></figure>")
+            item.html = table_html(df, cfg.max_table_rows)
+        items.append(item)
+    pngs = sorted(figures_dir.rglob("*.png"))
+    per_folder = pd.Series([p.parent for p in pngs]).value_counts() if pngs else pd.Series(dtype=int)
+    for path in pngs:
+        key = path.relative_to(figures_dir).with_suffix("").as_posix()
+        info = provenance(path, root, stages)
+        syn = bool(logs_synthetic) and info["stage"] in synthetic_stages
+        gallery = bool(per_folder.get(path.parent, 0) > 6)
+        item = Item("figure", key, captions.section_of(key), captions.figure_caption(path.stem), info, syn,
+                    full=_rel(path, out), gallery=gallery, anchor="figure-" + key.replace("/", "-"))
+        if cfg.embed_figures:
+            width = cfg.figure_max_width_px // 2 if gallery else cfg.figure_max_width_px
+            item.src = screen_image(path, width)[0]
+        else:
+            item.src = item.full
+        if path.with_suffix(".pdf").exists():
+            item.pdf = _rel(path.with_suffix(".pdf"), out)
+        items.append(item)
+    for it in items:
+        if it.synthetic:
+            it.caption = "SYNTHETIC DATA. " + it.caption
+    return items
 
-    parts.append("<h2>Parameters</h2><pre>" + html.escape(yaml.safe_dump(params_dict, sort_keys=False)) + "</pre>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
+
+def _arrange(items: list[Item]) -> list[Section]:
+    sections = [Section(sid, title, i + 1) for i, (sid, title) in enumerate(captions.SECTIONS)]
+    by_id = {s.id: s for s in sections}
+    for it in items:
+        by_id[it.section].items.append(it)
+    n_table = n_figure = 0
+    for s in sections:
+        tables = sorted((i for i in s.items if i.kind == "table"), key=lambda i: captions.order_key(i.key, captions.TABLE_CAPTIONS))
+        figures = sorted((i for i in s.items if i.kind == "figure"),
+                         key=lambda i: captions.order_key(i.key.rsplit("/", 1)[-1], captions.FIGURE_CAPTIONS) + (i.key,))
+        for t in tables:
+            n_table += 1
+            t.number = n_table
+        for f in figures:
+            n_figure += 1
+            f.number = n_figure
+        s.items = tables + figures
+    return sections
+
+
+# -- the report ----------------------------------------------------------------------------------
+def synthetic_check(root: Path) -> pd.DataFrame | None:
+    """Per direction: share of synthetic drivers classified as the class the generator intended."""
+    ic = _read_optional(root / "data/raw/synthetic/intended_classes.csv", dtype={"participant": str})
+    dc = _read_optional(root / "data/processed/driver_classes.csv", dtype={"participant": str})
+    if ic is None or dc is None or ic.empty or dc.empty:
+        return None
+    m = ic.merge(dc, on=["participant", "direction"], how="left")
+    agree = m["intended_class"] == m["dominant_class"]
+    summary = m.assign(agree=agree).groupby("direction")["agree"].agg(["mean", "size"]).reset_index()
+    summary.columns = ["direction", "share classified as intended", "drivers"]
+    return summary
+
+
+def _environment(root: Path, template: str | None):
+    import jinja2
+
+    loaders = []
+    if template is not None:
+        loaders.append(jinja2.FileSystemLoader(str((root / template).parent)))
+    loaders += [jinja2.PrefixLoader({"hsc": jinja2.FileSystemLoader(str(TEMPLATES))}), jinja2.FileSystemLoader(str(TEMPLATES))]
+    return jinja2.Environment(loader=jinja2.ChoiceLoader(loaders), autoescape=jinja2.select_autoescape(["html", "j2"]),
+                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+
+
+def build_context(root: Path, params, out: Path) -> dict:
+    """Everything the template renders, from the files under ``root`` and ``params``."""
+    from pipeline.workflow.stages import stages_for
+
+    root = Path(root)
+    stages = stages_for(params)
+    run_index = _read_optional(root / RUN_INDEX, dtype={"participant": str})
+    prov = data_provenance(run_index)
+    participants = participants_table(root, params)
+    sample = sample_summary(participants, run_index, params.design)
+    items = collect_items(root, params, out, stages, prov["synthetic_logs"])
+    sections = _arrange(items)
+    check = synthetic_check(root) if prov["synthetic_logs"] else None
+    cfg = params.report
+    return {
+        "title": cfg.title,
+        "generated": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "experiment": params.experiment,
+        "design": {"groups": list(params.design.groups),
+                   "within": {k: [f"{v:g}" if isinstance(v, float) else str(v) for v in levels]
+                              for k, levels in params.design.within.items()},
+                   "sessions": params.design.sessions, "training": params.design.training},
+        "logs": prov,
+        "questionnaires": questionnaire_summary(root, params, participants),
+        "methods": methods_context(params),
+        "sample_html": table_html(sample, cfg.max_table_rows) if sample is not None else "",
+        "n_participants_file": 0 if participants is None else len(participants),
+        "synthetic_check_html": table_html(check, cfg.max_table_rows) if check is not None else "",
+        "sections": sections,
+        "section": {s.id: s for s in sections},
+        "hypotheses": evaluate_hypotheses(cfg.hypotheses, root, params.design),
+        "params_yaml": yaml.safe_dump(params.as_dict(), sort_keys=False, allow_unicode=True),
+    }
+
+
+def build_report(root: Path, params, out: Path) -> str:
+    """The HTML text of the report of the project at ``root`` analysed with ``params``.
+
+    ``out`` is where the HTML will be written (links to CSVs and full-resolution figures are
+    relative to it). The template is ``params.report.template`` (relative to ``root``) or the
+    package's generic one; a project template may ``{% extends "hsc/report.html.j2" %}`` and
+    override its blocks.
+    """
+    from pipeline.errors import PipelineError
+
+    root = Path(root)
+    template = params.report.template
+    if template is not None and not (root / template).is_file():
+        raise PipelineError(f"report template {template} not found", file=str(root / template),
+                            hint="set report.template to a file in the project (copy pipeline/report/templates/report.html.j2), or null for the generic one")
+    env = _environment(root, template)
+    name = Path(template).name if template is not None else GENERIC_TEMPLATE
+    return env.get_template(name).render(**build_context(root, params, Path(out)))
+
+
+# -- a failed stage -------------------------------------------------------------------------------
+FAILED_BEGIN, FAILED_END = "<!-- hsc:failed-stage -->", "<!-- /hsc:failed-stage -->"
+
+
+def mark_report_failed(report_path: Path, stage: str, when: datetime | str, command_hint: str) -> bool:
+    """Put a visible banner on an existing report: ``stage`` failed at ``when``; run ``command_hint``.
+
+    The banner goes right after ``<body>`` (a previous failure banner is replaced, so there is
+    at most one), and the file is rewritten atomically. Returns False, doing nothing, when there
+    is no report at ``report_path``. The next successful ``hsc report`` writes a fresh report
+    without it.
+    """
+    from pipeline.io import write_text
+
+    report_path = Path(report_path)
+    if not report_path.is_file():
+        return False
+    text = report_path.read_text(encoding="utf-8")
+    when_text = when.isoformat(timespec="seconds") if isinstance(when, datetime) else str(when)
+    banner = (f"{FAILED_BEGIN}<div class='failed' role='alert' id='failed-stage' style='border:3px solid #b00000;"
+              f"background:#ffe9e9;padding:.6em 1em;margin:1em 0;font-weight:bold'>Stage <code>{html.escape(stage)}</code> "
+              f"failed at {html.escape(when_text)}: the results below come from an earlier run and may be out of date. "
+              f"Fix the error and run <code>{html.escape(command_hint)}</code>.</div>{FAILED_END}")
+    start, end = text.find(FAILED_BEGIN), text.find(FAILED_END)
+    if start != -1 and end != -1:
+        text = text[:start] + banner + text[end + len(FAILED_END):]
+    else:
+        m = re.search(r"<body[^>]*>", text, flags=re.IGNORECASE)
+        at = m.end() if m else 0
+        text = text[:at] + banner + text[at:]
+    write_text(text, report_path)
+    return True

@@ -17,10 +17,8 @@ def _report(args, params) -> int:
     from pipeline.report.build import build_report
 
     root = Path(args.root)
-    manifest = Path(params.experiment.manifest)
-    dirs = [root / manifest.parent] + sorted(p for p in (root / "data/raw/added").glob("*") if p.is_dir())
     out = root / args.out
-    text = build_report(root, params.report, params.as_dict(), dirs, out)
+    text = build_report(root, params, out)
     write_text(text, out)
     print(f"wrote {out} ({len(text) / 1e6:.1f} MB)")
     return 0

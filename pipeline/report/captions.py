@@ -1,0 +1,133 @@
+"""Captions of the report's tables and figures, keyed by file stem, and the section each belongs to.
+
+A caption is written for a reader of the paper: what is shown, of whom, and how to read it. A
+file without an entry gets a generic caption from its name, so a new table or figure is never
+dropped from the report. Captions of outputs made from synthetic logs are prefixed with
+``SYNTHETIC DATA.`` by the report, not here.
+"""
+
+from __future__ import annotations
+
+import re
+
+#: Report sections in the order of a paper: (id, title).
+SECTIONS = [
+    ("provenance", "Data and provenance"),
+    ("methods", "Methods"),
+    ("sample", "Sample"),
+    ("manual", "Manual driving: classification and reference trajectories"),
+    ("subjective", "Subjective acceptance"),
+    ("objective", "Objective acceptance: torques and conflict"),
+    ("hypotheses", "Hypotheses"),
+    ("sensitivity", "Sensitivity to analysis choices"),
+    ("simulation", "Offline simulation"),
+    ("other", "Other tables and figures"),
+    ("parameters", "Parameters"),
+]
+
+#: (section, stem prefixes or figure sub-folders) in the order they are tried; first match wins.
+SECTION_RULES = [
+    ("manual", ("classification", "reclassification", "consistency", "hcr", "classify/", "hcr/", "intended")),
+    ("subjective", ("subjective", "cars", "satisfaction_usefulness", "subjective/")),
+    ("sensitivity", ("sensitivity",)),
+    ("simulation", ("simulation", "sim_", "simulation/")),
+    ("objective", ("objective", "conflict", "overview_", "timeseries", "trajectories", "objective/")),
+]
+
+#: Table captions, in the order the tables appear within their section.
+TABLE_CAPTIONS = {
+    "classification_table_xv": "Consistency of the day-1 class on day 2: per day-1 label and curve direction, the share of day-2 curves driven in the driver's own day-1 class, pooled over conditions and per condition (cf. the thesis's Table XV).",
+    "reclassification_shares": "Reclassification by guidance: the share of drivers of each day-1 label whose dominant day-2 class is each target class, per reference trajectory and feedforward gain, and pooled over the gains.",
+    "hcr_optimality": "Optimality of the reference trajectories per curve direction: minimum time-to-lane-crossing (higher is safer) and maximum lateral acceleration (lower is more comfortable).",
+    "subjective_descriptives": "Questionnaire scores per group and condition: n, median, quartiles, IQR and mean (CARS 1-10; Van der Laan usefulness and satisfaction -2..2).",
+    "subjective_kruskal": "Kruskal-Wallis tests between the driver groups, per questionnaire measure and condition.",
+    "subjective_dunn": "Dunn's pairwise comparisons between groups after Kruskal-Wallis (tie-corrected, Holm-adjusted).",
+    "subjective_friedman": "Friedman tests across the reference trajectories, per measure, group and feedforward gain (Kendall's W as effect size).",
+    "subjective_wilcoxon": "Pairwise Wilcoxon signed-rank tests between reference trajectories after Friedman (Holm-adjusted).",
+    "subjective_reliability": "Internal consistency (Cronbach's alpha with 95 % CI) of the Van der Laan scales per condition.",
+    "subjective_scores": "Scored questionnaires: one row per participant and condition (CARS, usefulness, satisfaction).",
+    "objective_anova": "Mixed ANOVAs of the objective measures (within: the design's within factors; between: driver group; Type III). Each cell: F with the df quoted (Greenhouse-Geisser corrected where Mauchly's test rejected sphericity), p and partial eta squared; bold where p < alpha.",
+    "objective_pairwise": "Pairwise comparisons of estimated marginal means (estimate = level a - level b, Holm-adjusted p within each family).",
+    "objective_emmeans": "Estimated marginal means with 95 % confidence intervals.",
+    "objective_descriptives": "Objective measures per group and condition: n, mean, SD, median and IQR.",
+    "objective_ff_change": "Change of each measure from the lower to the higher feedforward gain (100 (high - low) / low, averaged over reference trajectories), per group and over groups.",
+    "objective_anova_thesis": "The ANOVAs in the thesis's layout (df, F and significance marks per effect).",
+    "objective_normality": "Normality of every ANOVA cell (Kolmogorov-Smirnov and Shapiro-Wilk).",
+    "conflict_definitions": "Conflict time and torque per condition under each conflict definition, and their rank agreement with the thesis definition.",
+    "sensitivity": "Headline quantities recomputed under each alternative reading of the thesis, one choice at a time.",
+    "simulation_conflicts": "Offline simulation: conflict and torques for every driver tuning x reference tuning x feedforward gain.",
+}
+
+#: Figure captions, in the order the figures appear within their section.
+FIGURE_CAPTIONS = {
+    "classification_heatmap": "Dominant day-1 class of every driver, right-curve class (rows) x left-curve class (columns), with counts.",
+    "consistency": "Consistency of manual driving: the share of a driver's curves driven in their dominant class, per curve direction.",
+    "hcr_traces": "Reference trajectories (HCR): personalised and class-average lateral offset along the curve, per direction.",
+    "cars": "CARS rating per condition (points: participants; bars: group medians). Higher is better (1-10).",
+    "satisfaction_usefulness": "Van der Laan usefulness against satisfaction: median and IQR per condition, one panel per group.",
+    "simulation_grid": "Offline simulation (driver model, not participants): conflict time and torque for every driver tuning x reference tuning, per feedforward gain.",
+    "conflict_subgroups": "Conflict time per condition for the driver labels compared in the sub-group analysis.",
+}
+
+_FIGURE_PATTERNS = [
+    (re.compile(r"^reclassification_(?P<hcr>.+)$"),
+     "Reclassification under the {hcr} reference: day-1 class (rows) x day-2 class (columns) of the drivers, per group."),
+    (re.compile(r"^overview_(?P<measure>.+)$"),
+     "{measure} per condition and group (mean or median with intervals as stated on the axis; points: participants)."),
+    (re.compile(r"^timeseries_p(?P<p>.+)$"),
+     "Torques of participant {p} over the road: driver, controller and their conflict, per condition."),
+    (re.compile(r"^trajectories_p(?P<p>.+)$"),
+     "Lateral position of participant {p} in every curve, per condition, with the reference trajectory."),
+    (re.compile(r"^sim_(?P<driver>.+)__hcr_(?P<hcr>.+)__k(?P<k>[0-9p]+)$"),
+     "Offline simulation: the {driver} driver model guided by the reference of the {hcr} tuning, K_LoHS = {k}."),
+]
+
+MEASURE_NAMES = {
+    "driver_torque_nm": "Driver torque [Nm]",
+    "conflict_time_pct": "Conflict time [%]",
+    "conflict_torque_nm": "Conflict torque [Nm]",
+    "feedback_torque_nm": "Feedback torque [Nm]",
+    "hsc_torque_nm": "Controller torque [Nm]",
+    "feedforward_torque_nm": "Feedforward torque [Nm]",
+}
+
+
+def section_of(key: str) -> str:
+    """Section of a table stem or of a figure's path relative to reports/figures (no suffix)."""
+    for section, prefixes in SECTION_RULES:
+        for prefix in prefixes:
+            if prefix.endswith("/") and key.startswith(prefix):
+                return section
+        stem = key.rsplit("/", 1)[-1]
+        if any(not p.endswith("/") and stem.startswith(p) for p in prefixes):
+            return section
+    return "other"
+
+
+def _humanise(stem: str) -> str:
+    return stem.replace("__", ", ").replace("_", " ")
+
+
+def table_caption(stem: str) -> str:
+    """Caption of reports/tables/<stem>.csv (a generic one when it has no entry)."""
+    return TABLE_CAPTIONS.get(stem, f"Table {_humanise(stem)} (see the CSV for its columns).")
+
+
+def figure_caption(stem: str) -> str:
+    """Caption of a figure file stem (a generic one when it has no entry)."""
+    if stem in FIGURE_CAPTIONS:
+        return FIGURE_CAPTIONS[stem]
+    for pattern, text in _FIGURE_PATTERNS:
+        m = pattern.match(stem)
+        if m:
+            values = {k: (MEASURE_NAMES.get(v, v.replace("_", " ")) if k == "measure" else
+                          v.replace("p", ".") if k == "k" else v.replace("_", " "))
+                      for k, v in m.groupdict().items()}
+            return text.format(**values)
+    return f"Figure {_humanise(stem)}."
+
+
+def order_key(stem: str, registry: dict) -> tuple:
+    """Registry entries first, in registry order; then the rest alphabetically."""
+    keys = list(registry)
+    return (keys.index(stem), "") if stem in registry else (len(keys), stem)
