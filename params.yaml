@@ -271,7 +271,49 @@ synth:
 report:
   # title of reports/index.html
   title: 'Haptic shared control: driver acceptance of trajectory type'
-  # embed figures as base64 PNG so that index.html is one self-contained file
+  # jinja2 template of the report, relative to the project folder (copy pipeline/report/templates/report.html.j2 and edit it); null = the package's generic template
+  template: report_template.html.j2
+  # embed figures (downscaled for screen) so that index.html is one self-contained file; the full resolution is linked
   embed_figures: true
+  # embedded figures wider than this are downscaled to it [px]
+  figure_max_width_px: 1000
   # rows of a table shown in the report (the CSV keeps all)
   max_table_rows: 200
+  # the study's hypotheses as declared tests (docs/report.md); empty = no hypotheses section
+  # (the demo: the thesis's five, Ghys 2020 section III-I; the tests are this project's choice)
+  hypotheses:
+    - id: H.I
+      text: "The most frequent day-1 driver class is R3L5, with more than 30 % of the drivers, and no driver naturally drives true centreline (R4L4)."
+      combine: all
+      tests:
+        - {kind: share, measure: label, value: R3L5, predicted: most_frequent, threshold: 0.30}
+        - {kind: share, measure: label, value: R4L4, statistic: count, predicted: less, threshold: 1}
+    - id: H.II
+      text: "The class-average HCR of the driver's own class and the personalised HCR lead to equivalent conflicts (and equivalent subjective usefulness and satisfaction): equal acceptance."
+      combine: all
+      tests:
+        - {kind: equivalence, measure: conflict_time_pct, contrast: {factor: hcr, a: R3L5, b: Personalised}, subset: {group: R3L5}, bounds: [-2.0, 2.0]}
+        - {kind: equivalence, measure: conflict_torque_nm, contrast: {factor: hcr, a: R3L5, b: Personalised}, subset: {group: R3L5}, bounds: [-0.05, 0.05]}
+        - {kind: equivalence, measure: conflict_time_pct, contrast: {factor: hcr, a: R2L1, b: Personalised}, subset: {group: curve_cutters}, bounds: [-2.0, 2.0]}
+        - {kind: equivalence, measure: conflict_torque_nm, contrast: {factor: hcr, a: R2L1, b: Personalised}, subset: {group: curve_cutters}, bounds: [-0.05, 0.05]}
+    - id: H.III
+      text: "An HCR that follows a more optimal trajectory than the driver's natural driving (higher minimum time-to-lane-crossing, lower maximum lateral acceleration) gives lower conflict and higher acceptance than less optimal ones."
+      combine: all
+      tests:
+        - {kind: contrast, measure: conflict_time_pct, contrast: {factor: hcr, a: "@optimal", b: "@others"}, subset: {phase: curve}, predicted: less}
+        - {kind: contrast, measure: conflict_torque_nm, contrast: {factor: hcr, a: "@optimal", b: "@others"}, subset: {phase: curve}, predicted: less}
+        - {kind: contrast, measure: cars, table: subjective_wilcoxon, contrast: {factor: hcr, a: "@optimal", b: "@others"}, predicted: greater}
+    - id: H.IV
+      text: "The centreline HCR (R4L4) causes the highest driver torques and gets the worst subjective ratings, i.e. a low acceptance."
+      combine: all
+      tests:
+        - {kind: contrast, measure: driver_torque_nm, contrast: {factor: hcr, a: R4L4, b: "@others"}, subset: {phase: curve}, predicted: greater}
+        - {kind: contrast, measure: cars, table: subjective_wilcoxon, contrast: {factor: hcr, a: R4L4, b: "@others"}, predicted: less}
+    - id: H.V
+      text: "A higher feedforward gain (K_LoHS 0.92 vs 0.5) increases objective acceptance by reducing conflict, but gives lower subjective satisfaction and usefulness."
+      combine: all
+      tests:
+        - {kind: contrast, measure: conflict_time_pct, contrast: {factor: ff, a: 0.92, b: 0.5}, predicted: less}
+        - {kind: contrast, measure: conflict_torque_nm, contrast: {factor: ff, a: 0.92, b: 0.5}, predicted: less}
+        - {kind: contrast, measure: satisfaction, table: subjective_wilcoxon, contrast: {factor: ff, a: 0.92, b: 0.5}, predicted: less}
+        - {kind: contrast, measure: usefulness, table: subjective_wilcoxon, contrast: {factor: ff, a: 0.92, b: 0.5}, predicted: less}

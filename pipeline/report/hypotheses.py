@@ -129,7 +129,9 @@ def _where(test: HypothesisTestConfig) -> dict[str, str]:
 
 
 def _label(row: dict) -> str:
-    return "/".join(str(row[k]) for k in ("direction", "phase") if k in row and isinstance(row[k], str))
+    """``left/curve: `` for a row of that direction and phase (empty for a table without them)."""
+    label = "/".join(str(row[k]) for k in ("direction", "phase") if k in row and isinstance(row[k], str))
+    return f"{label}: " if label else ""
 
 
 def _by_wanted(test: HypothesisTestConfig) -> tuple[str, set[str]]:
@@ -220,6 +222,13 @@ def _pairwise_rows(table: pd.DataFrame, test: HypothesisTestConfig, ctx: Context
             spec_ok = rows["spec"].astype(str).map(lambda s: "|" in s and s.split("|")[0] == head
                                                       and set(s.split("|")[1].split(",")) == set(rest.split(",")))
         rows = rows[spec_ok]
+    else:  # a table with one column per conditioning factor (e.g. group, ff) instead of spec/by
+        conditioning = dict(test.subset.at)
+        if test.subset.group is not None and test.contrast.factor != "group":
+            conditioning["group"] = test.subset.group
+        for key, value in conditioning.items():
+            if key in rows:
+                rows = rows[[same_level(v, value) for v in rows[key]]]
     if "by" in rows:
         rows = rows[[_by_matches(v, wanted) for v in rows["by"]]]
     directions = [test.subset.direction] if test.subset.direction else (
@@ -267,7 +276,7 @@ def _anova_effect(test: HypothesisTestConfig, ctx: Context) -> TestResult:
         _, _, p = applied_anova(r)
         testable.append(p is not None and math.isfinite(p))
         ok.append(bool(testable[-1] and p < test.alpha))
-        lines.append(f"{_label(r)}: {apa_anova(r)}")
+        lines.append(f"{_label(r)}{apa_anova(r)}")
     if any(t and not o for t, o in zip(testable, ok)):
         verdict = NOT_SUPPORTED
     else:
@@ -277,8 +286,12 @@ def _anova_effect(test: HypothesisTestConfig, ctx: Context) -> TestResult:
 
 def _contrast_line(r: dict) -> str:
     p = r.get("p_adj", r["p"])
-    return (f"{_label(r)}: {r['level_a']} - {r['level_b']} = {r['estimate']:.3g} (SE {r['se']:.3g}), "
-            f"t({fmt_df(r['df'])}) = {r['t']:.2f}, {fmt_p(p)}" + (" (Holm-adjusted)" if "p_adj" in r else ""))
+    text = f"{_label(r)}{r['level_a']} - {r['level_b']} = {r['estimate']:.3g}"
+    if "se" in r:
+        text += f" (SE {r['se']:.3g})"
+    if "t" in r and "df" in r:
+        text += f", t({fmt_df(r['df'])}) = {r['t']:.2f}"
+    return f"{text}, {fmt_p(p)}" + (" (adjusted)" if "p_adj" in r else "")
 
 
 def _decide(ok: list[bool], missing: list[str]) -> str:
@@ -287,11 +300,25 @@ def _decide(ok: list[bool], missing: list[str]) -> str:
     return NOT_EVALUATED if missing or not ok else SUPPORTED
 
 
-def _contrast(test: HypothesisTestConfig, ctx: Context) -> TestResult:
+REQUIRED = {"contrast": ["level_a", "level_b", "estimate", "p"],
+            "equivalence": ["level_a", "level_b", "estimate", "se", "df"]}
+
+
+def _pairwise_table(test: HypothesisTestConfig, ctx: Context) -> tuple[pd.DataFrame | None, str]:
     path = ctx.tables / f"{test.table}.csv"
     table = _read(path)
     if table is None:
-        return TestResult(NOT_EVALUATED, f"{path.name} not computed")
+        return None, f"{path.name} not computed"
+    missing = [c for c in REQUIRED[test.kind] if c not in table]
+    if missing:
+        return None, f"{path.name} has no column(s) {', '.join(missing)} (a {test.kind} test needs them)"
+    return table, ""
+
+
+def _contrast(test: HypothesisTestConfig, ctx: Context) -> TestResult:
+    table, why = _pairwise_table(test, ctx)
+    if table is None:
+        return TestResult(NOT_EVALUATED, why)
     rows, missing = _pairwise_rows(table, test, ctx)
     c = test.contrast
     lines, ok = [], []
@@ -316,10 +343,9 @@ def _scope(test: HypothesisTestConfig) -> str:
 def _equivalence(test: HypothesisTestConfig, ctx: Context) -> TestResult:
     from scipy.stats import t as t_dist
 
-    path = ctx.tables / f"{test.table}.csv"
-    table = _read(path)
+    table, why = _pairwise_table(test, ctx)
     if table is None:
-        return TestResult(NOT_EVALUATED, f"{path.name} not computed")
+        return TestResult(NOT_EVALUATED, why)
     rows, missing = _pairwise_rows(table, test, ctx)
     c = test.contrast
     lo, hi = test.bounds
@@ -330,7 +356,7 @@ def _equivalence(test: HypothesisTestConfig, ctx: Context) -> TestResult:
         t_crit = float(t_dist.ppf(1 - test.alpha, r["df"]))
         ci = (r["estimate"] - t_crit * r["se"], r["estimate"] + t_crit * r["se"])
         ok.append(bool(p < test.alpha))
-        lines.append(f"{_label(r)}: {r['level_a']} - {r['level_b']} = {r['estimate']:.3g}, {level} % CI "
+        lines.append(f"{_label(r)}{r['level_a']} - {r['level_b']} = {r['estimate']:.3g}, {level} % CI "
                      f"[{ci[0]:.3g}, {ci[1]:.3g}]; TOST t({fmt_df(r['df'])}) = {t_lo:.2f}, {t_hi:.2f}, {fmt_p(p)}")
     evidence = (f"{test.measure}, {c.factor} {c.a} equivalent to {c.b} within [{lo:g}, {hi:g}]" + _scope(test)
                 + ": " + "; ".join(lines + missing))

@@ -1,6 +1,10 @@
-"""The report opens in a real headless browser and shows its tables, figures and provenance."""
+"""The report describes what was analysed, and reads well in a real headless browser."""
 
+import base64
+import io
+import json
 import os
+import re
 import shutil
 import subprocess
 import time
@@ -13,35 +17,66 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
+from PIL import Image
 
 from pipeline.config import parse_params
 from pipeline.report.build import build_report, provenance
 
+ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+PARAMS = {
+    "design": {"groups": ["A", "B"], "within": {"hcr": ["X", "Y", "Z"], "ff": [0.3, 0.7]}},
+    "segment": {"prepositioning_s": 4.0, "curve_s": 7.5},
+    "classify": {"band_m": 0.15},
+    "metrics": {"weber_fraction": 0.2, "aggregate": "mean"},
+    "stats": {"correction": "gg", "alpha": 0.01},
+}
+
+
+def _figure(path: Path, width_in: float, color="red") -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(width_in, 3))
+    ax.plot([0, 1], [0, 1], color=color, lw=8)
+    fig.savefig(path, dpi=200)
+    plt.close(fig)
 
 
 def _make_project(root: Path, synthetic: bool) -> None:
     (root / "reports/tables").mkdir(parents=True)
-    (root / "reports/figures").mkdir(parents=True)
     (root / "data/processed/runs").mkdir(parents=True)
-    pd.DataFrame({"measure": ["cars"], "hcr": ["R4L4"], "ff": [0.92], "H": [5.125], "df": [1], "p": [0.0236], "sig": ["*"]}).to_csv(
+    pd.DataFrame({"measure": ["cars"], "hcr": ["X"], "ff": [0.7], "H": [5.25], "df": [1], "p": [0.0236], "sig": ["*"]}).to_csv(
         root / "reports/tables/subjective_kruskal.csv", index=False)
-    pd.DataFrame({"run_id": ["a"], "participant": ["1"], "day": [1], "synthetic": [synthetic]}).to_csv(
-        root / "data/processed/runs/index.csv", index=False)
-    fig, ax = plt.subplots(figsize=(3, 2))
-    ax.plot([0, 1], [0, 1], color="red", lw=8)
-    fig.savefig(root / "reports/figures/cars.png")
-    plt.close(fig)
+    pd.DataFrame([dict(measure="conflict_time_pct", direction="left", phase="curve", effect="hcr", F=62.9412, df1=2, df2=8,
+                       p=1e-6, pes=0.6789, eps_gg=0.8, df1_gg=1.6, df2_gg=6.4, p_gg=2e-5, eps_hf=1.0, p_hf=1e-6,
+                       correction="gg")]).to_csv(root / "reports/tables/objective_anova.csv", index=False)
+    ids = ["1", "2", "3", "4", "5", "6"]
+    runs = pd.DataFrame({"run_id": [f"r{i}_{d}" for i in ids for d in (1, 2)], "participant": [i for i in ids for _ in (1, 2)],
+                         "day": [1, 2] * 6, "synthetic": synthetic})
+    runs = runs[~((runs["participant"] == "6") & (runs["day"] == 2))]  # participant 6: manual session only
+    runs.to_csv(root / "data/processed/runs/index.csv", index=False)
+    pd.DataFrame({"participant": ids, "group": ["A", "A", "A", "B", "B", "none"], "age": [20, 30, 40, 50, 60, 70],
+                  "gender": ["f", "m", "f", "m", "m", "f"], "licence_years": [2, 4, 6, 8, 10, 12]}).to_csv(
+        root / "data/raw/participants.csv", index=False) if (root / "data/raw").mkdir(parents=True) is None else None
+    pd.DataFrame({"participant": ["1", "2", "4", "5"], "group": ["A", "A", "B", "B"], "hcr": "X", "ff": 0.3,
+                  "cars": [5, None, 7, 8]}).to_csv(root / "data/raw/questionnaires.csv", index=False)
+    _figure(root / "reports/figures/cars.png", 12)  # 2400 px wide: downscaled
+    for i in range(7):  # a folder of many similar figures: a gallery of half-width thumbnails
+        _figure(root / f"reports/figures/simulation/sim_a__hcr_b__k0p{i}.png", 6, color="blue")
+
+
+def _build(root: Path, params: dict) -> tuple[Path, str]:
+    out = root / "reports/index.html"
+    text = build_report(root, parse_params(params), out)
+    out.write_text(text)
+    return out, text
 
 
 def test_stale_table_is_flagged(tmp_path):
     _make_project(tmp_path, synthetic=False)
     table = tmp_path / "reports/tables/subjective_kruskal.csv"
     q = tmp_path / "data/raw/questionnaires.csv"
-    q.parent.mkdir(parents=True)
-    q.write_text("participant,group\n")
     old = time.time() - 100
     os.utime(table, (old, old))
     info = provenance(table, tmp_path)
@@ -51,23 +86,93 @@ def test_stale_table_is_flagged(tmp_path):
     assert provenance(table, tmp_path)["stale"] == []
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (make test installs it)")
-def test_report_renders_in_headless_chromium(tmp_path):
+def test_generic_report_describes_this_experiment(tmp_path):
+    _make_project(tmp_path, synthetic=False)
+    _, text = _build(tmp_path, PARAMS)
+    # (other sections' package defaults still name the thesis's levels: leave the params dump out)
+    described = text[:text.index('<h2 id="parameters">')]
+    for thesis in ("Ghys", "13 of 16", "R3L5", "curve_cutters", "R4L4"):
+        assert thesis not in described
+    assert "<span class=\"real\">REAL</span> 11 runs of 6 participants" in text
+    # respondents per group counted from the questionnaire file against participants.csv
+    assert "A: 2 of 3 participants in participants.csv (<b>incomplete</b>); B: 2 of 2 participants in participants.csv." in text
+    assert "1 answer cells are empty" in text
+    # Methods from the parameter values used
+    assert "a 4.0 s prepositioning phase and a 7.5 s curve phase" in text
+    assert "centreline band ±0.15 m" in text and "w = 0.2" in text and "by their mean" in text
+    assert "hcr (X, Y, Z) × ff (0.3, 0.7)" in text and "groups: A, B" in text
+    # sample, group A of the haptic session: ages 20, 30, 40 -> median 30 [25, 35] (type 7), mean 30.0 (SD 10.0)
+    assert "<td>haptic (day 2)</td><td>A</td><td>3</td><td>30 [25, 35]</td><td>30.0 (10.0)</td>" in text
+    # manual session: all 6, incl. participant 6 (group none)
+    assert "<td>manual (day 1)</td><td>none</td><td>1</td>" in text
+    # the ANOVA in APA style, GG-corrected df, bold at p < alpha
+    assert "<b>F(1.60, 6.40) = 62.94, p &lt; .001, ηp² = .68</b>" in text
+    # numbered, captioned, CSV linked
+    assert re.search(r"<b>Table \d+\.</b> Kruskal-Wallis tests between the driver groups", text)
+    assert "href=\"tables/subjective_kruskal.csv\"" in text
+
+
+def test_synthetic_logs_are_labelled_and_demo_template_adds_the_thesis_wording(tmp_path):
     _make_project(tmp_path, synthetic=True)
-    params = parse_params({})
-    out = tmp_path / "reports/index.html"
-    out.write_text(build_report(tmp_path, params.report, params.as_dict(), [], out))
+    shutil.copy(ROOT / "report_template.html.j2", tmp_path / "report_template.html.j2")
+    _, text = _build(tmp_path, {**PARAMS, "report": {"template": "report_template.html.j2"}})
+    assert "all 11 runs (6 participants) are marked synthetic" in text
+    assert "Ghys" in text and "Appendix C" in text
+    # figures from synthetic-log stages say so in their caption; the questionnaire figure does not
+    assert re.search(r"<b>Figure \d+\.</b> SYNTHETIC DATA\. Offline simulation", text) is None  # simulation: model, not logs
+    assert re.search(r"<b>Figure \d+\.</b> CARS rating", text)
+
+
+def _embedded_widths(text: str) -> list[int]:
+    widths = []
+    for data in re.findall(r"src=\"data:image/(?:png|jpeg);base64,([^\"]+)\"", text):
+        with Image.open(io.BytesIO(base64.b64decode(data))) as im:
+            widths.append(im.size[0])
+    return widths
+
+
+def test_figures_are_downscaled_and_full_resolution_linked(tmp_path):
+    _make_project(tmp_path, synthetic=False)
+    _, text = _build(tmp_path, {**PARAMS, "report": {"figure_max_width_px": 800}})
+    widths = _embedded_widths(text)
+    assert len(widths) == 8
+    assert max(widths) == 800  # the 2400 px figure
+    assert sorted(widths)[:7] == [400] * 7  # gallery thumbnails (1200 px originals) at half width
+    assert "href=\"figures/cars.png\"" in text and "href=\"figures/simulation/sim_a__hcr_b__k0p0.png\"" in text
+
+
+PROBE = """<script>window.addEventListener('load', () => {
+  const imgs = [...document.images];
+  document.title = 'PROBE' + JSON.stringify({scroll: document.documentElement.scrollWidth,
+    client: document.documentElement.clientWidth, images: imgs.length,
+    broken: imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.alt)});
+});</script></body>"""
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (make test installs it)")
+def test_report_in_headless_chromium_at_1280px(tmp_path):
+    _make_project(tmp_path, synthetic=True)
+    out, text = _build(tmp_path, PARAMS)
+    # every link resolves: files relative to the report, anchors to an id of the page
+    ids = set(re.findall(r"id=\"([^\"]+)\"", text))
+    for href in re.findall(r"href=\"([^\"]+)\"", text):
+        if href.startswith("#"):
+            assert href[1:] in ids, href
+        else:
+            assert (out.parent / href).is_file(), href
+    probe = out.with_name("probe.html")
+    probe.write_text(text.replace("</body>", PROBE))
     profile = tmp_path / "profile"
-    dom = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--dump-dom", out.as_uri()],
+    dom = subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--window-size=1280,900",
+                          "--virtual-time-budget=5000", "--dump-dom", probe.as_uri()],
                          capture_output=True, text=True, timeout=120).stdout
-    assert "subjective_kruskal" in dom
-    assert "5.125" in dom  # the table's value as rendered
-    assert "SYNTHETIC DATA" in dom
-    assert "data:image/png;base64," in dom
+    result = json.loads(re.search(r"<title>PROBE(.*?)</title>", dom).group(1).replace("&quot;", '"'))
+    assert result["images"] == 8 and result["broken"] == []
+    assert result["scroll"] <= result["client"], result  # no horizontal scrolling at 1280 px
+    assert "5.25" in dom and "SYNTHETIC DATA" in dom
     shot = tmp_path / "shot.png"
-    subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--window-size=1200,3000",
+    subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--window-size=1280,6000",
                     f"--screenshot={shot}", out.as_uri()], capture_output=True, timeout=120)
     img = plt.imread(shot)
-    # the embedded figure's thick red line is on screen: some pixels are pure-ish red
     red = (img[..., 0] > 0.8) & (img[..., 1] < 0.3) & (img[..., 2] < 0.3)
-    assert red.sum() > 200
+    assert red.sum() > 200  # the embedded figure's thick red line is on screen
