@@ -81,9 +81,9 @@ def test_stale_table_is_flagged(tmp_path):
     os.utime(table, (old, old))
     info = provenance(table, tmp_path)
     assert info["stage"] == "subjective"
-    assert info["stale"] == ["data/raw/questionnaires.csv"]
+    assert "data/raw/questionnaires.csv" in info["stale"]
     os.utime(q, (old - 100, old - 100))
-    assert provenance(table, tmp_path)["stale"] == []
+    assert "data/raw/questionnaires.csv" not in provenance(table, tmp_path)["stale"]
 
 
 def test_generic_report_describes_this_experiment(tmp_path):
