@@ -22,6 +22,14 @@ design:
 road:
   # CSV of curves (start_station, end_station, direction, radius); null = default road
   road_file: null
+  # CSV of the road's centreline vertices x, y [m] in the logs' coordinates and driving order (e.g. every 0.5 m); station/lateral by projection on it, curves from its curvature; overrides road_file and the default road
+  centreline_file: null
+  # window of the order-2 Savitzky-Golay smoothing of the centreline's curvature (0 = none) [m]
+  centreline_smoothing_m: 5.0
+  # |curvature| of the smoothed centreline above which the road is in a curve [1/m]
+  centreline_curvature_threshold: 0.0001
+  # shortest stretch above the threshold that is a curve of the centreline [m]
+  centreline_min_curve_m: 50.0
   # fixed driving speed V [m/s] (80 km/h)
   speed_mps: 22.22
   # width of the single lane [m]

@@ -20,12 +20,15 @@ import pandas as pd
 
 from pipeline.errors import PipelineError
 from pipeline.ingest.derive import derive_road_channels
-from pipeline.ingest.manifest import ManifestRun, read_manifest
+from pipeline.ingest.manifest import ManifestRun, mark_shared_files, read_manifest
 from pipeline.ingest.readers import read_log
 from pipeline.ingest.units import canonical_unit, factor_to_si
 from pipeline.ingest.validate import (
     as_numeric,
     check_angle_units,
+    check_curves_covered,
+    check_finite,
+    check_lateral,
     check_lengths,
     check_required,
     check_sample_rate,
@@ -39,21 +42,76 @@ INDEX_COLUMNS = ["run_id", "file", "participant", "day", "hcr", "ff", "trial", "
                  "n_samples", "source_file"]
 
 
-def channel_sources(cfg: Any) -> dict[str, tuple[str, str, float]]:
-    """Canonical channel -> (raw column, declared unit, factor to SI), from ``ingest.columns``.
+@dataclass(frozen=True)
+class Source:
+    """Where one canonical channel comes from: candidate columns (the first present wins; a
+    column may be a glob pattern) with their unit and time format, and the factor to SI
+    including ``scale`` and ``sign`` (applied unit, then scale, then sign)."""
 
-    Channels not in the mapping are read under their own name in their canonical unit. A key
-    that is not a canonical channel, an unknown unit, or a unit of the wrong dimension is an
-    error (about params.yaml, so it stops the whole ingest).
+    channel: str
+    candidates: tuple[tuple[str, str, float, str], ...]  # (column, unit, factor incl. scale and sign, time format)
+
+    @property
+    def column(self) -> str:
+        return self.candidates[0][0]
+
+    @property
+    def unit(self) -> str:
+        return self.candidates[0][1]
+
+    @property
+    def factor(self) -> float:
+        return self.candidates[0][2]
+
+
+def channel_sources(cfg: Any) -> dict[str, Source]:
+    """Canonical channel -> :class:`Source`, from ``ingest.preset`` and ``ingest.columns``.
+
+    Channels in neither are read under their own name in their canonical unit. A key that is
+    not a canonical channel, an unknown unit, or a unit of the wrong dimension is an error
+    (about params.yaml, so it stops the whole ingest).
     """
+    from pipeline.ingest.presets import JOAN_COLUMNS
+
     unknown = [k for k in cfg.columns if k not in CHANNELS]
     if unknown:
         raise PipelineError(f"ingest.columns: {unknown} not canonical channel(s)", column=unknown[0],
                             hint=f"canonical channels are {', '.join(CHANNELS)}")
+    preset = JOAN_COLUMNS if getattr(cfg, "preset", None) == "joan" else {}
+    where = "params.yaml (ingest.columns)"
     out = {}
     for ch, spec in CHANNELS.items():
-        col, unit = (cfg.columns[ch].column, cfg.columns[ch].unit) if ch in cfg.columns else (ch, spec.unit)
-        out[ch] = (col, canonical_unit(unit), factor_to_si(ch, unit, file="params.yaml (ingest.columns)", column=col))
+        mapping = cfg.columns.get(ch)
+        base = preset.get(ch, [(ch, spec.unit, 1, cfg.time_format)])
+        if mapping is not None and (mapping.column is not None or mapping.unit is not None):
+            base = [(mapping.column or base[0][0], mapping.unit or base[0][1], 1 if mapping.column else base[0][2],
+                     cfg.time_format if mapping.column or len(base) == 1 else base[0][3])]
+        scale, sign = (mapping.scale, mapping.sign) if mapping is not None else (1.0, 1)
+        cands = []
+        for col, unit, preset_sign, time_format in base:
+            factor = factor_to_si(ch, unit, file=where, column=col)
+            if ch == "t" and time_format != "number":
+                factor = 1.0  # clock / date-time stamps are converted to seconds
+            cands.append((col, canonical_unit(unit), factor * scale * sign * preset_sign, time_format))
+        out[ch] = Source(ch, tuple(cands))
+    return out
+
+
+def _resolve(sources: dict[str, Source], available: list[str], file: str) -> dict[str, tuple[str, float, str, str]]:
+    """Channel -> (column, factor, time format, unit) of the candidates present in the log."""
+    import fnmatch
+
+    have = set(available)
+    out = {}
+    for ch, src in sources.items():
+        for col, unit, factor, time_format in src.candidates:
+            matches = [col] if col in have else fnmatch.filter(available, col) if any(c in col for c in "*?[") else []
+            if len(matches) > 1:
+                raise PipelineError(f"column pattern '{col}' of channel '{ch}' matches {len(matches)} columns: {matches[:4]}",
+                                    file=file, column=ch, hint=f"name the one to use: ingest.columns: {{{ch}: {{column: ...}}}}")
+            if matches:
+                out[ch] = (matches[0], factor, time_format, unit)
+                break
     return out
 
 
@@ -62,38 +120,85 @@ def ingest_run(raw_path: str | Path, meta: RunMeta, cfg: Any, road: Road) -> pd.
 
     Parameters
     ----------
-    raw_path : the log (CSV, Parquet, .mat v5 or v7.3); opened read-only.
+    raw_path : the log (text, Parquet, .mat v5 or v7.3); opened read-only.
     meta : the run's metadata (a haptic run, ``meta.hcr`` set, needs the torque channels).
     cfg : the ``ingest`` section of params.
-    road : the road, to derive station / lateral / curvature when the log lacks them.
+    road : the road (in the pipeline's frame), to derive station / lateral / curvature when
+        the log lacks them and to check that the log covers every curve.
 
     Returns
     -------
     DataFrame of the canonical channels present (in schema order), ``t`` starting at 0.
-    ``df.attrs["derived"]`` lists the channels computed from the road.
+    ``df.attrs["derived"]`` lists the channels computed (from the road, or psi from the course).
     """
+    from pipeline.ingest.presets import clock_to_seconds, datetime_to_seconds
+    from pipeline.ingest.readers import TextFormat
+    from pipeline.road.frame import is_identity, to_pipeline_frame
+
     file = str(raw_path)
     sources = channel_sources(cfg)
-    raw, available = read_log(raw_path, [col for col, _, _ in sources.values()], cfg.csv_delimiter)
-    present = [ch for ch, (col, _, _) in sources.items() if col in raw]
-    derive = check_required(present, meta.haptic, {ch: s[0] for ch, s in sources.items()}, available, file)
-    values = {ch: as_numeric(raw[sources[ch][0]], ch, file) for ch in present}
-    check_lengths(values, file)
+    patterns = [c[0] for src in sources.values() for c in src.candidates]
+    time_text = [c[0] for c in sources["t"].candidates if c[3] == "datetime"]
+    raw, available = read_log(raw_path, patterns, TextFormat.from_config(cfg), text_columns=time_text)
+    resolved = _resolve(sources, list(raw), file)
+    present = list(resolved)
+    derive = check_required(present, meta.haptic, {ch: s.column for ch, s in sources.items()}, available, file)
+    t_col, t_factor, t_format, _ = resolved["t"]
+    raw_t = raw[t_col]
+    if t_format == "datetime":
+        t = datetime_to_seconds(raw_t)
+    else:
+        t = as_numeric(raw_t, "t", file)
+        t = clock_to_seconds(t) if t_format == "clock" else t * t_factor
+    values = {ch: as_numeric(raw[resolved[ch][0]], ch, file) for ch in present if ch != "t"}
+    check_lengths({"t": t, **values}, file)
+    check_finite({"t": t, **values}, file)
 
-    t = values.pop("t") * sources["t"][2]
     check_time(t, file)
     t = t - t[0]  # canonical t is time since run start
     rate_hz = check_sample_rate(t, cfg.sample_rate_hz, cfg.sample_rate_tolerance, file)
     channels = {"t": t}
     for ch, v in values.items():
-        v = v * sources[ch][2] if sources[ch][2] != 1.0 else v
+        factor = resolved[ch][1]
+        v = v * factor if factor != 1.0 else v
         channels[ch] = fill_short_gaps(v, t, cfg.max_gap_s, 1.0 / rate_hz, ch, file)
     check_angle_units(channels.get("steer"), channels.get("psi"), t, cfg.max_steer_rad, cfg.max_yaw_rate_rad_s,
-                      file, declared={ch: sources[ch][1] for ch in ("steer", "psi")})
+                      file, declared={ch: resolved[ch][3] for ch in ("steer", "psi") if ch in resolved})
+    frame = _effective_frame(cfg)
+    if "x" in channels and "y" in channels and not is_identity(frame):
+        channels["x"], channels["y"], psi = to_pipeline_frame(channels["x"], channels["y"], channels.get("psi"),
+                                                              tuple(frame.origin_m), frame.rotation_deg, frame.mirror_y)
+        if psi is not None:
+            channels["psi"] = psi
     channels.update(derive_road_channels(channels, road, derive))
+    if "psi" not in channels and "x" in channels and "y" in channels:
+        channels["psi"] = course_angle(channels["t"], channels["x"], channels["y"])
+        derive = [*derive, "psi"]
+    check_lateral(channels["lateral"], cfg.max_abs_lateral_m, file, derived="lateral" in derive)
+    check_curves_covered(channels["station"], road, file)
     df = pd.DataFrame({ch: channels[ch] for ch in CHANNELS if ch in channels})
     df.attrs["derived"] = derive
     return df
+
+
+def _effective_frame(cfg: Any) -> Any:
+    """``ingest.frame``, or the preset's frame when the frame is not set in params."""
+    from pipeline.ingest.config import FrameConfig
+    from pipeline.ingest.presets import JOAN_FRAME
+
+    if getattr(cfg, "preset", None) == "joan" and "frame" not in cfg.model_fields_set:
+        return FrameConfig(**JOAN_FRAME)
+    return cfg.frame
+
+
+def course_angle(t: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The car's course angle [rad]: direction of travel atan2(dy/dt, dx/dt), unwrapped.
+
+    This is the direction of the velocity, not the yaw (heading) of the car body: the two
+    differ by the side-slip angle (a few tenths of a degree in lane keeping at 80 km/h).
+    Derivatives by :func:`numpy.gradient` (central differences, one-sided at the ends).
+    """
+    return np.unwrap(np.arctan2(np.gradient(y, t), np.gradient(x, t)))
 
 
 # -- orchestration -------------------------------------------------------------------------
@@ -136,7 +241,7 @@ def _where_what(err: PipelineError) -> str:
 
 
 #: Bump when ingest's output for the same input changes, so cached runs are redone.
-INGEST_VERSION = 1
+INGEST_VERSION = 2
 
 
 def run_key(raw_digest: str, meta: RunMeta, cfg: Any, road_cfg: Any) -> str:
@@ -170,11 +275,12 @@ def _cached_samples(out_path: Path, key: str) -> int | None:
 
 
 @functools.lru_cache(maxsize=4)
-def _road(road_cfg_json: str) -> Road:
+def _road(road_cfg_json: str, frame_json: str) -> Road:
+    from pipeline.ingest.config import FrameConfig
     from pipeline.road.config import Config as RoadConfig
     from pipeline.road.geometry import road_from_config
 
-    return road_from_config(RoadConfig.model_validate_json(road_cfg_json))
+    return road_from_config(RoadConfig.model_validate_json(road_cfg_json), FrameConfig.model_validate_json(frame_json))
 
 
 def _ingest_task(task: tuple) -> tuple[str, Any, Any]:
@@ -185,7 +291,7 @@ def _ingest_task(task: tuple) -> tuple[str, Any, Any]:
         cached = _cached_samples(out_path, key)
         if cached is not None:
             return "cached", cached, None
-        df = ingest_run(raw_path, meta, cfg, _road(road_cfg.model_dump_json()))
+        df = ingest_run(raw_path, meta, cfg, _road(road_cfg.model_dump_json(), _effective_frame(cfg).model_dump_json()))
         extra = {**meta.extra, "ingest_key": key}
         derived = df.attrs.get("derived", [])
         if derived:
@@ -232,6 +338,8 @@ def ingest_manifest(
     runs: list[ManifestRun] = []
     for k, manifest in enumerate(manifests):
         runs += read_manifest(manifest, participants_csv if k == 0 else None)
+    if len(manifests) > 1:
+        mark_shared_files(runs, "runs.csv of " + ", ".join(str(m) for m in manifests))
     seen: dict[str, ManifestRun] = {}
     for run in runs:
         if run.error is None and run.meta is not None:

@@ -18,6 +18,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import re
+
 import pandas as pd
 
 from pipeline.errors import PipelineError
@@ -30,6 +32,16 @@ RUN_EXTRA_IGNORED = {*RUN_COLUMNS, "synthetic", "group"}
 DAYS = (1, 2)
 _TRUE = {"1", "true", "yes", "y"}
 _FALSE = {"", "0", "false", "no", "n"}
+#: what a participant id or a level name that becomes part of a file name may be made of
+SAFE_NAME = re.compile(r"^[A-Za-z0-9._-]+$")
+
+
+def check_safe_name(value: str, column: str) -> None:
+    """A value that ends up in a file name (run id): only ``[A-Za-z0-9._-]``, not ``.`` or ``..``,
+    so that no output lands outside the output folder and no two runs share a file."""
+    if not SAFE_NAME.match(value) or value in (".", ".."):
+        raise PipelineError(f"{column} {value!r} cannot be part of a file name", column=column,
+                            hint="use only letters, digits, '.', '_' and '-' (not '.' or '..' alone)")
 
 
 @dataclass
@@ -74,6 +86,7 @@ def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default
     participant = rec["participant"]
     if not participant:
         raise PipelineError("participant is empty", column="participant", hint="give the participant id")
+    check_safe_name(participant, "participant")
     if participant not in participants.index:
         raise PipelineError(f"participant {participant!r} is not in participants.csv", column="participant",
                             hint="add the participant (with its group) to participants.csv or fix the id")
@@ -89,6 +102,8 @@ def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default
                             column="ff" if hcr else "hcr", hint="a haptic condition is a reference trajectory and a feedforward gain")
     if day == 1 and hcr:
         raise PipelineError("day-1 runs are manual: hcr and ff must be empty", column="hcr", hint="clear hcr/ff or set day to 2")
+    if hcr:
+        check_safe_name(hcr, "hcr")
     ff = None
     if ff_text:
         try:
@@ -154,4 +169,21 @@ def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = No
             file=runs_csv, row=runs[k].row, hint="give each repetition its own trial number, or remove the extra row",
         )
         runs[k].meta = None
+    mark_shared_files(runs, str(runs_csv))
     return runs
+
+
+def mark_shared_files(runs: list[ManifestRun], where: str) -> None:
+    """A log file listed for two runs (e.g. under two trials) fails in every row: which run it
+    is cannot be known. Rows that already failed for another reason are not counted."""
+    by_file: dict[Path, list[ManifestRun]] = {}
+    for r in runs:
+        if r.meta is not None and r.error is None:
+            by_file.setdefault(r.path.resolve(), []).append(r)
+    for rows in by_file.values():
+        if len(rows) > 1:
+            for r in rows:
+                others = [f"{o.meta.run_id}" for o in rows if o is not r]
+                r.error = PipelineError(f"log file {r.file_text!r} is also listed as run(s) {others} ({where})",
+                                        file=where, row=r.row, column="file",
+                                        hint="each log is one run: fix the file name of the wrong row")

@@ -14,7 +14,7 @@ from pipeline.schema import CHANNELS
 
 #: unit -> factor to the canonical (SI) unit, per physical dimension.
 UNITS: dict[str, dict[str, float]] = {
-    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "min": 60.0},
+    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9, "min": 60.0},
     "length": {"m": 1.0, "km": 1e3, "cm": 1e-2, "mm": 1e-3},
     "angle": {"rad": 1.0, "deg": math.pi / 180.0, "mrad": 1e-3},
     "curvature": {"1/m": 1.0, "rad/m": 1.0, "1/km": 1e-3},

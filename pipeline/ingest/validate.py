@@ -180,3 +180,48 @@ def check_angle_units(steer_rad: np.ndarray | None, psi_rad: np.ndarray | None, 
                 f"(> ingest.max_yaw_rate_rad_s = {max_yaw_rate_rad_s:g}); it looks like degrees",
                 file=file, column="psi", hint="declare the unit: ingest.columns: {psi: {column: ..., unit: deg}}",
             )
+
+
+def check_finite(columns: dict[str, np.ndarray], file: str) -> None:
+    """+inf / -inf in any channel is an error naming the channel and first row (NaN = missing)."""
+    for ch, v in columns.items():
+        bad = np.flatnonzero(np.isinf(v))
+        if bad.size:
+            raise PipelineError(
+                f"non-finite value {v[bad[0]]} ({bad.size} such cell(s))", file=file, row=int(bad[0]) + 1, column=ch,
+                hint="an infinite value is a sensor or export fault: fix or blank the cell (a blank short gap is interpolated)",
+            )
+
+
+def check_lateral(lateral_m: np.ndarray, max_abs_m: float, file: str, derived: bool) -> None:
+    """|lateral| beyond ``max_abs_m`` (default 10 m, far off any lane) is an error."""
+    over = np.flatnonzero(np.abs(lateral_m) > max_abs_m)
+    if over.size:
+        i = int(over[0])
+        how = "derived from x, y and the road" if derived else "logged"
+        raise PipelineError(
+            f"|lateral| = {abs(lateral_m[i]):.4g} m ({how}) exceeds ingest.max_abs_lateral_m = {max_abs_m:g} m "
+            f"({over.size} sample(s), max {np.abs(lateral_m).max():.4g} m)",
+            file=file, row=i + 1, column="lateral",
+            hint="a wrong unit (e.g. cm declared as m), a wrong frame (ingest.frame: origin_m, rotation_deg, mirror_y) "
+                 "or the wrong road (road.centreline_file); raise ingest.max_abs_lateral_m only if the car really left the road",
+        )
+
+
+def check_curves_covered(station_m: np.ndarray, road, file: str) -> None:
+    """The log must drive through every curve of the road (training runs too): a short log
+    would otherwise silently lose curves in segmentation."""
+    curves = road.curves
+    if not len(curves):
+        return
+    lo, hi = float(np.nanmin(station_m)), float(np.nanmax(station_m))
+    covered = (curves["station_start"].to_numpy() >= lo) & (curves["station_end"].to_numpy() <= hi)
+    if not covered.all():
+        n = int(covered.sum())
+        missing = curves["curve"].to_numpy()[~covered]
+        raise PipelineError(
+            f"the log covers {n} of the road's {len(curves)} curves (station {lo:.1f} to {hi:.1f} m; "
+            f"curve(s) {', '.join(map(str, missing[:6]))}{' ...' if missing.size > 6 else ''} not driven through)",
+            file=file, column="station",
+            hint="exclude the run (an aborted drive), or describe the road the log was driven on (road section)",
+        )

@@ -1,10 +1,17 @@
 """Road geometry (METHOD.md section 3).
 
-A road is a sequence of curves on a centreline that starts at station 0 heading along +x.
-Each curve is an entry clothoid (curvature rising linearly from 0 to +-1/R), an arc of
-constant curvature, and an exit clothoid; the curvature is therefore piecewise linear in
-station and is evaluated exactly with :func:`numpy.interp`. Heading and position come from
-integrating it on a grid that contains every breakpoint.
+Two kinds of road:
+
+* **Curves** (the default road, or ``road.road_file``): a sequence of curves on a centreline
+  that starts at station 0 heading along +x. Each curve is an entry clothoid (curvature rising
+  linearly from 0 to +-1/R), an arc of constant curvature, and an exit clothoid; the curvature
+  is therefore piecewise linear in station and is evaluated exactly with :func:`numpy.interp`.
+  Heading and position come from integrating it on a grid that contains every breakpoint.
+* **A centreline polyline** (``road.centreline_file``: vertices ``x, y`` in driving order,
+  :func:`load_centreline`). Station is the arc length along the polyline; station and lateral
+  of a point are its exact orthogonal projection on the nearest segment; curvature is the
+  turning of the segments per metre, smoothed (:func:`polyline_curvature`), and the curves
+  are found in it as segment's ``curvature`` source finds them in a logged curvature.
 """
 
 from __future__ import annotations
@@ -38,8 +45,15 @@ class Road:
 
     curves: pd.DataFrame
     length_m: float
+    #: (n, 2) vertices of a polyline road (then ``curvature_profile`` is its station -> curvature); None = curves
+    centreline_xy: np.ndarray | None = None
+    curvature_profile: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
+        self._tree = None  # scipy.spatial.cKDTree, built on the first to_road
+        if self.centreline_xy is not None:
+            self._init_polyline()
+            return
         c = self.curves
         knots_s = [0.0]
         knots_k = [0.0]
@@ -60,7 +74,22 @@ class Road:
         self._psi = psi
         self._x = _cumulative_trapezoid(np.cos(psi), grid)
         self._y = _cumulative_trapezoid(np.sin(psi), grid)
-        self._tree = None  # scipy.spatial.cKDTree, built on the first to_road
+
+    def _init_polyline(self) -> None:
+        xy = np.asarray(self.centreline_xy, dtype=float)
+        seg = np.diff(xy, axis=0)
+        self._seg_len = np.hypot(seg[:, 0], seg[:, 1])
+        self._seg_dir = seg / self._seg_len[:, None]
+        self._grid = np.concatenate([[0.0], np.cumsum(self._seg_len)])
+        self._x, self._y = xy[:, 0], xy[:, 1]
+        seg_psi = np.unwrap(np.arctan2(seg[:, 1], seg[:, 0]))
+        self._seg_psi = seg_psi
+        self._psi = np.append(seg_psi, seg_psi[-1])  # heading of the segment that starts at each vertex
+        self._knots_s, self._knots_k = (np.asarray(a, dtype=float) for a in self.curvature_profile)
+
+    @property
+    def is_polyline(self) -> bool:
+        return self.centreline_xy is not None
 
     # -- along the centreline -------------------------------------------------------------
     def curvature(self, station: np.ndarray | float) -> np.ndarray:
@@ -68,10 +97,23 @@ class Road:
         return np.interp(station, self._knots_s, self._knots_k, left=0.0, right=0.0)
 
     def heading(self, station: np.ndarray | float) -> np.ndarray:
-        """Centreline heading [rad] at ``station`` (0 along +x at the start)."""
+        """Centreline heading [rad] at ``station`` (0 along +x at the start; a polyline's own heading).
+
+        On a polyline it is the heading of the segment containing ``station`` (so that
+        :meth:`to_world` inverts :meth:`to_road` exactly)."""
+        if self.is_polyline:
+            return self._seg_psi[self._segment_of(station)]
         return np.interp(station, self._grid, self._psi)
 
+    def _segment_of(self, station: np.ndarray | float) -> np.ndarray:
+        i = np.searchsorted(self._grid, station, side="right") - 1
+        return np.clip(i, 0, self._seg_len.size - 1)
+
     def centre_xy(self, station: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        if self.is_polyline:  # on the segment's line, also beyond the ends
+            i = self._segment_of(station)
+            along = np.asarray(station, dtype=float) - self._grid[i]
+            return self._x[i] + along * self._seg_dir[i, 0], self._y[i] + along * self._seg_dir[i, 1]
         return np.interp(station, self._grid, self._x), np.interp(station, self._grid, self._y)
 
     def to_world(self, station: np.ndarray, lateral: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -83,9 +125,14 @@ class Road:
     def to_road(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Station and signed lateral offset (positive left) of world points.
 
-        Nearest centreline grid point, then projection on its tangent; exact to well below a
-        millimetre for offsets within the lane. Assumes the road does not pass near itself.
+        Curves road: nearest centreline grid point, then projection on its tangent; exact to
+        well below a millimetre for offsets within the lane. Polyline road: exact orthogonal
+        projection on the nearest of the segments next to the 4 nearest vertices (so not the
+        nearest vertex; the first and last segments extend beyond the ends). Assumes the road
+        does not pass near itself.
         """
+        if self.is_polyline:
+            return self._project_on_polyline(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         if self._tree is None:
             from scipy.spatial import cKDTree
 
@@ -106,6 +153,33 @@ class Road:
         cx, cy = self.centre_xy(station)
         psi = self.heading(station)
         lateral = -(x - cx) * np.sin(psi) + (y - cy) * np.cos(psi)
+        return station, lateral
+
+    def _project_on_polyline(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from scipy.spatial import cKDTree
+
+        if self._tree is None:
+            self._tree = cKDTree(np.column_stack([self._x, self._y]))
+        n_seg = self._seg_len.size
+        k = min(4, self._x.size)
+        _, near = self._tree.query(np.column_stack([x, y]), k=k)
+        near = near.reshape(x.size, k)
+        # candidate segments: the one ending and the one starting at each near vertex
+        cand = np.clip(np.concatenate([near - 1, near], axis=1), 0, n_seg - 1)
+        px = x[:, None] - self._x[cand]
+        py = y[:, None] - self._y[cand]
+        ux, uy = self._seg_dir[cand, 0], self._seg_dir[cand, 1]
+        along = px * ux + py * uy
+        lo = np.where(cand == 0, -np.inf, 0.0)  # the end segments extend beyond the polyline
+        hi = np.where(cand == n_seg - 1, np.inf, self._seg_len[cand])
+        along = np.clip(along, lo, hi)
+        ex, ey = px - along * ux, py - along * uy
+        best = np.argmin(ex * ex + ey * ey, axis=1)
+        rows = np.arange(x.size)
+        i, a = cand[rows, best], along[rows, best]
+        station = self._grid[i] + a
+        side = np.sign(ux[rows, best] * py[rows, best] - uy[rows, best] * px[rows, best])  # cross(u, p) > 0: left
+        lateral = side * np.hypot(ex[rows, best], ey[rows, best])
         return station, lateral
 
     def curve_at(self, station: np.ndarray | float) -> np.ndarray:
@@ -177,8 +251,116 @@ def load_road(path: str | Path, clothoid_m: float = 40.0) -> Road:
     return Road(curves, length_m=float(curves["station_end"].iloc[-1] + tail))
 
 
-def road_from_config(cfg) -> Road:
-    """The road of the ``road`` section of params.yaml."""
+def polyline_curvature(xy: np.ndarray, smoothing_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Curvature [1/m] of a polyline against station, positive to the left.
+
+    Raw curvature at interior vertex i: the turn of the heading between its two segments
+    divided by the mean of their lengths, ``(psi_i - psi_{i-1}) / ((l_{i-1} + l_i) / 2)``
+    (exact for vertices on a circle). It is resampled on a uniform station grid (the median
+    segment length) and smoothed by a Savitzky-Golay filter of order 2 over ``smoothing_m``
+    metres (0 = none), which leaves a clothoid's linear curvature and an arc's constant one
+    unchanged and rounds each corner of the profile over half the window.
+
+    Example: the vertices of a circle of radius 200 m give 0.005 everywhere.
+    """
+    xy = np.asarray(xy, dtype=float)
+    seg = np.diff(xy, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    station = np.concatenate([[0.0], np.cumsum(length)])
+    psi = np.unwrap(np.arctan2(seg[:, 1], seg[:, 0]))
+    kappa = np.zeros(station.size)
+    kappa[1:-1] = np.diff(psi) / (0.5 * (length[:-1] + length[1:]))
+    kappa[0], kappa[-1] = kappa[1], kappa[-2]
+    step = float(np.median(length))
+    grid = np.arange(0.0, station[-1] + 0.5 * step, step)
+    grid[-1] = min(grid[-1], station[-1])
+    k_grid = np.interp(grid, station, kappa)
+    window = int(round(smoothing_m / step)) | 1  # odd number of samples
+    if smoothing_m > 0 and window >= 5 and window < grid.size:
+        from scipy.signal import savgol_filter
+
+        k_grid = savgol_filter(k_grid, window, 2, mode="interp")
+    return grid, k_grid
+
+
+def road_from_centreline(xy: np.ndarray, smoothing_m: float = 5.0, curvature_threshold: float = 1e-4,
+                         min_curve_length_m: float = 50.0, file: str | Path | None = None) -> Road:
+    """A road from its centreline vertices (in the pipeline's frame, driving order).
+
+    Curves are the stretches of the smoothed curvature (:func:`polyline_curvature`) found as
+    segment's ``curvature`` source finds them (``|curvature| > curvature_threshold`` of one
+    sign for at least ``min_curve_length_m``; start and end where a line fitted to the
+    clothoid edge reaches zero); ``radius_m`` is 1 / the curve's peak |curvature|,
+    ``clothoid_m`` the distance from its start to where |curvature| first reaches 95 % of it.
+    """
+    from types import SimpleNamespace
+
+    from pipeline.segment.segment import curves_from_curvature
+
+    station, kappa = polyline_curvature(xy, smoothing_m)
+    rule = SimpleNamespace(curvature_threshold=curvature_threshold, min_curve_length_m=min_curve_length_m,
+                           onset="extrapolate", onset_fit_fraction=0.9)
+    s_start, s_end, sign = curves_from_curvature(station, kappa, rule)
+    if s_start.size == 0:
+        raise PipelineError(f"no curve found in the centreline (|curvature| never above {curvature_threshold:g} 1/m "
+                            f"for {min_curve_length_m:g} m)", file=file,
+                            hint="check the file is the road's centreline in metres, or lower road.centreline_curvature_threshold")
+    peak = np.empty(s_start.size)
+    clothoid = np.empty(s_start.size)
+    for j, (a, b) in enumerate(zip(s_start, s_end)):  # one iteration per curve
+        inside = (station >= a) & (station <= b)
+        k = np.abs(kappa[inside])
+        peak[j] = k.max()
+        clothoid[j] = station[inside][np.argmax(k >= 0.95 * peak[j])] - a
+    curves = pd.DataFrame(dict(
+        curve=np.arange(1, s_start.size + 1), direction=np.where(sign > 0, "left", "right"),
+        station_start=s_start, station_end=s_end, radius_m=1.0 / peak, clothoid_m=clothoid,
+    ))
+    return Road(curves, length_m=float(station[-1]), centreline_xy=np.asarray(xy, dtype=float),
+                curvature_profile=(station, kappa))
+
+
+def load_centreline(path: str | Path, frame=None) -> np.ndarray:
+    """Vertices (n, 2) of a centreline CSV (columns ``x, y`` in metres, driving order), in the
+    pipeline's frame (``frame``: the ``ingest.frame`` section, :mod:`pipeline.road.frame`)."""
+    from pipeline.road.frame import is_identity, to_pipeline_frame
+
+    path = Path(path)
+    try:
+        raw = pd.read_csv(path, sep=None, engine="python")
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as err:
+        raise PipelineError(f"cannot read centreline file: {err}", file=path, hint="a centreline file is a CSV with columns x, y") from None
+    raw.columns = [str(c).strip() for c in raw.columns]
+    missing = [c for c in ("x", "y") if c not in raw.columns]
+    if missing:
+        raise PipelineError(f"missing column(s) {missing}; columns: {list(raw.columns)}", file=path,
+                            hint="a centreline file has columns x, y (metres, in the logs' coordinates, driving order)")
+    xy = np.column_stack([pd.to_numeric(raw[c], errors="coerce").to_numpy(dtype=float) for c in ("x", "y")])
+    bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
+    if bad.size:
+        raise PipelineError("not a finite number", file=path, row=int(bad[0]) + 1, column="x" if not np.isfinite(xy[bad[0], 0]) else "y",
+                            hint="every vertex needs numeric x and y")
+    step = np.hypot(*np.diff(xy, axis=0).T)
+    if xy.shape[0] < 3 or (step == 0).any():
+        r = int(np.flatnonzero(step == 0)[0]) + 2 if (step == 0).any() else None
+        raise PipelineError("a centreline needs at least 3 distinct consecutive vertices" + (" (repeated vertex)" if r else ""),
+                            file=path, row=r, hint="remove repeated vertices")
+    if not is_identity(frame):
+        x, y, _ = to_pipeline_frame(xy[:, 0], xy[:, 1], None, tuple(frame.origin_m), frame.rotation_deg, frame.mirror_y)
+        xy = np.column_stack([x, y])
+    return xy
+
+
+def road_from_config(cfg, frame=None) -> Road:
+    """The road of the ``road`` section of params.yaml.
+
+    ``frame`` is the ``ingest.frame`` section: a ``centreline_file`` is in the logs'
+    coordinates and is transformed like them (a mirrored frame turns left curves into right ones).
+    """
+    if cfg.centreline_file:
+        return road_from_centreline(load_centreline(cfg.centreline_file, frame), cfg.centreline_smoothing_m,
+                                    cfg.centreline_curvature_threshold, cfg.centreline_min_curve_m,
+                                    file=cfg.centreline_file)
     if cfg.road_file:
         return load_road(cfg.road_file, clothoid_m=cfg.clothoid_m)
     return default_road(cfg.directions, cfg.radius_m, cfg.clothoid_m, cfg.arc_m, cfg.straight_m)

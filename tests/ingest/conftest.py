@@ -36,7 +36,9 @@ LAB = {
     "torque_ff": ("FFTorque", "Ncm", 1e-2),
     "torque_fb": ("FBTorque", "Nm", 1.0),
 }
-SHORT_S = 30.0  # long enough to contain the first curve (10.8 s to 16.8 s)
+SHORT_S = 27.0  # through the first curve (10.8 s to 16.8 s), ending before the second (27.6 s)
+#: the road of the short logs: the first curve of the default road (ingest refuses a log that misses a curve)
+SHORT_ROAD_DIRECTIONS = "L"
 
 
 def lab_config(**overrides) -> Config:

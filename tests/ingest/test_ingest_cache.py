@@ -6,7 +6,7 @@ from pipeline.ingest import ingest_manifest
 from pipeline.road.config import Config as RoadConfig
 from pipeline.schema import read_run_meta
 
-from .conftest import lab_config, to_lab, write_csv_log
+from .conftest import SHORT_ROAD_DIRECTIONS, lab_config, to_lab, write_csv_log
 
 RUN_HEADER = "file,participant,day,hcr,ff,trial,training\n"
 
@@ -25,11 +25,11 @@ def test_unchanged_runs_are_not_redone(tmp_path, short_log):
     lab, runs = _setup(tmp_path, short_log)
     out = tmp_path / "out"
     cfg = lab_config()
-    first = ingest_manifest(runs, None, out, cfg, RoadConfig(), progress=False)
+    first = ingest_manifest(runs, None, out, cfg, RoadConfig(directions=SHORT_ROAD_DIRECTIONS), progress=False)
     assert first.ok and sorted(first.ingested) == ["p1_d1_manual_t1", "p1_d1_manual_t2"] and first.cached == []
     mtimes = {p.name: p.stat().st_mtime_ns for p in out.glob("*.parquet")}
 
-    second = ingest_manifest(runs, None, out, cfg, RoadConfig(), progress=False)
+    second = ingest_manifest(runs, None, out, cfg, RoadConfig(directions=SHORT_ROAD_DIRECTIONS), progress=False)
     assert sorted(second.cached) == sorted(first.ingested)
     assert {p.name: p.stat().st_mtime_ns for p in out.glob("*.parquet")} == mtimes
     assert len(pd.read_csv(second.index)) == 2
@@ -37,12 +37,12 @@ def test_unchanged_runs_are_not_redone(tmp_path, short_log):
     changed = lab.copy()
     changed.iloc[5, changed.columns.get_loc("SteeringWheelAngle")] += 0.001  # one raw value differs
     write_csv_log(changed, tmp_path / "b.csv")
-    third = ingest_manifest(runs, None, out, cfg, RoadConfig(), progress=False)
+    third = ingest_manifest(runs, None, out, cfg, RoadConfig(directions=SHORT_ROAD_DIRECTIONS), progress=False)
     assert third.cached == ["p1_d1_manual_t1"]
     assert (out / "p1_d1_manual_t2.parquet").stat().st_mtime_ns != mtimes["p1_d1_manual_t2.parquet"]
 
     # a parameter change redoes every run
-    fourth = ingest_manifest(runs, None, out, lab_config(max_gap_s=0.3), RoadConfig(), progress=False)
+    fourth = ingest_manifest(runs, None, out, lab_config(max_gap_s=0.3), RoadConfig(directions=SHORT_ROAD_DIRECTIONS), progress=False)
     assert fourth.cached == []
     # the key of a run is stored in its file
     assert len(read_run_meta(out / "p1_d1_manual_t1.parquet").extra["ingest_key"]) == 32
@@ -55,7 +55,7 @@ def test_run_in_two_manifests_is_an_error_for_both(tmp_path, short_log):
     write_csv_log(to_lab(short_log), extra / "a.csv")
     (extra / "participants.csv").write_text("participant,group\n1,R3L5\n")
     (extra / "runs.csv").write_text(RUN_HEADER + "a.csv,1,1,,,1,0\n")
-    summary = ingest_manifest([runs, extra / "runs.csv"], None, tmp_path / "out", lab_config(), RoadConfig(), progress=False)
+    summary = ingest_manifest([runs, extra / "runs.csv"], None, tmp_path / "out", lab_config(), RoadConfig(directions=SHORT_ROAD_DIRECTIONS), progress=False)
     assert summary.ingested == ["p1_d1_manual_t2"]
     assert len(summary.failures) == 2
     assert all("listed in two manifests" in f.what for f in summary.failures)

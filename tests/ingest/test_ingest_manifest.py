@@ -15,9 +15,9 @@ from pipeline.road.config import Config as RoadConfig
 from pipeline.road.geometry import default_road
 from pipeline.schema import RunMeta, read_run
 
-from .conftest import LAB, lab_config, to_lab, write_csv_log, write_mat5_log, write_parquet_log
+from .conftest import SHORT_ROAD_DIRECTIONS, LAB, lab_config, to_lab, write_csv_log, write_mat5_log, write_parquet_log
 
-ROAD = default_road()
+ROAD = default_road(SHORT_ROAD_DIRECTIONS)
 RUN_HEADER = "file,participant,day,hcr,ff,trial,training\n"
 
 
@@ -114,7 +114,7 @@ def test_hsc_ingest_good_and_bad_runs(short_log, tmp_path, capsys):
     ])
     params = tmp_path / "params.yaml"
     ingest = dict(columns={ch: {"column": col, "unit": unit} for ch, (col, unit, _) in LAB.items()}, workers=2)
-    params.write_text(yaml.safe_dump({"ingest": ingest}))
+    params.write_text(yaml.safe_dump({"ingest": ingest, "road": {"directions": SHORT_ROAD_DIRECTIONS}}))
     before = _snapshot(raw)
     out = tmp_path / "runs_out"
 
@@ -144,7 +144,7 @@ def test_hsc_ingest_good_and_bad_runs(short_log, tmp_path, capsys):
 def test_ingest_manifest_all_good_returns_ok(short_log, tmp_path):
     write_parquet_log(to_lab(short_log), tmp_path / "a.parquet")
     runs = _manifest(tmp_path, ["a.parquet,1,1,,,1,1"])
-    summary = ingest_manifest(runs, None, tmp_path / "out", lab_config(), RoadConfig(), progress=False)
+    summary = ingest_manifest(runs, None, tmp_path / "out", lab_config(), RoadConfig(directions=SHORT_ROAD_DIRECTIONS), progress=False)
     assert summary.ok and summary.ingested == ["p1_d1_manual_train1"]
     assert "1 ingested" in summary.text()
 

@@ -14,9 +14,9 @@ from pipeline.ingest.units import factor_to_si
 from pipeline.road.geometry import default_road
 from pipeline.schema import CHANNELS, RunMeta, read_run, write_run
 
-from .conftest import LAB, SUFFIX, WRITERS, lab_config, to_lab, write_mat73_log
+from .conftest import SHORT_ROAD_DIRECTIONS, LAB, SUFFIX, WRITERS, lab_config, to_lab, write_mat73_log
 
-ROAD = default_road()
+ROAD = default_road(SHORT_ROAD_DIRECTIONS)
 HAPTIC = RunMeta(participant="3", day=2, trial=1, hcr="R3L5", ff=0.92)
 
 
@@ -61,7 +61,7 @@ def test_written_run_keeps_float32_precision_that_matters(short_log, tmp_path):
 
 
 def test_time_starts_at_zero_and_jittered_stamps_pass(tmp_path):
-    log = drive_log(duration_s=10.0, t0_s=123.0, jitter_s=0.003, seed=4)
+    log = drive_log(duration_s=20.0, t0_s=3.0, jitter_s=0.003, seed=4)  # through the first curve
     path = WRITERS["parquet"](to_lab(log), tmp_path / "log.parquet")
     df = ingest_run(path, RunMeta(participant="1", day=1, trial=1), lab_config(), ROAD)
     np.testing.assert_allclose(df["t"], log["t"] - log["t"].iloc[0], atol=1e-12)

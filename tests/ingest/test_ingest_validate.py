@@ -11,9 +11,9 @@ from pipeline.ingest import ingest_run
 from pipeline.road.geometry import default_road
 from pipeline.schema import RunMeta
 
-from .conftest import LAB, lab_config, to_lab, write_csv_log, write_parquet_log
+from .conftest import SHORT_ROAD_DIRECTIONS, LAB, lab_config, to_lab, write_csv_log, write_parquet_log
 
-ROAD = default_road()
+ROAD = default_road(SHORT_ROAD_DIRECTIONS)
 MANUAL = RunMeta(participant="3", day=1, trial=1)
 HAPTIC = RunMeta(participant="3", day=2, trial=1, hcr="R3L5", ff=0.5)
 
