@@ -5,9 +5,10 @@ and units into a temporary folder, then times
   1. plain: pyarrow.parquet.read_table + write_table of every file (serial), and
   2. ingest: pipeline.ingest.ingest_manifest (validation, unit conversion, gap checks,
      canonical write; in ingest.workers processes).
-Prints both times and their ratio (target: ingest within 1.5x of plain).
+Prints both times and their ratio (target, issue 15: ingest with workers=1 within 1.2x of
+the serial plain read + write, both measured in this one run; pyarrow default options).
 
-    python benchmarks/bench_ingest.py [--runs 300] [--workers 0]
+    python benchmarks/bench_ingest.py [--runs 100] [--workers 1]
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ from pipeline.ingest.config import Config
 from pipeline.road.config import Config as RoadConfig
 
 N_SAMPLES = 18_000
+#: the road the 3-min logs drive through completely (ingest refuses a log that misses a curve)
+DIRECTIONS = "LRRLRLLRLR"
 LAB = {  # canonical channel -> (lab column, lab unit, SI -> lab factor)
     "t": ("Time_ms", "ms", 1e3), "station": ("Distance", "m", 1.0), "x": ("PosX", "m", 1.0), "y": ("PosY", "m", 1.0),
     "psi": ("Heading", "deg", 180 / np.pi), "lateral": ("LatOffset", "m", 1.0), "curvature": ("RoadCurvature", "1/m", 1.0),
@@ -39,7 +42,7 @@ LAB = {  # canonical channel -> (lab column, lab unit, SI -> lab factor)
 def make_runs(folder: Path, n_runs: int) -> Path:
     from pipeline.road.geometry import default_road
 
-    road = default_road()
+    road = default_road(DIRECTIONS)
     rng = np.random.default_rng(0)
     t = np.arange(N_SAMPLES) / 100.0
     station = 22.22 * t
@@ -63,8 +66,8 @@ def make_runs(folder: Path, n_runs: int) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=300)
-    ap.add_argument("--workers", type=int, default=0, help="ingest.workers (0 = cores)")
+    ap.add_argument("--runs", type=int, default=100)
+    ap.add_argument("--workers", type=int, default=1, help="ingest.workers (1 = serial, as the target; 0 = cores)")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -82,14 +85,15 @@ def main(argv: list[str] | None = None) -> int:
 
         cfg = Config(columns={ch: {"column": c, "unit": u} for ch, (c, u, _) in LAB.items()}, workers=args.workers)
         t0 = time.perf_counter()
-        summary = ingest_manifest(runs_csv, None, tmp / "out", cfg, RoadConfig(), progress=False)
+        summary = ingest_manifest(runs_csv, None, tmp / "out", cfg, RoadConfig(directions=DIRECTIONS), progress=False)
         ingest_s = time.perf_counter() - t0
         assert summary.ok, summary.text()
     workers = args.workers or os.cpu_count()
     print(f"runs: {args.runs} x {N_SAMPLES} samples, 12 channels; ingest workers: {workers}")
     print(f"plain pyarrow read+write (serial): {plain_s:.2f} s ({1e3 * plain_s / args.runs:.1f} ms/run)")
     print(f"hsc ingest (ingest_manifest):      {ingest_s:.2f} s ({1e3 * ingest_s / args.runs:.1f} ms/run)")
-    print(f"ratio ingest / plain: {ingest_s / plain_s:.2f} (target <= 1.5)")
+    target = " (target <= 1.2 with workers=1)" if args.workers == 1 else ""
+    print(f"ratio ingest / plain: {ingest_s / plain_s:.2f}{target}")
     return 0
 
 

@@ -80,9 +80,14 @@ class Road:
         seg = np.diff(xy, axis=0)
         self._seg_len = np.hypot(seg[:, 0], seg[:, 1])
         self._seg_dir = seg / self._seg_len[:, None]
-        self._grid = np.concatenate([[0.0], np.cumsum(self._seg_len)])
-        self._x, self._y = xy[:, 0], xy[:, 1]
         seg_psi = np.unwrap(np.arctan2(seg[:, 1], seg[:, 0]))
+        # station = arc length of the smooth curve through the vertices: a chord under a turn of
+        # theta (the mean turn at its two vertices) is 1 + theta^2/24 shorter than its arc (circle)
+        turn = np.concatenate([[0.0], np.diff(seg_psi), [0.0]])
+        theta = 0.5 * (np.abs(turn[:-1]) + np.abs(turn[1:]))
+        self._seg_scale = 1.0 + theta ** 2 / 24.0
+        self._grid = np.concatenate([[0.0], np.cumsum(self._seg_len * self._seg_scale)])
+        self._x, self._y = xy[:, 0], xy[:, 1]
         self._seg_psi = seg_psi
         self._psi = np.append(seg_psi, seg_psi[-1])  # heading of the segment that starts at each vertex
         self._knots_s, self._knots_k = (np.asarray(a, dtype=float) for a in self.curvature_profile)
@@ -112,7 +117,7 @@ class Road:
     def centre_xy(self, station: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         if self.is_polyline:  # on the segment's line, also beyond the ends
             i = self._segment_of(station)
-            along = np.asarray(station, dtype=float) - self._grid[i]
+            along = (np.asarray(station, dtype=float) - self._grid[i]) / self._seg_scale[i]
             return self._x[i] + along * self._seg_dir[i, 0], self._y[i] + along * self._seg_dir[i, 1]
         return np.interp(station, self._grid, self._x), np.interp(station, self._grid, self._y)
 
@@ -127,7 +132,8 @@ class Road:
 
         Curves road: nearest centreline grid point, then projection on its tangent; exact to
         well below a millimetre for offsets within the lane. Polyline road: exact orthogonal
-        projection on the nearest of the segments next to the 4 nearest vertices (so not the
+        projection on the nearest of the segments (station = the vertex's station + the
+        distance along the segment times its arc / chord ratio) next to the 4 nearest vertices (so not the
         nearest vertex; the first and last segments extend beyond the ends). Assumes the road
         does not pass near itself.
         """
@@ -177,7 +183,7 @@ class Road:
         best = np.argmin(ex * ex + ey * ey, axis=1)
         rows = np.arange(x.size)
         i, a = cand[rows, best], along[rows, best]
-        station = self._grid[i] + a
+        station = self._grid[i] + a * self._seg_scale[i]
         side = np.sign(ux[rows, best] * py[rows, best] - uy[rows, best] * px[rows, best])  # cross(u, p) > 0: left
         lateral = side * np.hypot(ex[rows, best], ey[rows, best])
         return station, lateral
