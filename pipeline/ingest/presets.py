@@ -57,7 +57,7 @@ JOAN_FRAME = {"origin_m": (0.0, 0.0), "rotation_deg": 0.0, "mirror_y": True}
 def _fields_of_first_row(line: str) -> list[int]:
     """Number of values each header field holds in a data row (``[a, b]`` holds 2)."""
     counts = []
-    for token in re.finditer(r"\[[^\]]*\]|[^,]+", line):
+    for token in re.finditer(r"\s*\[[^\]]*\]|[^,]+", line):
         text = token.group(0).strip().strip('"')
         counts.append(text.count(",") + 1 if text.startswith("[") else 1)
     return counts
