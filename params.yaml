@@ -51,8 +51,18 @@ road:
 ingest:
   # folder of the canonical Parquet runs
   out_dir: data/processed/runs
-  # canonical channel -> {column, unit}; channels not listed are read under their canonical name and unit
+  # a simulator's log layout: joan = the JOAN data recorder's CSV (column map, time format, CARLA frame; docs/ingest.md); ingest.columns and ingest.frame entries override it
+  preset: null
+  # canonical channel -> {column, unit, scale, sign}; channels not listed are read under their canonical name and unit
   columns: {}
+  # the logs' world frame: {origin_m: [x0, y0], rotation_deg, mirror_y}, applied to x, y, psi and to road.centreline_file
+  frame:
+    # the pipeline's origin in the logs' coordinates, subtracted first [m]
+    origin_m: [0.0, 0.0]
+    # counter-clockwise rotation applied last to x, y (and added to psi) [deg]
+    rotation_deg: 0.0
+    # negate y and psi after the shift (a left-handed frame, e.g. CARLA / Unreal)
+    mirror_y: false
   # declared sampling rate of the logs [Hz]
   sample_rate_hz: 100.0
   # relative deviation of the median sampling rate from the declared one that is an error
@@ -63,8 +73,20 @@ ingest:
   float32: true
   # parallel worker processes; 0 = number of cores
   workers: 0
-  # field separator of CSV logs
-  csv_delimiter: ','
+  # field separator of text logs: auto (detected from the header: , ; tab | or whitespace), whitespace, or one character
+  csv_delimiter: auto
+  # decimal mark of text logs; auto = ',' when the separator is not ',' and numbers are written with a comma
+  decimal: auto
+  # text logs have a row of units under the header; null = detected (a first row with no number)
+  units_row: null
+  # column names of header-less text logs (the first line is then data); null = the first line is the header
+  column_names: null
+  # cells of text logs that mean a missing sample (SimCreator/SimObserver .dat write '.')
+  missing_values: ['', ., NaN, nan, NA]
+  # how t is written: number (in t's unit), clock (HHMMSS plus microseconds, strftime %H%M%S%f) or datetime (ISO 8601, e.g. 2020-06-01 14:25:30.123456)
+  time_format: number
+  # a logged or derived |lateral| beyond this is an error (a wrong unit, frame or road) [m]
+  max_abs_lateral_m: 10.0
   # a steering-wheel angle declared in rad whose 99th percentile of |steer| exceeds this is taken to be in degrees (an error) [rad]
   max_steer_rad: 3.1416
   # a heading declared in rad whose 99th percentile of |d psi/dt| exceeds this is taken to be in degrees (an error) [rad/s]
