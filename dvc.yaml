@@ -66,6 +66,7 @@ stages:
     params:
     - segment
     - road
+    - ingest
     outs:
     - data/processed/segments.csv:
         cache: false
@@ -80,6 +81,7 @@ stages:
     - classify
     - segment
     - road
+    - ingest
     - design
     outs:
     - data/processed/curves.csv:
@@ -111,6 +113,7 @@ stages:
     - hcr
     - segment
     - road
+    - ingest
     - sim
     - classify
     - design
@@ -134,6 +137,7 @@ stages:
     - metrics
     - segment
     - road
+    - ingest
     - design
     outs:
     - data/processed/curve_metrics.parquet:
@@ -159,6 +163,7 @@ stages:
     - metrics
     - segment
     - road
+    - ingest
     - design
     outs:
     - reports/tables/objective_anova.csv:

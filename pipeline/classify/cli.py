@@ -33,7 +33,7 @@ def handle(args, params) -> int:
     from pipeline.road.geometry import road_from_config
 
     runs_dir = runs_folder(args, params)
-    tables = run_classify(runs_dir, args.out, params.classify, params.segment, road_from_config(params.road), params.road,
+    tables = run_classify(runs_dir, args.out, params.classify, params.segment, road_from_config(params.road, params.ingest.frame), params.road,
                           reuse=not args.recompute)
     curves = tables["curves"]
     reasons = curves.loc[curves["class"] == 0, "reason"].value_counts()

@@ -38,7 +38,7 @@ def handle(args, params) -> int:
     from pipeline.road.geometry import road_from_config
 
     runs_dir = runs_folder(args, params)
-    result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road),
+    result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road, params.ingest.frame),
                      params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute)
     index = result["index"]
     ok = index[index["status"] == "ok"]

@@ -37,7 +37,7 @@ def handle(args, params) -> int:
     definition = args.definition or params.metrics.conflict_definition
     get_definition(definition)
     written = run_metrics(runs_folder(args, params), args.out, params.metrics, params.segment, params.road, definition,
-                          args.conditions_out, args.workers, reuse=not args.recompute)
+                          args.conditions_out, args.workers, reuse=not args.recompute, frame=params.ingest.frame)
     table = pd.read_parquet(written["curve_metrics"], columns=["run_id"])
     print(f"hsc metrics: {len(table)} curve-phase rows from {table['run_id'].nunique()} runs "
           f"(conflict definition {definition}) -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)

@@ -110,7 +110,7 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
 
 def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: Any, road_cfg: Any,
                 definition: str | None = None, conditions_out: str | Path | None = None,
-                workers: int | None = None, reuse: bool = True) -> dict[str, Path]:
+                workers: int | None = None, reuse: bool = True, frame: Any = None) -> dict[str, Path]:
     """Compute and write the curve table, the all-definitions conflict table and the condition table.
 
     ``conditions_out`` defaults to ``condition_metrics.csv`` beside ``out``. The condition
@@ -119,7 +119,7 @@ def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: An
     from pipeline.io import write_csv, write_parquet
     from pipeline.road.geometry import road_from_config
 
-    road = road_from_config(road_cfg)
+    road = road_from_config(road_cfg, frame)
     files = list_runs(runs_dir)
     out = Path(out)
     conflicts_out = out.with_name("curve_conflict_definitions.parquet")

@@ -13,7 +13,7 @@ CONDITIONS = f"{PROCESSED}/condition_metrics.csv"
 def declare(params) -> Stage:
     return Stage(
         "metrics", f"hsc metrics --runs {RUNS} --out {OUT}",
-        deps=(RUNS,), params=("metrics", "segment", "road", "design"), outs=(OUT, CONFLICTS, CONDITIONS),
+        deps=(RUNS,), params=("metrics", "segment", "road", "ingest", "design"), outs=(OUT, CONFLICTS, CONDITIONS),
         persist=(OUT, CONFLICTS),
         code=("pipeline.metrics", "pipeline.segment", "pipeline.schema"),
         description="torques, conflicts and driving metrics per curve and phase; per-condition aggregates",

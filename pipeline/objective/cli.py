@@ -46,7 +46,7 @@ def handle(args, params) -> int:
     print(f"hsc objective: {n} ANOVAs -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
     if not args.no_figures:
         figs = run_figures(conditions, params.objective, args.figures, runs_dir=args.runs, labels_path=args.labels,
-                           metrics_cfg=params.metrics, segment_cfg=params.segment, road=road_from_config(params.road),
+                           metrics_cfg=params.metrics, segment_cfg=params.segment, road=road_from_config(params.road, params.ingest.frame),
                            force=args.recompute)
         print(f"hsc objective: {len(figs) // 2} figures -> {args.figures}", file=sys.stderr)
     return 0

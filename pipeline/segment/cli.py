@@ -28,7 +28,7 @@ def handle(args, params) -> int:
     from pipeline.segment.segment import run_segment
 
     runs_dir = runs_folder(args, params)
-    table = run_segment(runs_dir, args.out, params.segment, road_from_config(params.road), reuse=not args.recompute)
+    table = run_segment(runs_dir, args.out, params.segment, road_from_config(params.road, params.ingest.frame), reuse=not args.recompute)
     n_runs = table["run_id"].nunique() if len(table) else 0
     n_incomplete = int((~table["complete"].astype(bool)).sum()) if len(table) else 0
     print(f"hsc segment: {len(table)} curves from {n_runs} runs -> {args.out}"
