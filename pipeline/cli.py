@@ -62,11 +62,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``hsc`` command; returns the exit status.
+
+    0 = done; 2 = an error of the inputs, the parameters or the machine (one line: where, what,
+    what to do); 130 / 143 / 129 = stopped by SIGINT / SIGTERM / SIGHUP (the worker pool is
+    stopped and unfinished files removed). Called again by ``hsc run`` for each stage: an
+    inner call reports its own errors but lets a stop signal reach the outermost one.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "handler", None):
         parser.print_help()
         return 1
+    from pipeline.errors import RUNNING_COMMANDS, install_stop_handlers, os_error_text
+
+    outermost = not RUNNING_COMMANDS
+    undo = install_stop_handlers() if outermost else (lambda: None)
+    RUNNING_COMMANDS.append(args.command)
     try:
         from pipeline.config import load_params
 
@@ -75,9 +87,25 @@ def main(argv: list[str] | None = None) -> int:
     except PipelineError as err:
         print(f"hsc {args.command}: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"hsc {args.command}: interrupted; no partial output was kept", file=sys.stderr)
-        return 130
+    except OSError as err:
+        print(f"hsc {args.command}: error: {os_error_text(err)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as err:
+        if not outermost:
+            if not hasattr(err, "hsc_command"):
+                err.hsc_command = args.command  # the stage that was running, for the outer message
+            raise
+        import signal
+
+        signum = getattr(err, "signum", signal.SIGINT)
+        inner = getattr(err, "hsc_command", args.command)
+        during = f" during {inner}" if inner != args.command else ""
+        print(f"hsc {args.command}: stopped by {signal.Signals(signum).name}{during}: worker processes stopped, "
+              f"unfinished files removed; run it again to finish", file=sys.stderr)
+        return 128 + signum
+    finally:
+        RUNNING_COMMANDS.pop()
+        undo()
     return int(result or 0)
 
 

@@ -28,21 +28,67 @@ def _current_umask() -> int:
 _UMASK = _current_umask()
 
 
+#: Temporary files of this process not yet renamed into place (removed by a stop signal's handler).
+_LIVE_TEMPS: set[Path] = set()
+
+
+def remove_unfinished_files() -> list[Path]:
+    """Delete this process's temporary files that were not renamed into place; returns them.
+
+    Called when a worker is told to stop (SIGTERM, its parent's death): the stage never
+    leaves half a file behind, even when a process dies between two Python statements.
+    """
+    removed = []
+    for tmp in list(_LIVE_TEMPS):
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+            removed.append(tmp)
+        _LIVE_TEMPS.discard(tmp)
+    return removed
+
+
+def _resource(err: OSError, path: Path):
+    """The noted ResourceError ``err`` stands for, or None (then ``err`` propagates as it is)."""
+    from pipeline.errors import note_resource_error, resource_error
+
+    found = resource_error(err, path)
+    return None if found is None else note_resource_error(found)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds."""
+    """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
+
+    The temporary file is removed on any failure (and by :func:`remove_unfinished_files`). A
+    full disk, a read-only folder or a missing permission raises
+    :class:`~pipeline.errors.ResourceError` naming ``path``.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
-    os.chmod(tmp_path, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs should be as readable as any file
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        found = _resource(err, path)
+        if found is None:
+            raise
+        raise found from err
+    tmp_path = Path(tmp)
+    _LIVE_TEMPS.add(tmp_path)
+    try:
+        os.close(fd)
+        os.chmod(tmp_path, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs should be as readable as any file
         yield tmp_path
         os.replace(tmp_path, path)
+    except OSError as err:
+        found = _resource(err, path)
+        if found is None:
+            raise
+        raise found from err
     finally:
-        if tmp_path.exists():
-            tmp_path.unlink()
+        _LIVE_TEMPS.discard(tmp_path)
+        with contextlib.suppress(OSError):
+            if tmp_path.exists():
+                tmp_path.unlink()
 
 
 def write_csv(df: pd.DataFrame, path: str | Path, **kwargs: Any) -> Path:

@@ -4,24 +4,53 @@ Every per-run stage maps one function over its runs through :func:`map_runs`, so
 stage scales from a laptop (process pool, progress bar) to a Dask distributed cluster
 (``--scheduler tcp://host:8786``) without code changes. The function and its arguments must
 be picklable (module-level functions, plain data).
+
+The local pool belongs to the command that started it:
+
+* Ctrl-C, SIGTERM, an error in one run, or a full disk stop the whole pool at once: the workers
+  are told to stop (SIGTERM; each removes its unfinished files, see
+  :func:`pipeline.io.remove_unfinished_files`) and killed after :data:`STOP_GRACE_S`, queued runs
+  are dropped, and the exception propagates (``hsc`` turns it into one line and exit status
+  130 / 143 / 2).
+* Workers ignore Ctrl-C themselves (the terminal sends it to the whole process group; the
+  parent decides) and exit when their parent dies, even by SIGKILL: on Linux the kernel sends
+  them SIGTERM (``prctl(PR_SET_PDEATHSIG)``), elsewhere a watcher thread notices the new parent
+  process id within :data:`ORPHAN_POLL_S`.
+
+Dask workers (``--scheduler``) are not the pool's: an interrupted command cancels its tasks on
+the cluster and leaves the workers running.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import ctypes.util
+import multiprocessing
 import os
+import signal
 import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, TypeVar
 
 from tqdm import tqdm
 
-from pipeline.errors import PipelineError
+from pipeline.errors import PipelineError, take_resource_error
 
 T = TypeVar("T")
 
 #: Set by the CLI (``--scheduler``); None = local processes.
 _SCHEDULER: str | None = os.environ.get("HSC_SCHEDULER") or None
+
+#: Seconds a stopped worker has to remove its unfinished files before it is killed.
+STOP_GRACE_S = 2.0
+#: Seconds between a worker's checks that its parent is still alive (where prctl is missing).
+ORPHAN_POLL_S = 0.5
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 def set_scheduler(address: str | None) -> None:
@@ -31,6 +60,89 @@ def set_scheduler(address: str | None) -> None:
 
 def default_workers(requested: int = 0) -> int:
     return requested if requested > 0 else max(1, os.cpu_count() or 1)
+
+
+# -- in the worker ----------------------------------------------------------------------------
+def _leave(status: int) -> None:
+    """End this worker now, without leaving half-written files."""
+    from pipeline.io import remove_unfinished_files
+
+    remove_unfinished_files()
+    os._exit(status)
+
+
+def _on_stop_signal(signum, frame) -> None:  # noqa: ARG001 (signal handler signature)
+    _leave(128 + signum)
+
+
+def _parent_death_signal(signum: int) -> bool:
+    """Ask the Linux kernel to send ``signum`` to this process when its parent dies."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        return libc.prctl(_PR_SET_PDEATHSIG, signum, 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _watch_parent(parent_pid: int) -> None:
+    while True:
+        if os.getppid() != parent_pid:
+            _leave(128 + signal.SIGTERM)
+        time.sleep(ORPHAN_POLL_S)
+
+
+def _init_worker(parent_pid: int) -> None:
+    """Initializer of every local worker: stop with the parent, never on their own at Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_stop_signal)
+    with contextlib.suppress(ValueError, OSError, AttributeError):
+        signal.signal(signal.SIGHUP, _on_stop_signal)
+    _parent_death_signal(signal.SIGTERM)
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        _leave(128 + signal.SIGTERM)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True, name="hsc-orphan-watch").start()
+
+
+def _run_one(func: Callable[..., T], item: Any) -> T:
+    """``func(item)``, re-raising a resource error (disk full, ...) that ``func`` caught.
+
+    A per-run function may return its run's errors instead of raising them (the ingest
+    reports every bad run at once); a full disk is not the run's fault and stops the stage.
+    """
+    take_resource_error()
+    result = func(item)
+    noted = take_resource_error()
+    if noted is not None:
+        raise noted
+    return result
+
+
+# -- in the parent ----------------------------------------------------------------------------
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop every worker of ``pool`` now (SIGTERM, then SIGKILL after the grace) and drop queued runs."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in processes:
+        with contextlib.suppress(Exception):
+            if proc.is_alive():
+                proc.terminate()
+    deadline = time.monotonic() + STOP_GRACE_S
+    for proc in processes:
+        with contextlib.suppress(Exception):
+            proc.join(max(0.0, deadline - time.monotonic()))
+    for proc in processes:
+        with contextlib.suppress(Exception):
+            if proc.is_alive():
+                proc.kill()
+                proc.join(1.0)
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _local_context():
+    # fork: the workers are this process's children (their parent's death is what they watch)
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("fork" if "fork" in methods else None)
 
 
 def map_runs(
@@ -44,8 +156,10 @@ def map_runs(
 ) -> list[T]:
     """``[func(item) for item in items]``, in parallel, results in the order of ``items``.
 
-    Exceptions raised by ``func`` propagate; to keep going past a bad item, let ``func``
-    catch and return its error (as the ingest stage does, to report every bad run at once).
+    Exceptions raised by ``func`` propagate, and stop the other runs at once; to keep going
+    past a bad item, let ``func`` catch and return its error (as the ingest stage does, to
+    report every bad run at once). A :class:`~pipeline.errors.ResourceError` (disk full,
+    read-only folder, missing permission) always stops the stage, even when ``func`` caught it.
     """
     items = list(items)
     if not items:
@@ -56,12 +170,17 @@ def map_runs(
         return _map_dask(func, items, address, desc, show)
     n = min(default_workers(workers), len(items))
     if n == 1:
-        return [func(it) for it in tqdm(items, desc=desc, unit="run", disable=not show, file=sys.stderr)]
+        return [_run_one(func, it) for it in tqdm(items, desc=desc, unit="run", disable=not show, file=sys.stderr)]
     results: list[Any] = [None] * len(items)
-    with ProcessPoolExecutor(max_workers=n) as pool:
-        futures = {pool.submit(func, it): i for i, it in enumerate(items)}
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=_local_context(), initializer=_init_worker, initargs=(os.getpid(),))
+    try:
+        futures = {pool.submit(_run_one, func, it): i for i, it in enumerate(items)}
         for fut in tqdm(as_completed(futures), total=len(items), desc=desc, unit="run", disable=not show, file=sys.stderr):
             results[futures[fut]] = fut.result()
+    except BaseException:
+        _stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
     return results
 
 
@@ -75,12 +194,18 @@ def _map_dask(func: Callable[..., T], items: list[Any], address: str, desc: str,
     except (OSError, TimeoutError) as err:
         raise PipelineError(f"cannot reach the Dask scheduler at {address}: {err}",
                             hint="start one with `dask scheduler` and workers with `dask worker ADDRESS`") from None
+    futures = []
     try:
-        futures = client.map(func, items, pure=False)
+        futures = client.map(_run_one, [func] * len(items), items, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         results: list[Any] = [None] * len(items)
         for fut in tqdm(dask_completed(futures), total=len(items), desc=f"{desc} (dask)", unit="run", disable=not show, file=sys.stderr):
             results[index[fut.key]] = fut.result()
         return results
+    except BaseException:
+        # the cluster's workers are not ours: cancel this command's tasks, leave the workers up
+        with contextlib.suppress(Exception):
+            client.cancel(futures)
+        raise
     finally:
         client.close()
