@@ -74,8 +74,8 @@ RESOURCE_ERRNOS: dict[int, tuple[str, str]] = {
     errno.ENOSPC: ("no space left on device", "free disk space (or write elsewhere) and run the stage again"),
     errno.EDQUOT: ("disk quota exceeded", "free space within your quota and run the stage again"),
     errno.EROFS: ("read-only file system", "write to a writable folder (or remount it read-write) and run the stage again"),
-    errno.EACCES: ("permission denied", "give yourself write permission on the folder (or write elsewhere) and run the stage again"),
-    errno.EPERM: ("operation not permitted", "give yourself write permission on the folder (or write elsewhere) and run the stage again"),
+    errno.EACCES: ("permission denied", "give yourself access to it and its folder (or write elsewhere) and run the stage again"),
+    errno.EPERM: ("operation not permitted", "give yourself access to it and its folder (or write elsewhere) and run the stage again"),
 }
 
 
