@@ -1,8 +1,24 @@
 """Adding a participant to an experiment without touching the existing raw data.
 
-A new participant's logs are copied (never moved) into ``data/raw/added/<id>/`` with their own
-``runs.csv`` and ``participants.csv``; the ingest stage reads those manifests beside the main
-one. The logs are validated first, in a staging folder: if any run fails, nothing is added.
+A new participant's logs are copied (never moved) into ``data/raw/added/<id>/logs/``, keeping
+their paths relative to the logs folder (``day-1/run1.parquet`` and ``day-2/run1.parquet`` stay
+two files), with the participant's own ``runs.csv`` and ``participants.csv`` beside
+``logs/``; the ingest stage reads those manifests beside the main one.
+
+The add is all or nothing:
+
+1. before anything is copied, the group must be one of ``design.groups`` and every row of
+   runs.csv must name a session of ``design.sessions`` (``day``) and, in the haptic session,
+   declared levels of every within factor of ``design.within`` (compared with
+   :func:`pipeline.experiment.same_level`, so ``0.50`` is the level ``0.5``);
+2. the logs are copied into a staging folder that no reader scans (``<added_dir>/../.staging/``:
+   the ingest reads ``<added_dir>/*/runs.csv`` only) and every run is validated there;
+3. only then is the staging folder renamed, in one step, to ``<added_dir>/<id>``.
+
+A failure, an exception or a stop signal (Ctrl-C, SIGTERM: ``hsc`` turns them into exceptions)
+removes the staging folder. A process killed outright (SIGKILL, power loss) can leave it behind,
+where nothing reads it; the next add of the same id removes it first, so a retry works.
+
 Re-running the pipeline afterwards (``hsc run`` or ``dvc repro``) processes only the new
 participant's runs, because per-run outputs are cached by content, and then recomputes the
 group-level tables, figures and report.
@@ -12,98 +28,214 @@ from __future__ import annotations
 
 import shutil
 import stat
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import pandas as pd
 
-from pipeline.errors import PipelineError
+from pipeline.errors import PipelineError, ResourceError, resource_error
 
-RUN_COLUMNS = ["file", "day", "hcr", "ff", "trial", "training"]
+#: Sub-folder of a participant's folder that holds the copied logs (so that no log can clash
+#: with the participant's runs.csv / participants.csv).
+LOGS = "logs"
+#: Folder, beside the added participants' folder, where an add is assembled before it is renamed.
+STAGING = ".staging"
+
+
+def run_columns(design) -> list[str]:
+    """The columns a new participant's runs.csv must have, for ``design``."""
+    return ["file", "day", *design.factors, "trial", "training"]
+
+
+def staging_folder(added_dir: str | Path, pid: str) -> Path:
+    """Where the add of ``pid`` is assembled: beside ``added_dir``, never inside it."""
+    added_dir = Path(added_dir)
+    return added_dir.parent / STAGING / f"{added_dir.name}-{pid}"
 
 
 def existing_participants(main_manifest: Path, added_dir: Path) -> set[str]:
     """Participant ids already in the experiment (main participants.csv and every added one)."""
     from pipeline.ingest.manifest import read_participants
 
-    files = [main_manifest.with_name("participants.csv"), *sorted(added_dir.glob("*/participants.csv"))]
+    added = [f for f in sorted(Path(added_dir).glob("*/participants.csv")) if not f.parent.name.startswith(".")]
     ids: set[str] = set()
-    for f in files:
+    for f in [Path(main_manifest).with_name("participants.csv"), *added]:
         if f.exists():
             ids |= set(read_participants(f).index)
     return ids
 
 
-def _read_new_runs(logs: Path, runs_file: Path, pid: str) -> pd.DataFrame:
+def _declared(values) -> str:
+    from pipeline.experiment import level_text
+
+    return ", ".join(level_text(v) for v in values)
+
+
+def check_group(group: str, design) -> str:
+    """The declared group ``group`` names (as declared); an error naming the declared groups otherwise."""
+    found = design.group(group)
+    if found is None:
+        raise PipelineError(f"group {group!r} is not one of the design's groups ({_declared(design.groups)})",
+                            hint="give --group as declared in params.yaml design.groups (or declare the group there)")
+    return found
+
+
+def _relative_log(name: str, logs: Path, runs_file: Path, row: int) -> str:
+    """``name`` as a clean relative POSIX path inside ``logs`` (it must not leave the folder)."""
+    if not name:
+        raise PipelineError("file is empty", file=runs_file, row=row, column="file", hint=f"give the log's path relative to {logs}")
+    path = PurePosixPath(name.replace("\\", "/"))
+    if path.is_absolute() or ".." in path.parts:
+        raise PipelineError(f"log {name!r} is not inside the logs folder {logs}", file=runs_file, row=row, column="file",
+                            hint="give paths relative to --logs, without '..'")
+    clean = PurePosixPath(*[p for p in path.parts if p not in ("", ".")])
+    if not (logs / clean).is_file():
+        raise PipelineError(f"log {name!r} not found in {logs}", file=runs_file, row=row, column="file")
+    return str(clean)
+
+
+def _check_levels(runs: pd.DataFrame, design, runs_file: Path) -> pd.DataFrame:
+    """Days and within-factor levels of every row checked against the design; levels as declared."""
+    from pipeline.experiment import level_text, same_level
+
+    sessions = design.sessions
+    days = {d: name for name, d in (("manual", sessions.manual), ("haptic", sessions.haptic)) if d is not None}
+    out = runs.copy()
+    for i, rec in enumerate(runs.to_dict("records"), start=1):  # one iteration per run
+        session = next((name for d, name in days.items() if same_level(d, rec["day"])), None)
+        if session is None:
+            raise PipelineError(f"day {rec['day']!r} is not a session of the design (declared: "
+                                + ", ".join(f"{name} = day {d}" for d, name in days.items()) + ")",
+                                file=runs_file, row=i, column="day", hint="use the day values of params.yaml design.sessions")
+        out.at[i - 1, "day"] = str(next(d for d in days if days[d] == session))
+        for factor in design.factors:
+            value = rec[factor]
+            if session == "manual":
+                if value:
+                    raise PipelineError(f"{factor} {value!r} on the manual session (day {rec['day']}): manual runs have no {factor}",
+                                        file=runs_file, row=i, column=factor, hint=f"clear {factor} or set day to the haptic session")
+                continue
+            level = design.level(factor, value) if value else None
+            if level is None:
+                raise PipelineError(f"{factor} {value!r} is not a level of {factor} (declared: {_declared(design.within[factor])})",
+                                    file=runs_file, row=i, column=factor,
+                                    hint=f"write one of the levels of params.yaml design.within.{factor}")
+            out.at[i - 1, factor] = level_text(level)
+    return out
+
+
+def _read_new_runs(logs: Path, runs_file: Path, pid: str, design) -> pd.DataFrame:
+    need = run_columns(design)
     if not runs_file.exists():
         raise PipelineError("no runs.csv for the new participant's logs", file=runs_file,
-                            hint=f"write {runs_file} with columns {', '.join(RUN_COLUMNS)} (file relative to {logs})")
-    runs = pd.read_csv(runs_file, dtype=str, keep_default_na=False)
-    missing = [c for c in RUN_COLUMNS if c not in runs.columns]
+                            hint=f"write {runs_file} with columns {', '.join(need)} (file relative to {logs})")
+    try:
+        runs = pd.read_csv(runs_file, dtype=str, keep_default_na=False, skipinitialspace=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as err:
+        raise PipelineError(f"cannot read runs.csv: {err}", file=runs_file, hint=f"a CSV with columns {', '.join(need)}") from None
+    runs.columns = [c.strip() for c in runs.columns]
+    runs = runs.apply(lambda col: col.str.strip())
+    missing = [c for c in need if c not in runs.columns]
     if missing:
-        raise PipelineError(f"missing column(s) {', '.join(missing)}", file=runs_file, hint=f"columns are {', '.join(RUN_COLUMNS)}")
+        raise PipelineError(f"missing column(s) {', '.join(missing)}", file=runs_file, hint=f"columns are {', '.join(need)}")
+    if runs.empty:
+        raise PipelineError("runs.csv lists no run", file=runs_file, hint="one row per run of the new participant")
     if "participant" in runs.columns:
-        other = runs.loc[runs["participant"].str.strip() != pid, "participant"]
+        other = runs.loc[runs["participant"] != pid, "participant"]
         if len(other):
             row = int(other.index[0]) + 1
             raise PipelineError(f"participant {other.iloc[0]!r} differs from --id {pid}", file=runs_file, row=row, column="participant",
                                 hint="one folder of logs per participant")
     runs["participant"] = pid
-    for i, name in enumerate(runs["file"], start=1):
-        if not (logs / name).is_file():
-            raise PipelineError(f"log {name!r} not found in {logs}", file=runs_file, row=i, column="file")
-    return runs
+    runs["file"] = [_relative_log(name, logs, runs_file, i) for i, name in enumerate(runs["file"], start=1)]
+    dup = runs["file"].duplicated(keep=False)
+    if dup.any():
+        rows = [int(i) + 1 for i in runs.index[dup]]
+        raise PipelineError(f"rows {rows} name the same log {runs['file'][dup].iloc[0]!r}", file=runs_file, row=rows[0], column="file",
+                            hint="each run is its own log file")
+    runs = _check_levels(runs, design, runs_file)
+    order = ["file", "participant", *[c for c in need if c != "file"]]
+    return runs[[*order, *[c for c in runs.columns if c not in order]]]
+
+
+def _remove(folder: Path) -> None:
+    if folder.exists():
+        shutil.rmtree(folder)
 
 
 def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: str | Path, added_dir: str | Path,
-                    ingest_cfg, road_cfg, info: dict[str, str] | None = None, runs_file: str | Path | None = None) -> Path:
+                    ingest_cfg, road_cfg, info: dict[str, str] | None = None, runs_file: str | Path | None = None,
+                    design=None) -> Path:
     """Validate and add one participant's logs; returns the participant's folder.
 
-    Raises :class:`PipelineError` (and adds nothing) when the id exists, a log is missing or
-    any run fails validation; the message lists every failing run.
+    Raises :class:`PipelineError` (and adds nothing) when the id exists, the group or a level
+    is not in ``design`` (default: the default design; pass ``params.design``), a log is
+    missing or any run fails validation; the message lists every failing run. A full disk or
+    an unwritable folder is a :class:`~pipeline.errors.ResourceError`, and adds nothing either.
     """
+    from pipeline.experiment import DesignConfig
     from pipeline.ingest.ingest import ingest_run
     from pipeline.ingest.manifest import read_manifest
     from pipeline.road.geometry import road_from_config
 
+    design = design if design is not None else DesignConfig()
     pid = str(pid).strip()
-    if not pid or any(c in pid for c in "/\\ ,"):
-        raise PipelineError(f"participant id {pid!r} must be non-empty without spaces, commas or slashes")
+    if not pid or pid.startswith(".") or any(c in pid for c in "/\\ ,"):
+        raise PipelineError(f"participant id {pid!r} must be non-empty without spaces, commas or slashes, not starting with '.'")
+    group = check_group(group, design)
     logs = Path(logs)
     added_dir = Path(added_dir)
     main_manifest = Path(main_manifest)
     if pid in existing_participants(main_manifest, added_dir):
         raise PipelineError(f"participant {pid} already exists", hint="choose a new id, or edit the manifest to change an existing participant")
-    runs = _read_new_runs(logs, Path(runs_file) if runs_file else logs / "runs.csv", pid)
-
     target = added_dir / pid
-    staging = added_dir / f".staging-{pid}"
-    if staging.exists():
-        shutil.rmtree(staging)
-    staging.mkdir(parents=True)
+    if target.exists():
+        raise PipelineError(f"folder {target} exists but holds no participants.csv", file=target,
+                            hint="remove or rename the folder, then add the participant again")
+    user_runs = Path(runs_file) if runs_file else logs / "runs.csv"
+    runs = _read_new_runs(logs, user_runs, pid, design)
+
+    staging = staging_folder(added_dir, pid)
+    _remove(staging)  # left by an add that was killed outright: a retry starts afresh
+    _remove(added_dir / f".staging-{pid}")  # the same, from versions that staged inside added_dir
     try:
-        for name in runs["file"]:
-            dest = staging / Path(name).name
-            shutil.copy2(logs / name, dest)
-            dest.chmod(dest.stat().st_mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))  # raw data are read-only
-        runs["file"] = [Path(n).name for n in runs["file"]]
-        runs[["file", "participant", *[c for c in RUN_COLUMNS if c != "file"]]].to_csv(staging / "runs.csv", index=False)
-        pd.DataFrame([{"participant": pid, "group": group, **(info or {})}]).to_csv(staging / "participants.csv", index=False)
+        try:
+            for name in runs["file"]:
+                dest = staging / LOGS / name
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(logs / name, dest)
+                dest.chmod(dest.stat().st_mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))  # raw data are read-only
+            written = runs.assign(file=[f"{LOGS}/{n}" for n in runs["file"]])
+            written.to_csv(staging / "runs.csv", index=False)
+            pd.DataFrame([{"participant": pid, "group": group, **(info or {})}]).to_csv(staging / "participants.csv", index=False)
+        except OSError as err:
+            found = resource_error(err, getattr(err, "filename", None) or staging)
+            if found is None:
+                raise
+            raise found from err
 
         road = road_from_config(road_cfg)
         failures = []
         for run in read_manifest(staging / "runs.csv"):
+            source = logs / runs["file"].iloc[run.row - 1]
             if run.error is not None:
-                failures.append(str(run.error))
+                e = run.error
+                failures.append(str(PipelineError(e.message, file=user_runs, row=e.row, column=e.column, hint=e.hint)))
                 continue
             try:
                 ingest_run(run.path, run.meta, ingest_cfg, road)
-            except PipelineError as err:
-                failures.append(str(err))
+            except ResourceError:
+                raise
+            except PipelineError as e:
+                failures.append(str(PipelineError(e.message, file=source, row=e.row, column=e.column, hint=e.hint)))
         if failures:
             raise PipelineError(f"participant {pid} not added: {len(failures)} run(s) failed validation:\n  " + "\n  ".join(failures),
                                 hint="fix the logs or runs.csv and run add-participant again")
-        staging.rename(target)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        staging.rename(target)  # one step: the participant is there completely or not at all
     finally:
-        if staging.exists():
-            shutil.rmtree(staging)
+        _remove(staging)
+        try:
+            staging.parent.rmdir()  # only when empty (another add may be under way)
+        except OSError:
+            pass
     return target

@@ -1,0 +1,187 @@
+"""`hsc add-participant` is all or nothing: relative paths kept, design checked first, staging no reader sees, retry after a kill."""
+
+import importlib.util
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from pipeline.errors import PipelineError
+from pipeline.experiment import DesignConfig
+from pipeline.ingest.config import Config as IngestConfig
+from pipeline.ingest.ingest import find_manifests, ingest_manifest
+from pipeline.ingest.manifest import read_manifest
+from pipeline.road.config import Config as RoadConfig
+from pipeline.workflow.add_participant import add_participant, existing_participants, staging_folder
+
+ROOT = Path(__file__).resolve().parents[2]
+HEADER = "file,day,hcr,ff,trial,training\n"
+
+
+def _helper():
+    spec = importlib.util.spec_from_file_location("hsc_test_drive_add", ROOT / "tests" / "ingest" / "drive_helper.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def logs_bytes(tmp_path_factory):
+    """A manual (day-1) and a haptic (day-2) log, different content, both to be named run1.parquet."""
+    helper = _helper()
+    folder = tmp_path_factory.mktemp("logs_src")
+    helper.drive_log(duration_s=30.0, haptic=False, seed=1).to_parquet(folder / "manual.parquet", index=False)
+    helper.drive_log(duration_s=30.0, haptic=True, seed=2).to_parquet(folder / "haptic.parquet", index=False)
+    return {"manual": (folder / "manual.parquet").read_bytes(), "haptic": (folder / "haptic.parquet").read_bytes()}
+
+
+@pytest.fixture
+def project(tmp_path, logs_bytes):
+    """An experiment with participant 1 in the main manifest, and participant 900's incoming logs."""
+    raw = tmp_path / "data/raw"
+    raw.mkdir(parents=True)
+    (raw / "existing.parquet").write_bytes(logs_bytes["manual"])
+    (raw / "runs.csv").write_text("file,participant,day,hcr,ff,trial,training\nexisting.parquet,1,1,,,1,0\n")
+    (raw / "participants.csv").write_text("participant,group\n1,R3L5\n")
+    (raw / "added").mkdir()
+    incoming = tmp_path / "incoming"
+    for day, kind in (("day-1", "manual"), ("day-2", "haptic")):
+        (incoming / day).mkdir(parents=True)
+        (incoming / day / "run1.parquet").write_bytes(logs_bytes[kind])
+    (incoming / "runs.csv").write_text(HEADER + "day-1/run1.parquet,1,,,1,0\nday-2/run1.parquet,2,R3L5,0.92,1,0\n")
+    return tmp_path
+
+
+def _add(proj, group="R3L5", design=None, logs=None, pid="900"):
+    return add_participant(pid, group, logs or proj / "incoming", main_manifest=proj / "data/raw/runs.csv",
+                           added_dir=proj / "data/raw/added", ingest_cfg=IngestConfig(workers=1), road_cfg=RoadConfig(),
+                           design=design)
+
+
+def _nothing_added(proj, pid="900"):
+    added = proj / "data/raw/added"
+    assert sorted(p.name for p in added.iterdir()) == []
+    assert find_manifests(added) == []  # the ingest sees nothing
+    assert pid not in existing_participants(proj / "data/raw/runs.csv", added)
+    assert not staging_folder(added, pid).exists()
+
+
+def test_sub_folders_are_kept_and_same_names_do_not_clash(project, logs_bytes):
+    folder = _add(project)
+    assert folder == project / "data/raw/added/900"
+    assert (folder / "logs/day-1/run1.parquet").read_bytes() == logs_bytes["manual"]
+    assert (folder / "logs/day-2/run1.parquet").read_bytes() == logs_bytes["haptic"]
+    runs = read_manifest(folder / "runs.csv")
+    assert [r.error for r in runs] == [None, None]
+    assert [r.path for r in runs] == [folder / "logs/day-1/run1.parquet", folder / "logs/day-2/run1.parquet"]
+    assert [(r.meta.day, r.meta.hcr, r.meta.ff, r.meta.group) for r in runs] == [(1, None, None, "R3L5"), (2, "R3L5", 0.92, "R3L5")]
+    assert not staging_folder(project / "data/raw/added", "900").exists()
+    assert not (project / "data/raw/.staging").exists()
+    # the ingest of main + added manifests gets both runs, each from its own log
+    out = project / "out"
+    summary = ingest_manifest([project / "data/raw/runs.csv", *find_manifests(project / "data/raw/added")], None, out,
+                              IngestConfig(workers=1), RoadConfig(), progress=False)
+    assert summary.ok, summary.text()
+    index = pd.read_csv(out / "index.csv", dtype={"participant": str})
+    mine = index[index.participant == "900"].sort_values("day")
+    assert mine["source_file"].tolist() == ["logs/day-1/run1.parquet", "logs/day-2/run1.parquet"]
+
+
+def test_group_typo_is_an_error_before_copying(project):
+    with pytest.raises(PipelineError, match=r"group 'R3l5' is not one of the design's groups \(R3L5, curve_cutters\)"):
+        _add(project, group="R3l5")
+    _nothing_added(project)
+
+
+def test_group_checked_against_the_declared_design(project):
+    design = DesignConfig(groups=["young", "old"], within={"hcr": ["R4L4", "R3L5", "R2L1", "Personalised"], "ff": [0.5, 0.92]},
+                          training=[])
+    with pytest.raises(PipelineError, match=r"group 'R3L5' is not one of the design's groups \(young, old\)"):
+        _add(project, design=design)
+    folder = _add(project, group="old", design=design)
+    assert pd.read_csv(folder / "participants.csv")["group"].tolist() == ["old"]
+
+
+@pytest.mark.parametrize("row, message", [
+    ("day-2/run1.parquet,2,R3l5,0.92,1,0", r"incoming/runs.csv, row 2, column 'hcr': hcr 'R3l5' is not a level of hcr \(declared: R4L4, R3L5, R2L1, Personalised\)"),
+    ("day-2/run1.parquet,2,R3L5,0.9,1,0", r"row 2, column 'ff': ff '0.9' is not a level of ff \(declared: 0.5, 0.92\)"),
+    ("day-2/run1.parquet,3,R3L5,0.92,1,0", r"row 2, column 'day': day '3' is not a session of the design \(declared: manual = day 1, haptic = day 2\)"),
+    ("day-2/run1.parquet,1,R3L5,0.92,1,0", r"row 2, column 'hcr': hcr 'R3L5' on the manual session"),
+    ("../outside.parquet,2,R3L5,0.92,1,0", r"row 2, column 'file': log '../outside.parquet' is not inside the logs folder"),
+    ("day-1/run1.parquet,2,R3L5,0.92,1,0", r"rows \[1, 2\] name the same log 'day-1/run1.parquet'"),
+])
+def test_manifest_rows_checked_before_copying(project, row, message):
+    (project / "outside.parquet").write_bytes(b"x")
+    (project / "incoming/runs.csv").write_text(HEADER + "day-1/run1.parquet,1,,,1,0\n" + row + "\n")
+    with pytest.raises(PipelineError, match=message):
+        _add(project)
+    _nothing_added(project)
+
+
+def test_levels_written_as_declared(project):
+    (project / "incoming/runs.csv").write_text(HEADER + "./day-1/run1.parquet,1.0,,,1,0\nday-2/run1.parquet,2,R3L5,0.920,1,0\n")
+    folder = _add(project)
+    written = pd.read_csv(folder / "runs.csv", dtype=str, keep_default_na=False)
+    assert written[["file", "day", "ff"]].values.tolist() == [["logs/day-1/run1.parquet", "1", ""], ["logs/day-2/run1.parquet", "2", "0.92"]]
+
+
+def test_a_run_failing_validation_adds_nothing(project):
+    bad = pd.read_parquet(project / "incoming/day-2/run1.parquet").drop(columns=["steer"])
+    bad.to_parquet(project / "incoming/day-2/run1.parquet", index=False)
+    with pytest.raises(PipelineError, match=r"1 run\(s\) failed validation:\n  .*incoming/day-2/run1.parquet.*'steer'"):
+        _add(project)
+    _nothing_added(project)
+
+
+# A process that adds participant 900 through `hsc add-participant` and is stopped (by the
+# signal given) right after the first log was copied.
+STOPPED_ADD = textwrap.dedent("""
+    import os, shutil, signal, sys
+    from pipeline.cli import main
+
+    copy2, copies = shutil.copy2, []
+
+    def copy_then_stop(src, dst, **kw):
+        copies.append(copy2(src, dst, **kw))
+        if len(copies) == 1:
+            os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+        return copies[-1]
+
+    shutil.copy2 = copy_then_stop
+    sys.exit(main(["add-participant", "--id", "900", "--group", "R3L5", "--logs", "incoming", "--no-run"]))
+""")
+
+
+def _stopped_add(project, signame):
+    script = project / "stopped_add.py"
+    script.write_text(STOPPED_ADD)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, str(script), signame], cwd=project, env=env, capture_output=True, text=True, timeout=120)
+
+
+def test_killed_add_leaves_nothing_visible_and_a_retry_works(project, logs_bytes):
+    proc = _stopped_add(project, "SIGKILL")
+    assert proc.returncode == -signal.SIGKILL
+    staging = staging_folder(project / "data/raw/added", "900")
+    assert (staging / "logs/day-1/run1.parquet").exists()  # the killed add's leftover ...
+    assert sorted(p.name for p in (project / "data/raw/added").iterdir()) == []  # ... is not where readers look
+    assert find_manifests(project / "data/raw/added") == []
+    assert "900" not in existing_participants(project / "data/raw/runs.csv", project / "data/raw/added")
+    folder = _add(project)  # the retry
+    assert (folder / "logs/day-2/run1.parquet").read_bytes() == logs_bytes["haptic"]
+    assert not staging.exists()
+
+
+@pytest.mark.parametrize("signame, status", [("SIGTERM", 143), ("SIGINT", 130)])
+def test_stopped_add_cleans_up(project, signame, status):
+    proc = _stopped_add(project, signame)
+    assert proc.returncode == status, proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        f"hsc add-participant: stopped by {signame}: worker processes stopped, unfinished files removed; run it again to finish"]
+    _nothing_added(project)
+    assert not (project / "data/raw/.staging").exists()
