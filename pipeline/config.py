@@ -6,6 +6,12 @@ an unknown or misspelt key, or a value of the wrong type, is an error naming the
 A stage receives only its own section (:func:`stage_params`), which is also the list of keys
 its DVC stage declares under ``params:`` so that changing an option re-runs only the stages
 that read it.
+
+The file cannot mislead: a key or a section written twice is an error naming both lines (plain
+YAML would keep the last and silently drop the first), an empty file is an error, and a
+section left out runs on its defaults, which :func:`sections_on_defaults` lists so that
+``hsc run`` can say so. Values with a physical range (a rate > 0, a gain in [0, 1], ...) are
+range-checked by their section's model.
 """
 
 from __future__ import annotations
@@ -64,9 +70,11 @@ def section_models() -> dict[str, type[StageConfig]]:
 class Params:
     """All sections of params.yaml, validated. Access a section as an attribute."""
 
-    def __init__(self, sections: dict[str, StageConfig], source: Path | None = None) -> None:
+    def __init__(self, sections: dict[str, StageConfig], source: Path | None = None,
+                 on_defaults: tuple[str, ...] = ()) -> None:
         self._sections = sections
         self.source = source
+        self.on_defaults = tuple(on_defaults)  # sections absent (or empty) in the file
 
     def __getattr__(self, name: str) -> StageConfig:
         try:
@@ -126,7 +134,7 @@ def parse_params(raw: dict[str, Any] | None, source: str = "params") -> Params:
             sections[name] = model.model_validate(value)
         except ValidationError as err:
             raise PipelineError(_format_validation_error(err, name, source)) from None
-    params = Params(sections)
+    params = Params(sections, on_defaults=tuple(name for name in models if not raw.get(name)))
     _check_across_sections(params, source)
     return params
 
@@ -142,20 +150,114 @@ def _check_across_sections(params: Params, source: str) -> None:
         )
 
 
+class UniqueKeyLoader(yaml.SafeLoader):
+    """A YAML SafeLoader for which a mapping key written twice is an error, not a silent overwrite.
+
+    YAML requires the keys of a mapping to be unique, but PyYAML keeps the last value: a second
+    ``ingest:`` section would silently replace the lab's column mapping of the first with
+    defaults. Every mapping of the document is checked before it is built;
+    :class:`DuplicateKeyError` names the key's full path and both lines.
+    """
+
+    def construct_document(self, node):
+        self._check_unique_keys(node, ())
+        return super().construct_document(node)
+
+    def _check_unique_keys(self, node, path: tuple[str, ...]) -> None:
+        if isinstance(node, yaml.SequenceNode):
+            for i, item in enumerate(node.value):
+                self._check_unique_keys(item, (*path[:-1], f"{path[-1] if path else ''}[{i}]"))
+            return
+        if not isinstance(node, yaml.MappingNode):
+            return
+        first_line: dict = {}
+        for key_node, value_node in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # `<<: *anchor` merges, it is not a key
+                continue
+            try:
+                key = self.construct_object(key_node, deep=True) if isinstance(key_node, yaml.ScalarNode) else None
+                hash(key)
+            except (yaml.YAMLError, TypeError):
+                key = None
+            if key is None:
+                continue
+            line = key_node.start_mark.line + 1
+            if key in first_line:
+                raise DuplicateKeyError(".".join([*path, str(key)]), first_line[key], line)
+            first_line[key] = line
+            self._check_unique_keys(value_node, (*path, str(key)))
+
+
+class DuplicateKeyError(yaml.YAMLError):
+    """A key written twice in one mapping of a YAML file (see :class:`UniqueKeyLoader`)."""
+
+    def __init__(self, key: str, first_line: int, second_line: int) -> None:
+        self.key, self.first_line, self.second_line = key, first_line, second_line
+        super().__init__(f"{key!r} at lines {first_line} and {second_line}")
+
+
+def read_yaml(text: str, source: str | Path):
+    """The document of ``text`` (None if it holds nothing); repeated keys and bad YAML are PipelineErrors."""
+    loader = UniqueKeyLoader(text)
+    try:
+        node = loader.get_single_node()
+        return None if node is None else loader.construct_document(node)
+    except DuplicateKeyError as err:
+        what = "section" if "." not in err.key else "option"
+        lines = (f"twice on line {err.first_line}" if err.first_line == err.second_line
+                 else f"twice, at lines {err.first_line} and {err.second_line}")
+        raise PipelineError(f"{what} '{err.key}' is written {lines}",
+                            file=source, hint="keep one of them (YAML would silently use the last and ignore the first)") from None
+    except yaml.YAMLError as err:
+        raise PipelineError(f"not valid YAML: {err}", file=source) from None
+    finally:
+        loader.dispose()
+
+
 def load_params(path: str | Path | None = None) -> Params:
-    """Read and validate ``params.yaml`` (defaults for absent sections or keys)."""
+    """Read and validate ``params.yaml`` (defaults for absent sections or keys).
+
+    No file at the default place means every section on its defaults; a file that is empty
+    (or only comments), a repeated key or section, or an invalid value is a PipelineError.
+    """
     path = Path(path) if path is not None else DEFAULT_PARAMS
     if not path.exists():
         if path == DEFAULT_PARAMS:
             return parse_params({}, "defaults")
         raise PipelineError("parameter file not found", file=path)
     try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as err:
-        raise PipelineError(f"not valid YAML: {err}", file=path) from None
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise PipelineError(f"not a text file: {err}", file=path) from None
+    raw = read_yaml(text, path)
+    if raw is None:
+        raise PipelineError("the parameter file is empty (or only comments)", file=path,
+                            hint="write the sections you change (`hsc init` writes a complete file), "
+                                 "or remove the file to run every stage on its defaults")
     params = parse_params(raw, str(path))
     params.source = path
     return params
+
+
+def sections_on_defaults(params: Params) -> list[str]:
+    """The sections of ``params`` that the file left out (or left empty): they run on their defaults.
+
+    In the order of the pipeline; every section when there was no file. ``hsc run`` prints them
+    (see :func:`defaults_note`), so that a section missing by mistake does not go unnoticed.
+    Example: a params.yaml with only ``ingest: {workers: 2}`` -> every section but ``ingest``.
+    """
+    return list(params.on_defaults)
+
+
+def defaults_note(params: Params) -> str | None:
+    """One line naming the sections on defaults, or None when the file gives every section."""
+    names = sections_on_defaults(params)
+    if not names:
+        return None
+    where = params.source if params.source is not None else DEFAULT_PARAMS
+    if len(names) == len(section_models()):
+        return f"every section runs on its defaults ({where} {'has none' if params.source else 'not found'})"
+    return f"section(s) not in {where}, running on defaults: {', '.join(names)}"
 
 
 def stage_params(stage: str, path: str | Path | None = None) -> StageConfig:

@@ -1,6 +1,6 @@
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field
 
@@ -67,13 +67,13 @@ class ControllerConfig(StageConfig):
     K_s: float = Field(0.08, description="lateral-error gain of the feedback [Nm/m]")
     K_psi_per_deg: float = Field(0.03, description="heading-error gain of the feedback [Nm/deg]: the heading error enters in degrees")
     K_SoHF: float = Field(1.5, ge=0, description="strength of haptic feedback K_SoHF [-]")
-    K_LoHS: float = Field(0.92, ge=0, description="level of haptic support (feedforward gain) of a single simulation [-]; the grid uses grid_k_lohs")
+    K_LoHS: float = Field(0.92, ge=0, le=1, description="level of haptic support (feedforward gain) of a single simulation [-]; the grid uses grid_k_lohs")
     K_LoHA: float = Field(0.0, ge=0, description="level of haptic authority: extra stiffness T_LoHA = K_LoHA (delta_R - delta) [Nm/rad] (choice of form; 0 = off, the default)")
     feedforward: Literal["identity", "inverse_wheel"] = Field("identity", description="F(s) of T_ff = K_LoHS F(s) delta_R: identity [Nm/rad, gain 1] (thesis simulation) or the inverse wheel dynamics J_w s^2 + B_w s + K_w behind a low-pass (thesis experiment)")
     ff_lowpass_rad_s: float = Field(20.0, gt=0, description="corner frequency of the second-order low-pass 1/(s/w_c + 1)^2 behind the inverse wheel dynamics of the feedforward [rad/s] (choice)")
     sharing: Literal["complement", "thesis"] = Field("complement", description="wheel torque sharing: complement = K_co_fdc 1, K_co_dr 1 - K_LoHS (choice); thesis = thesis_k_co_dr / thesis_k_co_fdc")
-    thesis_k_co_dr: float = Field(0.37, ge=0, description="driver share K_co_dr of the `thesis` sharing [-]")
-    thesis_k_co_fdc: float = Field(0.63, ge=0, description="controller share K_co_fdc of the `thesis` sharing [-]")
+    thesis_k_co_dr: float = Field(0.37, ge=0, le=1, description="driver share K_co_dr of the `thesis` sharing [-]")
+    thesis_k_co_fdc: float = Field(0.63, ge=0, le=1, description="controller share K_co_fdc of the `thesis` sharing [-]")
 
 
 class Config(StageConfig):
@@ -104,6 +104,6 @@ class Config(StageConfig):
     derived_steer_lowpass_hz: float = Field(2.0, gt=0, description="corner frequency of the zero-phase low-pass 1/(1 + (f/f_c)^4) of derived_steer_model: dynamic [Hz] (as hcr.steer_lowpass_hz)")
     grid_drivers: list[str] = Field(default_factory=lambda: list(TUNING_NAMES), description="driver tunings of the grid (names of driver.tunings)")
     grid_hcrs: list[str] = Field(default_factory=lambda: list(TUNING_NAMES), description="HCR tunings of the grid: the driver-alone run of these tunings")
-    grid_k_lohs: list[float] = Field(default_factory=lambda: [0.5, 0.92], description="feedforward gains K_LoHS of the grid")
+    grid_k_lohs: list[Annotated[float, Field(ge=0, le=1)]] = Field(default_factory=lambda: [0.5, 0.92], min_length=1, description="feedforward gains K_LoHS of the grid")
     weber_fraction: float = Field(0.1, ge=0, lt=1, description="w of the thesis conflict definition, max |T_hsc| over the whole scenario window")
     divergence_lateral_m: float = Field(20.0, gt=0, description="|lateral| beyond which a simulation counts as diverged (unstable configuration) and raises an error [m]")

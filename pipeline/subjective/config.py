@@ -1,4 +1,6 @@
 """Stage: subjective."""
+from typing import Annotated
+
 from pydantic import Field, model_validator
 
 from pipeline._config_base import StageConfig
@@ -8,9 +10,9 @@ class Config(StageConfig):
     """Analysis of the CARS and Van der Laan questionnaires (METHOD.md section 8)."""
 
     groups: list[str] = Field(["curve_cutters", "R3L5"], min_length=2, max_length=2, description="the two driver groups compared by Kruskal-Wallis (values of the 'group' column), in table and figure order")
-    participants_per_group: dict[str, int] = Field({"curve_cutters": 16, "R3L5": 16}, description="participants each group had in the experiment; a group with fewer in the file is labelled incomplete in the figures")
+    participants_per_group: dict[str, Annotated[int, Field(ge=1)]] = Field({"curve_cutters": 16, "R3L5": 16}, description="participants each group had in the experiment; a group with fewer in the file is labelled incomplete in the figures")
     hcrs: list[str] = Field(["R4L4", "R3L5", "R2L1", "Personalised"], min_length=3, description="reference trajectories (values of the 'hcr' column): the within factor of the Friedman tests, in table and figure order")
-    ff_gains: list[float] = Field([0.5, 0.92], min_length=1, description="feedforward gains K_LoHS (values of the 'ff' column), in table and figure order")
+    ff_gains: list[Annotated[float, Field(gt=0, le=1)]] = Field([0.5, 0.92], min_length=1, description="feedforward gains K_LoHS (values of the 'ff' column), in table and figure order")
     usefulness_items: list[str] = Field(["q1", "q3", "q5", "q7", "q9"], min_length=2, description="Van der Laan items averaged into usefulness (only complete item sets are scored)")
     satisfaction_items: list[str] = Field(["q2", "q4", "q6", "q8"], min_length=2, description="Van der Laan items averaged into satisfaction (only complete item sets are scored)")
     quantile_method: str = Field("linear", pattern="^(linear|lower|higher|midpoint|nearest|hazen|weibull|median_unbiased|normal_unbiased)$", description="numpy quantile method of the quartiles and IQR ('linear' = R type 7, the R/pandas default)")
