@@ -204,3 +204,24 @@ def test_hsc_stopped_during_ingest(ingest_project, reap, command, signame, statu
     assert _temporaries(out) == []
     assert len(list(out.glob("*.parquet"))) < N_RUNS  # it stopped early
     assert not (out / "index.csv").exists()  # the stage did not pretend to finish
+
+
+def _fail_zero(i):
+    if i == 0:
+        raise ValueError("run 0 is broken")
+    return i
+
+
+def test_dask_workers_are_not_the_pools_and_stay_up():
+    """A failing map on a Dask cluster stops this command's tasks, not the cluster's workers."""
+    distributed = pytest.importorskip("dask.distributed")
+    from pipeline.parallel import map_runs
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            pids = set(client.run(os.getpid).values())
+        with pytest.raises(ValueError, match="run 0 is broken"):
+            map_runs(_fail_zero, range(6), scheduler=cluster.scheduler_address)
+        with distributed.Client(cluster) as client:
+            assert set(client.run(os.getpid).values()) == pids  # the same worker processes, still up
+        assert map_runs(_fail_zero, range(1, 4), scheduler=cluster.scheduler_address) == [1, 2, 3]
