@@ -1,4 +1,6 @@
 """Stage: subjective."""
+from typing import Annotated
+
 from pydantic import Field, model_validator
 
 from pipeline._config_base import StageConfig
