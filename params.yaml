@@ -66,8 +66,12 @@ ingest:
 segment:
   # duration of the prepositioning phase before curve start [s]
   prepositioning_s: 5.0
-  # duration of the curve phase from curve start [s]
+  # duration of the curve phase from curve start [s] (curve_window: fixed_s)
   curve_s: 6.0
+  # choice (METHOD.md section 3): the instant the curve phase starts (and the prepositioning phase ends): the start of the entry clothoid (clothoid_start), or the start of the constant-radius arc (arc_start)
+  curve_start: clothoid_start
+  # choice (METHOD.md section 3): end of the curve phase: curve_s seconds after its start (fixed_s), or where the car reaches the curve's end, the end of the exit clothoid (to_curve_end)
+  curve_window: fixed_s
   # where curve starts come from: the road geometry, or the logged curvature alone
   source: road
   # |curvature| above which the car is in a curve (curvature source) [1/m]
@@ -91,6 +95,12 @@ classify:
   off_road_car_fraction: 0.5
   # a time step between samples of the curve phase longer than this means missing samples: the curve is unclassified [s]
   max_sample_gap_s: 0.05
+  # choice (METHOD.md section 4): a car inside the band at curve start takes as entry side the side it first leaves the band to (first_side_left), or is class 4 unless it later crosses the band from one side to the other, then as first_side_left (literal_table: the thesis's table, entry 'in band' = class 4)
+  band_entry: first_side_left
+  # choice (METHOD.md section 4): a curve with 3 or more transitions is class 1 / 7 as with 2 (severe_class), or class 0 with reason many_transitions (unclassified; the thesis's table defines the severe classes by 2 transitions)
+  many_transitions: severe_class
+  # choice (METHOD.md section 4): a tie of the dominant class goes to the class more frequent in the later run, then to the lower class number (later_run_then_lower), or stays unresolved: dominant class 0, label e.g. R0L5 (unresolved)
+  dominant_tie: later_run_then_lower
 
 # Reference trajectories (HCR) from day-1 driving (METHOD.md section 5).
 hcr:
@@ -100,18 +110,20 @@ hcr:
   steering_ratio: 16.0
   # class pairs R<right>L<left> whose class-average HCR is built
   class_pairs: [R4L4, R3L5, R2L1]
-  # a direction of class 4 (centreline) uses the zero-offset centreline instead of the average of class-4 drivers (the thesis's R4L4 is the centreline)
-  class4_is_centreline: true
+  # choice (METHOD.md section 5): the centreline HCR, also used for every class-4 direction of a class pair (R4L4 = the centreline): zero = exact zero offset, driver_model = the path of the sim section's Saleh driver model (centreline tuning) driving the curve alone, as the thesis generated it
+  centreline: zero
+  # choice (METHOD.md section 5): where the class-average HCRs come from: day1 = the current experiment's day-1 drivers, or PATH = a folder of earlier day-1 canonical runs (as hsc ingest writes them), classified with the classify section (the thesis built them from an earlier experiment); personalised HCRs always come from the current day 1
+  class_average_source: day1
   # length of the raised-cosine blend outside each curve window: the profile's edge value and slope are faded to zero over this distance on the straight [m]
   taper_m: 30.0
   # length of the Savitzky-Golay window (cubic) for the lateral slope and second derivative used for heading and path curvature (0 = plain finite differences) [m]
   derivative_window_m: 5.0
-  # how the reference steering-wheel angle delta_R follows from the path curvature: steady_state = the steady-state bicycle model R_s (L + K_us V^2) kappa_P (METHOD.md section 5; lags the car's yaw / side-slip response in the clothoids), dynamic = the inverse of the bicycle model's steering-wheel angle -> path curvature dynamics applied along the whole road (non-causally: it anticipates the curvature) behind a zero-phase low-pass of steer_lowpass_hz (pipeline.sim.vehicle.dynamic_steering_wheel_angle)
-  steer_model: steady_state
+  # how the reference steering-wheel angle delta_R follows from the path curvature (METHOD.md section 5): steady_state = the steady-state bicycle model R_s (L + K_us V^2) kappa_P (lags the car's yaw / side-slip response in the clothoids), dynamic (default: the only one whose centreline HCR the controller alone follows within 0.1 m) = the inverse of the bicycle model's steering-wheel angle -> path curvature dynamics applied along the whole road (non-causally: it anticipates the curvature) behind a zero-phase low-pass of steer_lowpass_hz (pipeline.sim.vehicle.dynamic_steering_wheel_angle)
+  steer_model: dynamic
   # corner frequency f_c of the zero-phase low-pass 1/(1 + (f/f_c)^4) of steer_model: dynamic [Hz] (choice; for f_c >= 1 Hz it changes the controller-alone tracking of the centreline HCR by < 2 mm)
   steer_lowpass_hz: 2.0
-  # psi of the reference: the offset path's tangent (tangent, METHOD.md section 5) or the yaw angle a car holds on it in steady state, tangent minus the steady-state side-slip of the bicycle model (yaw; the FDCA heading feedback then does not fight the side-slip)
-  reference_heading: tangent
+  # psi of the reference (METHOD.md section 5): the offset path's tangent (tangent) or the yaw angle a car holds on it in steady state, tangent minus the steady-state side-slip of the bicycle model (yaw, default; the FDCA heading feedback then does not fight the side-slip)
+  reference_heading: yaw
 
 # Torque, conflict and driving metrics per curve and phase (METHOD.md section 7).
 metrics:
@@ -119,14 +131,28 @@ metrics:
   conflict_definition: thesis
   # w: driver torque must exceed w * max|T_hsc| of the window to count as conflict
   weber_fraction: 0.1
+  # choice (METHOD.md section 7): where max|T_hsc| of the Weber threshold is taken: curve_window = the curve's prepositioning + curve window, run = the whole run (the thesis: 'percentage of time of the trial')
+  conflict_max_window: curve_window
+  # choice (METHOD.md section 7): conflict_torque_nm = mean |T_hsc - T_dr| over the conflict samples, 0 when none (mean_in_conflict), or mean of O(t) |T_hsc - T_dr| over the phase (time_weighted)
+  conflict_torque: mean_in_conflict
   # aggregation of curves per participant x condition x direction x phase
   aggregate: median
+  # choice (METHOD.md section 7): measured haptic runs of a condition that count, per participant and condition: all (pooled), first or last (lowest / highest trial; the thesis analysed one run per condition); the day-2 reclassification follows it
+  day2_runs: all
   # appendix_e_threshold: in the curve phase |T_driver| must exceed (1 + this) * mean |T_driver| of the prepositioning phase
   curve_threshold_fraction: 0.2
   # steering reversal rate: smallest steering-wheel angle change that counts as a reversal [deg]
   srr_gap_deg: 2.0
   # steering reversal rate: cut-off of the 2nd-order zero-phase Butterworth low-pass [Hz]
   srr_cutoff_hz: 0.6
+  # steering reversal rate of a phase: reversals found on the whole run's filtered signal and counted in the phase where they complete (whole_run), or the phase filtered and walked alone as the reference MATLAB code does, whose first sample is then a stationary point (window)
+  srr_window: whole_run
+  # steering entropy: resampling interval of the 2nd-order Taylor prediction (Nakayama et al. 1999: 150 ms) [s]
+  entropy_interval_s: 0.15
+  # steering entropy: alpha = this percentile of |prediction error| of the baseline [%]
+  entropy_alpha_percentile: 90.0
+  # steering entropy: baseline of alpha: manual = the participant's measured runs without controller, pooled (NaN without any), own_run = each run's own whole signal
+  entropy_baseline: manual
   # time-to-line-crossing values above this (or no crossing at all) are reported as this value [s]
   tlc_cap_s: 20.0
   # parallel worker processes over runs; 0 = number of cores, 1 = no parallelism

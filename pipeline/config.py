@@ -94,6 +94,7 @@ def _format_validation_error(err: ValidationError, section: str, source: str) ->
 MOVED_OPTIONS: dict[tuple[str, str], str] = {
     ("ingest", "runs_manifest"): "experiment.manifest",
     ("subjective", "questionnaires"): "experiment.questionnaires",
+    ("hcr", "class4_is_centreline"): "hcr.centreline",
 }
 
 

@@ -5,9 +5,13 @@ first turned towards the inside of the curve, ``u = +lateral`` in a left curve a
 ``u = -lateral`` in a right curve, so that one rule serves both directions: the car is on the
 *inner* side when ``u > band``, on the *outer* side when ``u < -band``, in the *band* otherwise.
 
-* **Entry side**: the side at curve start. **choice** (METHOD.md): a car in the band at curve
-  start gets as entry side the side where it first leaves the band (reason
-  ``entry_from_band``); a car that never leaves the band in the curve phase is class 4.
+* **Entry side**: the side at curve start. A car in the band at curve start
+  (``classify.band_entry``, **choice**, METHOD.md section 4): ``first_side_left`` (default)
+  gets as entry side the side where it first leaves the band (reason ``entry_from_band``);
+  ``literal_table`` (the thesis's table read literally: entry "in band" is class 4) is class 4
+  (reason ``entry_in_band``) unless it later crosses the band from one side to the other,
+  then it is classed as with ``first_side_left``. A car that never leaves the band in the
+  curve phase is class 4 under both.
 * **Transitions**: the number of changes between the inner and the outer side within the
   curve phase; visits to the band in between are ignored, so dipping into the band and leaving
   it on the same side is no transition.
@@ -24,7 +28,10 @@ first turned towards the inside of the curve, ``u = +lateral`` in a left curve a
 
   Because an entry from the band is mapped to the side it first leaves to, every combination
   falls in this table (e.g. band -> outer -> inner is class 2), and class 4 means "never left
-  the band".
+  the band" (or, with ``literal_table``, "entered in the band and never crossed it").
+  **3 or more transitions** (``classify.many_transitions``, **choice**: the thesis's table
+  has the severe classes for 2): ``severe_class`` (default) class 1 / 7 as for 2;
+  ``unclassified`` class 0 with reason ``many_transitions`` (entry side and count kept).
 
 **Hysteresis.** A Schmitt trigger decides the side: from the band the car is on a side once
 ``|u| > band + h/2``; from a side it is back in the band once ``|u| < band - h/2``
@@ -38,7 +45,8 @@ clearly left it).
 inside the log), ``no_samples``, ``nan_samples`` (NaN lateral in the curve phase),
 ``time_gap`` (a step between curve-phase samples longer than ``max_sample_gap_s``),
 ``off_road`` (|lateral| beyond the off-road limit somewhere in the curve phase). For these
-``entry_side`` is ``none`` and ``transitions`` is -1.
+``entry_side`` is ``none`` and ``transitions`` is -1. With ``many_transitions: unclassified``
+also ``many_transitions`` (entry side and transition count kept).
 """
 
 from __future__ import annotations
@@ -53,6 +61,10 @@ from pipeline.road.geometry import DIRECTION_SIGN
 
 INNER, BAND, OUTER = 1, 0, -1
 SIDE_NAME = {INNER: "inner", BAND: "band", OUTER: "outer"}
+
+#: readings of ``classify.band_entry`` and ``classify.many_transitions``
+BAND_ENTRIES = ("first_side_left", "literal_table")
+MANY_TRANSITIONS = ("severe_class", "unclassified")
 
 #: (entry side, min(transitions, 2)) -> class
 CLASS_TABLE = {
@@ -132,6 +144,8 @@ def classify_curve(
     t_s: np.ndarray | None = None,
     max_sample_gap_s: float = np.inf,
     complete: bool = True,
+    band_entry: str = "first_side_left",
+    many_transitions: str = "severe_class",
 ) -> CurveClass:
     """Class (1..7, or 0 with a reason) of one curve from its curve-phase lateral samples.
 
@@ -148,6 +162,8 @@ def classify_curve(
     t_s : sample times of ``lateral_m`` [s], to detect missing samples.
     max_sample_gap_s : longest allowed step of ``t_s`` [s].
     complete : False when the segment's windows are not inside the log.
+    band_entry : ``first_side_left`` or ``literal_table`` (a band entry without a crossing is class 4).
+    many_transitions : ``severe_class`` (3+ transitions are class 1 / 7) or ``unclassified`` (class 0).
 
     Returns
     -------
@@ -159,7 +175,20 @@ def classify_curve(
 
     >>> classify_curve(np.array([-0.3, -0.2, 0.0, 0.2, 0.3]), "left", 0.1)
     CurveClass(entry_side='outer', transitions=1, cls=2, reason='ok')
+
+    Entering in the band and leaving it to the outside, never crossing:
+
+    >>> classify_curve(np.array([0.0, -0.2, -0.3]), "left", 0.1)
+    CurveClass(entry_side='outer', transitions=0, cls=5, reason='entry_from_band')
+    >>> classify_curve(np.array([0.0, -0.2, -0.3]), "left", 0.1, band_entry="literal_table")
+    CurveClass(entry_side='band', transitions=0, cls=4, reason='entry_in_band')
     """
+    if band_entry not in BAND_ENTRIES:
+        raise PipelineError(f"unknown band entry reading {band_entry!r}", column="classify.band_entry",
+                            hint=f"use one of {', '.join(BAND_ENTRIES)}")
+    if many_transitions not in MANY_TRANSITIONS:
+        raise PipelineError(f"unknown many-transitions reading {many_transitions!r}", column="classify.many_transitions",
+                            hint=f"use one of {', '.join(MANY_TRANSITIONS)}")
     lat = np.asarray(lateral_m, dtype=float)
     if not complete:
         return CurveClass("none", -1, 0, "incomplete_window")
@@ -184,6 +213,10 @@ def classify_curve(
         return CurveClass("band", 0, 4, "stays_in_band")
     entry = int(sides[0])
     transitions = int(sides.size - 1)
+    if states[0] == BAND and transitions == 0 and band_entry == "literal_table":
+        return CurveClass("band", 0, 4, "entry_in_band")
+    if transitions >= 3 and many_transitions == "unclassified":
+        return CurveClass(SIDE_NAME[entry], transitions, 0, "many_transitions")
     reason = "entry_from_band" if states[0] == BAND else "ok"
     return CurveClass(SIDE_NAME[entry], transitions, CLASS_TABLE[(entry, min(transitions, 2))], reason)
 
@@ -223,7 +256,7 @@ def classify_run(df: pd.DataFrame, segments: pd.DataFrame, cfg: Any, off_road_li
             lateral[curve], row.direction, cfg.band_m, cfg.hysteresis_m,
             lead_in_lateral_m=lateral[i_lead:curve.start] if cfg.lead_in_s > 0 else None,
             off_road_limit_m=off_road_limit, t_s=t[curve], max_sample_gap_s=cfg.max_sample_gap_s,
-            complete=bool(row.complete),
+            complete=bool(row.complete), band_entry=cfg.band_entry, many_transitions=cfg.many_transitions,
         ))
     keep = [c for c in ("curve", "direction", "station_start", "t_start", "complete") if c in segments.columns]
     out = segments[keep].reset_index(drop=True).copy()

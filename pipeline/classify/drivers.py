@@ -24,20 +24,33 @@ class Dominant(NamedTuple):
     tie_classes: str  # the tied classes joined by '|', '' without a tie
 
 
-def dominant_class(classes: np.ndarray, runs: np.ndarray | None = None) -> Dominant:
+DOMINANT_TIES = ("later_run_then_lower", "unresolved")
+
+
+def dominant_class(classes: np.ndarray, runs: np.ndarray | None = None, tie_rule: str = "later_run_then_lower") -> Dominant:
     """Most frequent class of a driver's curves of one direction, and its share.
 
-    Ties (several classes with the maximum count) go to the class that is more frequent in
-    the later run (``runs`` ordered: larger = later; when still tied, the next-later run,
-    and so on), then to the lower class number (METHOD.md section 4, **choice**).
-    Consistency = count of the dominant class / number of curves. Class 0 (unclassified)
-    is ignored. Without any classified curve: class 0, consistency 0.0, n_curves 0.
+    Ties (several classes with the maximum count), ``classify.dominant_tie`` (**choice**,
+    METHOD.md section 4): ``later_run_then_lower`` (default) gives the class that is more
+    frequent in the later run (``runs`` ordered: larger = later; when still tied, the
+    next-later run, and so on), then the lower class number; ``unresolved`` gives class 0
+    (the driver's label then reads e.g. ``R0L5``). Either way the tie is reported.
+    Consistency = count of the most frequent class / number of curves. Class 0
+    (unclassified) is ignored. Without any classified curve: class 0, consistency 0.0,
+    n_curves 0.
 
     Examples
     --------
     >>> dominant_class(np.array([3, 3, 5, 5]), runs=np.array([1, 1, 2, 2]))
     Dominant(dominant_class=5, consistency=0.5, n_curves=4, tie=True, tie_classes='3|5')
+    >>> dominant_class(np.array([3, 3, 5, 5]), runs=np.array([1, 1, 2, 2]), tie_rule="unresolved")
+    Dominant(dominant_class=0, consistency=0.5, n_curves=4, tie=True, tie_classes='3|5')
     """
+    if tie_rule not in DOMINANT_TIES:
+        from pipeline.errors import PipelineError
+
+        raise PipelineError(f"unknown dominant-class tie rule {tie_rule!r}", column="classify.dominant_tie",
+                            hint=f"use one of {', '.join(DOMINANT_TIES)}")
     classes = np.asarray(classes, dtype=int)
     runs = np.zeros(classes.size, dtype=int) if runs is None else np.asarray(runs)
     ok = classes != 0
@@ -48,7 +61,9 @@ def dominant_class(classes: np.ndarray, runs: np.ndarray | None = None) -> Domin
     top = values[counts == counts.max()]
     tie = top.size > 1
     winner = int(top[0])
-    if tie:
+    if tie and tie_rule == "unresolved":
+        winner = 0
+    elif tie:
         run_order = np.unique(runs)[::-1]  # latest first
         # lexsort sorts ascending by the last key first: lower class number as the final tie-break
         per_run = np.array([[np.sum((classes == c) & (runs == r)) for r in run_order] for c in top])
@@ -58,10 +73,10 @@ def dominant_class(classes: np.ndarray, runs: np.ndarray | None = None) -> Domin
                     "|".join(str(int(c)) for c in top) if tie else "")
 
 
-def _dominant_table(curves: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+def _dominant_table(curves: pd.DataFrame, keys: list[str], tie_rule: str = "later_run_then_lower") -> pd.DataFrame:
     rows = []
     for key, part in curves.groupby(keys, sort=True, dropna=False):
-        d = dominant_class(part["class"].to_numpy(), part["trial"].to_numpy())
+        d = dominant_class(part["class"].to_numpy(), part["trial"].to_numpy(), tie_rule)
         rows.append({**dict(zip(keys, key if isinstance(key, tuple) else (key,))), **d._asdict(),
                      "n_unclassified": int((part["class"] == 0).sum())})
     return pd.DataFrame(rows, columns=keys + list(Dominant._fields) + ["n_unclassified"])
@@ -73,9 +88,10 @@ def measured(curves: pd.DataFrame, day: int) -> pd.DataFrame:
     return curves[(curves["day"].astype(int) == day) & ~train]
 
 
-def driver_classes(curves: pd.DataFrame) -> pd.DataFrame:
-    """Dominant class and consistency per participant and direction over day-1 measured curves."""
-    table = _dominant_table(measured(curves, 1), ["participant", "direction"])
+def driver_classes(curves: pd.DataFrame, tie_rule: str = "later_run_then_lower") -> pd.DataFrame:
+    """Dominant class and consistency per participant and direction over day-1 measured curves
+    (ties: ``tie_rule``, :func:`dominant_class`)."""
+    table = _dominant_table(measured(curves, 1), ["participant", "direction"], tie_rule)
     return table[DRIVER_CLASS_COLUMNS].reset_index(drop=True)
 
 
@@ -109,17 +125,22 @@ RECLASS_DRIVER_COLUMNS = ["participant", "group", "direction", "hcr", "ff", "day
 RECLASS_COLUMNS = ["group", "direction", "hcr", "ff", "n_drivers", "n_kept", "share_kept", "mean_day2_consistency"]
 
 
-def reclassification_by_driver(curves: pd.DataFrame, day1_classes: pd.DataFrame, groups: pd.Series) -> pd.DataFrame:
+def reclassification_by_driver(curves: pd.DataFrame, day1_classes: pd.DataFrame, groups: pd.Series,
+                               tie_rule: str = "later_run_then_lower", day2_runs: str = "all") -> pd.DataFrame:
     """Per participant, condition (hcr x ff) and direction: day-2 dominant class vs day-1's.
 
     ``kept`` is True when both are classified and equal. Participants without a day-1
-    dominant class get ``day1_class`` 0 (never kept).
+    dominant class get ``day1_class`` 0 (never kept). ``day2_runs`` (``metrics.day2_runs``):
+    the runs of a condition that count, as in the objective analysis
+    (:func:`pipeline.metrics.aggregate.condition_runs`); ``tie_rule`` as :func:`dominant_class`.
     """
+    from pipeline.metrics.aggregate import condition_runs
+
     day2 = measured(curves, 2)
-    day2 = day2[day2["hcr"].notna()]
+    day2 = condition_runs(day2[day2["hcr"].notna()], day2_runs)
     if day2.empty:
         return pd.DataFrame(columns=RECLASS_DRIVER_COLUMNS)
-    table = _dominant_table(day2, ["participant", "hcr", "ff", "direction"])
+    table = _dominant_table(day2, ["participant", "hcr", "ff", "direction"], tie_rule)
     table = table.rename(columns={"dominant_class": "day2_class", "consistency": "day2_consistency"})
     day1 = day1_classes.set_index(["participant", "direction"])["dominant_class"]
     idx = pd.MultiIndex.from_arrays([table["participant"], table["direction"]])
@@ -148,11 +169,12 @@ def consistency_by_group(day1_classes: pd.DataFrame, by_driver: pd.DataFrame, gr
     """Distribution of consistency per group, direction and session.
 
     Session ``day1`` and one session per day-2 condition ``<hcr>-<ff>`` (e.g. ``R3L5-0.5``). Group ``all`` pools every driver. Drivers without a classified curve
-    (dominant class 0) are left out of the statistics.
+    (``n_curves`` 0) are left out of the statistics; a driver whose tie is left unresolved
+    (dominant class 0, ``classify.dominant_tie: unresolved``) counts with the share of its tied classes.
     """
-    d1 = day1_classes[day1_classes["dominant_class"] != 0].assign(
+    d1 = day1_classes[day1_classes["n_curves"] > 0].assign(
         session="day1", group=lambda d: d["participant"].map(groups).fillna("none").astype(str))
-    d2 = by_driver[by_driver["day2_class"] != 0].rename(columns={"day2_consistency": "consistency"})
+    d2 = by_driver[by_driver["n_curves"] > 0].rename(columns={"day2_consistency": "consistency"})
     d2 = d2.assign(session=lambda d: d["hcr"].astype(str) + "-" + d["ff"].map(lambda v: f"{float(v):g}"))
     cols = ["participant", "group", "direction", "session", "consistency"]
     long = pd.concat([d1[cols], d2[cols]], ignore_index=True)

@@ -77,11 +77,15 @@ def read_curves(path: str | Path) -> pd.DataFrame:
                                     "entry_side": str, "reason": str, "run_key": str})
 
 
-def summarise(curves: pd.DataFrame) -> dict[str, pd.DataFrame]:
-    """Driver classes, labels, reclassification and consistency tables from the curve table."""
+def summarise(curves: pd.DataFrame, tie_rule: str = "later_run_then_lower", day2_runs: str = "all") -> dict[str, pd.DataFrame]:
+    """Driver classes, labels, reclassification and consistency tables from the curve table.
+
+    ``tie_rule``: ``classify.dominant_tie``; ``day2_runs``: ``metrics.day2_runs`` (the runs of
+    a day-2 condition the reclassification counts, as the objective analysis).
+    """
     groups = participant_groups(curves)
-    classes = driver_classes(curves)
-    by_driver = reclassification_by_driver(curves, classes, groups)
+    classes = driver_classes(curves, tie_rule)
+    by_driver = reclassification_by_driver(curves, classes, groups, tie_rule, day2_runs)
     return {
         "driver_classes": classes,
         "driver_labels": driver_labels(classes, groups),
@@ -92,10 +96,11 @@ def summarise(curves: pd.DataFrame) -> dict[str, pd.DataFrame]:
 
 
 def run_classify(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: Any, road: Any, road_cfg: Any,
-                 reuse: bool = True) -> dict[str, pd.DataFrame]:
+                 reuse: bool = True, day2_runs: str = "all") -> dict[str, pd.DataFrame]:
     """Classify every run ``runs_dir/*.parquet``; write ``out`` and the summaries beside it.
 
     With ``reuse``, the rows of ``out`` of runs whose content key is unchanged are kept.
+    ``day2_runs``: ``metrics.day2_runs`` (the day-2 reclassification follows it).
     """
     from pipeline.cache import read_previous
     from pipeline.io import write_csv
@@ -104,7 +109,7 @@ def run_classify(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: A
     files = list_runs(runs_dir)
     previous = read_previous(out, read_curves) if reuse else None
     curves = classify_runs(files, cfg, segment_cfg, road, road_cfg, previous)
-    tables = {"curves": curves, **summarise(curves)}
+    tables = {"curves": curves, **summarise(curves, cfg.dominant_tie, day2_runs)}
     out = Path(out)
     write_csv(curves, out)
     for key, name in OUTPUT_NAMES.items():

@@ -5,7 +5,8 @@
    linearly interpolated on the grid ``k * grid_step_m`` (curve start is a grid point).
 2. **Direction profiles**: the mean over curves (class average: all day-1 measured curves of
    that direction of all drivers whose dominant class for it matches; personalised: the
-   driver's own day-1 measured curves of that direction; centreline: zero). Unclassified
+   driver's own day-1 measured curves of that direction; centreline: zero, or the driver
+   model's path with ``hcr.centreline: driver_model``). Unclassified
    curves (class 0) and curves whose window is not fully covered by finite samples are left
    out and counted.
 3. **Road reference**: the left profile on every left curve, the right one on every right
@@ -20,20 +21,20 @@
    * ``x, y`` = :meth:`Road.to_world`
    * ``psi = psi_road + atan2(l', 1 - kappa l)`` (exact tangent of the offset path; it is the
      ``psi_road + atan(l')`` of METHOD.md when ``kappa l << 1``); with
-     ``reference_heading: yaw`` the steady-state side-slip beta_ss(kappa_P) of the bicycle model
-     is subtracted (the yaw angle of a car that holds the path)
+     ``reference_heading: yaw`` (default) the steady-state side-slip beta_ss(kappa_P) of the
+     bicycle model is subtracted (the yaw angle of a car that holds the path)
    * path curvature ``kappa_P = [(1 - kappa l)(kappa (1 - kappa l) + l'') + l' (kappa' l + 2 kappa l')]
      / ((1 - kappa l)^2 + l'^2)^(3/2)`` (curvature of a parametric curve from P' and P''
      in the Frenet frame; kappa_P = kappa when l = 0, kappa / (1 - kappa c) for a constant
      offset c on an arc)
    * ``steer = delta_R``, with steering ratio ``steering_ratio`` and the road's speed:
-     ``steer_model: steady_state`` (default, METHOD.md) the steady-state steering-wheel angle
-     of the bicycle model for ``kappa_P`` (:func:`pipeline.sim.steady_state_steering_wheel_angle`);
-     ``steer_model: dynamic`` the angle whose response of the bicycle model has the path
-     curvature ``kappa_P`` along the road driven at that speed, the inverse dynamics applied
-     non-causally behind a zero-phase low-pass of ``steer_lowpass_hz``
+     ``steer_model: dynamic`` (default) the angle whose response of the bicycle model has the
+     path curvature ``kappa_P`` along the road driven at that speed, the inverse dynamics
+     applied non-causally behind a zero-phase low-pass of ``steer_lowpass_hz``
      (:func:`pipeline.sim.vehicle.dynamic_steering_wheel_angle`; equal to the steady-state
-     angle on arcs, leading it in the clothoids).
+     angle on arcs, leading it in the clothoids); ``steer_model: steady_state`` (METHOD.md's
+     words) the steady-state steering-wheel angle of the bicycle model for ``kappa_P``
+     (:func:`pipeline.sim.steady_state_steering_wheel_angle`).
 
    l' and l'' come from a cubic Savitzky-Golay filter over ``derivative_window_m`` (exact for
    polynomials up to degree 3; averaged driver profiles still carry millimetre noise, which
@@ -156,6 +157,54 @@ def centreline_profile(station_rel_m: np.ndarray) -> Profile:
     """Zero offset on the grid."""
     grid = np.asarray(station_rel_m, dtype=float)
     return Profile(grid.copy(), np.zeros_like(grid))
+
+
+CENTRELINES = ("zero", "driver_model")
+
+
+def driver_model_centreline_profile(station_rel_m: np.ndarray, direction: str, road: Any, sim_cfg: Any,
+                                    tuning: str = "centreline") -> Profile:
+    """The centreline HCR as the thesis generated it: the path of the Saleh driver model
+    (``sim.driver.tunings[tuning]``, by default ``centreline``) driving one curve alone.
+
+    The curve has the geometry of the first ``direction`` curve of ``road`` (radius, clothoid
+    and total length); the model drives it at ``sim_cfg.vehicle.V`` from rest on the
+    centreline of a straight that covers the profile's prepositioning window, with the sim
+    section's wheel, time step and discretisation (:func:`pipeline.sim.scenario.simulate_from_config`,
+    no controller, no noise). Its lateral offset against station relative to curve start,
+    linearly interpolated on ``station_rel_m``, is the profile (``hcr.centreline: driver_model``).
+    The model has no preview, so the profile is 0 up to curve start.
+    """
+    from pipeline.road.geometry import Road
+    from pipeline.sim.scenario import simulate_from_config
+
+    grid = np.asarray(station_rel_m, dtype=float)
+    rows = road.curves[road.curves["direction"] == direction]
+    if rows.empty:
+        raise PipelineError(f"the road has no {direction} curve to drive the centreline driver model on",
+                            hint="use hcr.centreline: zero, or a road with curves of both directions")
+    c = rows.iloc[0]
+    length = float(c.station_end - c.station_start)
+    margin = 10.0
+    start = max(-grid[0], 0.0) + margin
+    one_curve = Road(pd.DataFrame([dict(curve=1, direction=direction, station_start=start, station_end=start + length,
+                                        radius_m=float(c.radius_m), clothoid_m=float(c.clothoid_m))]),
+                     length_m=start + max(grid[-1], length) + margin)
+    run = simulate_from_config(sim_cfg, one_curve, tuning, None, None, one_curve.length_m / sim_cfg.vehicle.V)
+    lateral = np.interp(start + grid, run["station"].to_numpy(), run["lateral"].to_numpy())
+    return Profile(grid.copy(), lateral)
+
+
+def centreline_profiles(station_rel_m: np.ndarray, centreline: str, road: Any = None, sim_cfg: Any = None) -> dict[str, Profile]:
+    """The centreline HCR's left and right profiles: ``zero`` (exact zero offset) or
+    ``driver_model`` (:func:`driver_model_centreline_profile`)."""
+    if centreline == "zero":
+        return {d: centreline_profile(station_rel_m) for d in DIRECTIONS}
+    if centreline != "driver_model":
+        raise PipelineError(f"unknown centreline HCR {centreline!r}", column="hcr.centreline", hint=f"use one of {', '.join(CENTRELINES)}")
+    if road is None or sim_cfg is None:
+        raise PipelineError("the driver-model centreline needs the road and the sim section", column="hcr.centreline")
+    return {d: driver_model_centreline_profile(station_rel_m, d, road, sim_cfg) for d in DIRECTIONS}
 
 
 def place_on_road(profile_left: Profile, profile_right: Profile, road: Any, station_m: np.ndarray, taper_m: float) -> np.ndarray:

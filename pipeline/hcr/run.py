@@ -13,7 +13,7 @@ from pipeline.hcr.hcr import (
     DIRECTIONS,
     CurveProfiles,
     Profile,
-    centreline_profile,
+    centreline_profiles,
     class_average_profile,
     curve_profiles,
     parse_pair,
@@ -90,21 +90,30 @@ def day1_profiles(run_files: list[Path], curves: pd.DataFrame, grid: np.ndarray,
     return CurveProfiles(table, grid, lateral), rows
 
 
-def build_references(profiles: CurveProfiles, driver_classes: pd.DataFrame, cfg: Any) -> tuple[dict[str, dict[str, Profile]], pd.DataFrame]:
+def build_references(profiles: CurveProfiles, driver_classes: pd.DataFrame, cfg: Any, road: Any = None, sim_cfg: Any = None,
+                     class_source: tuple[CurveProfiles, pd.DataFrame] | None = None) -> tuple[dict[str, dict[str, Profile]], pd.DataFrame]:
     """Direction profiles of the centreline, the class pairs and every participant.
+
+    The centreline follows ``cfg.centreline`` (``driver_model`` needs ``road`` and the
+    ``sim_cfg`` section) and stands for every class-4 direction of a class pair. The class
+    averages come from ``class_source`` (profiles and driver classes of earlier day-1 runs,
+    ``hcr.class_average_source: PATH``) when given, else from ``profiles`` / ``driver_classes``;
+    the personalised HCRs always from ``profiles``.
 
     Returns ``{name: {"left": Profile, "right": Profile}}`` and an index table with a status
     per HCR (``ok`` or why it could not be built).
     """
     grid = profiles.station_rel_m
-    built: dict[str, dict[str, Profile]] = {"centreline": {d: centreline_profile(grid) for d in DIRECTIONS}}
+    centre = centreline_profiles(grid, cfg.centreline, road, sim_cfg)
+    built: dict[str, dict[str, Profile]] = {"centreline": centre}
     index = [dict(hcr="centreline", kind="centreline", participant="", status="ok")]
+    class_profiles, class_drivers = class_source if class_source is not None else (profiles, driver_classes)
     for pair in cfg.class_pairs:
         classes = parse_pair(pair)
         try:
             built[f"class_{pair}"] = {
-                d: centreline_profile(grid) if (classes[d] == 4 and cfg.class4_is_centreline)
-                else class_average_profile(profiles, driver_classes, d, classes[d]) for d in DIRECTIONS}
+                d: centre[d] if classes[d] == 4 else class_average_profile(class_profiles, class_drivers, d, classes[d])
+                for d in DIRECTIONS}
             index.append(dict(hcr=pair, kind="class_average", participant="", status="ok"))
         except PipelineError as err:
             index.append(dict(hcr=pair, kind="class_average", participant="", status=err.message))
@@ -135,13 +144,38 @@ def profiles_long(built: dict[str, dict[str, Profile]]) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)
 
 
+def earlier_day1_source(folder: str | Path, grid: np.ndarray, segment_cfg: Any, classify_cfg: Any, road: Any,
+                        road_cfg: Any) -> tuple[CurveProfiles, pd.DataFrame]:
+    """Profiles and driver classes of the day-1 runs in ``folder`` (``hcr.class_average_source: PATH``).
+
+    ``folder`` holds canonical runs (``hsc ingest`` output, its ``index.csv`` or every
+    ``*.parquet``) of an earlier experiment; they are segmented and classified here with the
+    ``segment`` and ``classify`` sections, as the current day 1 is.
+    """
+    from pipeline.classify.drivers import driver_classes
+    from pipeline.classify.run import classify_runs
+    from pipeline.schema import list_runs
+
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise PipelineError("folder of earlier day-1 runs not found", file=folder, column="hcr.class_average_source",
+                            hint="give a folder of canonical runs (hsc ingest --out-dir), or day1")
+    files = list_runs(folder)
+    curves = classify_runs(files, classify_cfg, segment_cfg, road, road_cfg)
+    profiles, _ = day1_profiles(files, curves, grid, segment_cfg, road)
+    return profiles, driver_classes(curves, classify_cfg.dominant_tie)
+
+
 def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, cfg: Any, segment_cfg: Any,
             road: Any, road_cfg: Any, vehicle: Any, profiles_cache: str | Path | None = None,
-            reuse: bool = True) -> dict[str, Any]:
+            reuse: bool = True, classify_cfg: Any = None, sim_cfg: Any = None) -> dict[str, Any]:
     """Build and write every HCR: ``<out_dir>/<name>.parquet``, ``profiles.csv``, ``index.csv``.
 
     ``profiles_cache`` (Parquet): the day-1 curve profiles of every run with its content key;
     read (with ``reuse``) to reuse the profiles of unchanged runs, and rewritten, when given.
+    ``classify_cfg`` (the classify section; default its defaults) classifies the earlier
+    day-1 runs of ``hcr.class_average_source: PATH``; ``sim_cfg`` (the sim section; default
+    its defaults with ``vehicle``) drives the ``hcr.centreline: driver_model`` centreline.
     """
     from pipeline.cache import OutputRecord, content_key, read_previous, value_key
     from pipeline.classify.run import read_curves
@@ -161,12 +195,23 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     profiles, rows = day1_profiles(files, curves, grid, segment_cfg, road, previous)
     if profiles_cache is not None:
         write_parquet(rows, profiles_cache)
-    built, index = build_references(profiles, driver_classes, cfg)
+    if sim_cfg is None:
+        from pipeline.sim.config import Config as SimConfig
+
+        sim_cfg = SimConfig(vehicle=vehicle)
+    class_source = None
+    if cfg.class_average_source != "day1":
+        if classify_cfg is None:
+            from pipeline.classify.config import Config as ClassifyConfig
+
+            classify_cfg = ClassifyConfig()
+        class_source = earlier_day1_source(cfg.class_average_source, grid, segment_cfg, classify_cfg, road, road_cfg)
+    built, index = build_references(profiles, driver_classes, cfg, road, sim_cfg, class_source)
     out_dir = Path(out_dir)
     # a reference is remade only when its profiles (or the road, parameters, code) changed:
     # adding a driver changes the class averages and adds one personalised reference
     record = OutputRecord(out_dir / ".references.json", force=not reuse)
-    common = value_key("hcr reference", road, cfg, vehicle, road_cfg.speed_mps)
+    common = value_key("hcr reference", road, cfg, vehicle, road_cfg.speed_mps)  # the profiles carry the rest
     for name, by_dir in built.items():
         target = out_dir / f"{name}.parquet"
         key = content_key(common, value_key(by_dir["left"], by_dir["right"]))

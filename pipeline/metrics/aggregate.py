@@ -19,7 +19,37 @@ def measured_haptic_curves(curves: pd.DataFrame) -> pd.DataFrame:
     return curves.loc[keep]
 
 
-def aggregate_conditions(curves: pd.DataFrame, how: str = "median", metrics: list[str] | None = None) -> pd.DataFrame:
+#: Columns that identify a participant's condition (the runs ``metrics.day2_runs`` chooses among).
+CONDITION_RUN_KEYS = ["participant", "hcr", "ff"]
+DAY2_RUNS = ("all", "first", "last")
+
+
+def condition_runs(curves: pd.DataFrame, which: str = "all", keys: list[str] | None = None) -> pd.DataFrame:
+    """The rows of the runs that count per participant and condition (``metrics.day2_runs``).
+
+    ``all``: every run (the repeated trials of a condition pooled); ``first`` / ``last``: only
+    the run with the lowest / highest ``trial`` of each participant x condition (``keys``,
+    default participant, hcr, ff), as the thesis analysed one run per condition.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> c = pd.DataFrame(dict(participant="1", hcr="R4L4", ff=0.5, trial=[1, 1, 2, 3], value=[1, 2, 3, 4]))
+    >>> condition_runs(c, "last")["value"].tolist(), condition_runs(c, "first")["value"].tolist()
+    ([4], [1, 2])
+    """
+    if which not in DAY2_RUNS:
+        raise PipelineError(f"unknown day2_runs {which!r}", column="metrics.day2_runs", hint=f"use one of {', '.join(DAY2_RUNS)}")
+    if which == "all" or curves.empty:
+        return curves
+    keys = keys or CONDITION_RUN_KEYS
+    trial = pd.to_numeric(curves["trial"])
+    chosen = trial.groupby([curves[k] for k in keys], dropna=False).transform("min" if which == "first" else "max")
+    return curves.loc[trial == chosen]
+
+
+def aggregate_conditions(curves: pd.DataFrame, how: str = "median", metrics: list[str] | None = None,
+                         day2_runs: str = "all") -> pd.DataFrame:
     """One value per participant x condition (HCR, FF) x direction x phase.
 
     Parameters
@@ -31,12 +61,15 @@ def aggregate_conditions(curves: pd.DataFrame, how: str = "median", metrics: lis
         The median (default) is robust to a single badly driven curve.
     metrics : list of str, optional
         Metric columns to aggregate (default: all of :data:`METRIC_COLUMNS` present).
+    day2_runs : {'all', 'first', 'last'}
+        Runs of a participant's condition that count (``metrics.day2_runs``,
+        :func:`condition_runs`).
 
     Returns
     -------
     DataFrame with ``participant, group, hcr, ff, direction, phase, n_curves``, the aggregated
     metrics, ``synthetic`` (any of the cell's runs synthetic) and ``conflict_definition``. Only day-2, non-training, complete haptic curves count
-    (:func:`measured_haptic_curves`); all trials of a condition are pooled.
+    (:func:`measured_haptic_curves`); by default all trials of a condition are pooled.
 
     Examples
     --------
@@ -49,7 +82,7 @@ def aggregate_conditions(curves: pd.DataFrame, how: str = "median", metrics: lis
     if how not in ("median", "mean"):
         raise PipelineError(f"unknown aggregate {how!r}", column="metrics.aggregate", hint="use median or mean")
     metrics = [m for m in (metrics or METRIC_COLUMNS) if m in curves.columns]
-    data = measured_haptic_curves(curves)
+    data = condition_runs(measured_haptic_curves(curves), day2_runs)
     if data.empty:
         raise PipelineError("no measured day-2 haptic curves to aggregate",
                             hint="check that the runs have day 2, an hcr and training = false")

@@ -5,10 +5,15 @@ opposite directions and the driver's torque is large enough to be felt,
 
     O(t) = 1  if  T_dr(t) * T_hsc(t) < 0  and  |T_dr(t)| > w * max_window |T_hsc|,
 
-with w = 0.1 (a Weber fraction) and the maximum taken over the analysed window (a curve's
-prepositioning + curve phase). Conflict time [%] = 100 * mean(O) over a phase; conflict torque
-[Nm] = mean |T_hsc - T_dr| over the conflict samples (0 when there are none), reported beside
-the mean over all samples of the phase.
+with w = 0.1 (a Weber fraction) and the maximum taken over the analysed window:
+``metrics.conflict_max_window`` = ``curve_window`` (default, **choice**: the curve's
+prepositioning + curve phase) or ``run`` (the whole run, the thesis's "percentage of time of
+the trial"). Conflict time [%] = 100 * mean(O) over a phase. Conflict torque [Nm]
+(``metrics.conflict_torque``, **choice**): ``mean_in_conflict`` (default) = mean |T_hsc - T_dr|
+over the conflict samples (0 when there are none), or ``time_weighted`` = mean of
+O(t) |T_hsc - T_dr| over all samples of the phase. ``conflict_torque_all_nm``, the mean
+|T_hsc - T_dr| over all samples whether in conflict or not, is reported beside them; it is
+**not a conflict measure** (it counts agreement too).
 
 The thesis tried other definitions (its Appendix E); they are registered by name in
 :data:`DEFINITIONS` and selected with ``metrics.conflict_definition``. See docs/metrics.md.
@@ -43,14 +48,20 @@ def thesis_conflict_mask(
     return (td * th < 0) & (np.abs(td) > weber_fraction * window_max_hsc)
 
 
-def conflict_summary(mask: np.ndarray, torque_driver: np.ndarray, torque_hsc: np.ndarray) -> dict[str, float]:
-    """Conflict time [%], conflict torque over conflict samples and over all samples [Nm]."""
+def conflict_summary(mask: np.ndarray, torque_driver: np.ndarray, torque_hsc: np.ndarray,
+                     torque: str = "mean_in_conflict") -> dict[str, float]:
+    """Conflict time [%], conflict torque (``torque`` as in :func:`phase_conflict`) and the mean
+    |T_hsc - T_dr| over all samples (not a conflict measure) [Nm] of one interval."""
     mask = np.asarray(mask, dtype=bool)
     diff = np.abs(np.asarray(torque_hsc, dtype=float) - np.asarray(torque_driver, dtype=float))
     n = mask.size
+    if torque == "time_weighted":
+        conflict_torque = float(np.where(mask, diff, 0.0).mean()) if n else float("nan")
+    else:
+        conflict_torque = float(diff[mask].mean()) if mask.any() else 0.0
     return {
         "conflict_time_pct": 100.0 * float(mask.mean()) if n else float("nan"),
-        "conflict_torque_nm": float(diff[mask].mean()) if mask.any() else 0.0,
+        "conflict_torque_nm": conflict_torque,
         "conflict_torque_all_nm": float(diff.mean()) if n else float("nan"),
     }
 
@@ -77,6 +88,10 @@ class WindowTorques:
     fb: np.ndarray
     prep: np.ndarray
     curve: np.ndarray
+    #: max |T_hsc| and max |T_fb| over each window's whole run (scalar or (n_windows, 1));
+    #: needed by ``max_window="run"`` only
+    run_max_hsc: np.ndarray | float | None = None
+    run_max_fb: np.ndarray | float | None = None
 
     @property
     def valid(self) -> np.ndarray:
@@ -89,6 +104,15 @@ class ConflictParams:
 
     weber_fraction: float = 0.1
     curve_threshold_fraction: float = 0.2
+    #: where max|T_hsc| (max|T_fb| of ``feedback``) of the Weber threshold is taken: the
+    #: curve's window (``curve_window``) or its whole run (``run``)
+    max_window: str = "curve_window"
+    #: what ``conflict_torque_nm`` holds: ``mean_in_conflict`` or ``time_weighted``
+    torque: str = "mean_in_conflict"
+
+
+MAX_WINDOWS = ("curve_window", "run")
+CONFLICT_TORQUES = ("mean_in_conflict", "time_weighted")
 
 
 @dataclass(frozen=True)
@@ -106,6 +130,19 @@ def _window_max_abs(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return np.max(np.where(valid, np.abs(values), 0.0), axis=-1, keepdims=True)
 
 
+def _threshold_max(values: np.ndarray, run_max, w: WindowTorques, p: ConflictParams, name: str) -> np.ndarray:
+    """max |values| of the Weber threshold: over each window, or over each window's run."""
+    if p.max_window == "curve_window":
+        return _window_max_abs(values, w.valid)
+    if p.max_window != "run":
+        raise PipelineError(f"unknown conflict max window {p.max_window!r}", column="metrics.conflict_max_window",
+                            hint=f"use one of {', '.join(MAX_WINDOWS)}")
+    if run_max is None:
+        raise PipelineError(f"max|{name}| over the run is not known for these windows", column="metrics.conflict_max_window",
+                            hint="lay the windows out with pipeline.metrics.curves.window_torques, which records it")
+    return np.broadcast_to(np.asarray(run_max, dtype=float), (values.shape[0], 1)) if values.ndim == 2 else np.asarray(run_max, dtype=float)
+
+
 def _phase_mean_abs(values: np.ndarray, phase: np.ndarray) -> np.ndarray:
     n = phase.sum(axis=-1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -115,10 +152,10 @@ def _phase_mean_abs(values: np.ndarray, phase: np.ndarray) -> np.ndarray:
 def conflict_thesis(w: WindowTorques, p: ConflictParams) -> ConflictIndicator:
     """Thesis (METHOD.md section 7): T_dr T_hsc < 0 and |T_dr| > w max_window |T_hsc|.
 
-    The maximum is over the curve's prepositioning + curve window (both phases share it).
-    Opponent: T_hsc.
+    The maximum is over the curve's prepositioning + curve window (both phases share it), or
+    over the whole run with ``p.max_window = "run"``. Opponent: T_hsc.
     """
-    mask = thesis_conflict_mask(w.driver, w.hsc, p.weber_fraction, _window_max_abs(w.hsc, w.valid)) & w.valid
+    mask = thesis_conflict_mask(w.driver, w.hsc, p.weber_fraction, _threshold_max(w.hsc, w.run_max_hsc, w, p, "T_hsc")) & w.valid
     return ConflictIndicator(mask, w.hsc)
 
 
@@ -172,9 +209,10 @@ def conflict_feedback(w: WindowTorques, p: ConflictParams) -> ConflictIndicator:
 
     The feedback (SoHF) torque is the part of the controller that corrects a deviation from
     the HCR, i.e. the part the driver feels pushing back; feedforward corrections the driver
-    does not feel do not count. Opponent: T_fb.
+    does not feel do not count. The maximum follows ``p.max_window`` as in the thesis
+    definition. Opponent: T_fb.
     """
-    mask = thesis_conflict_mask(w.driver, w.fb, p.weber_fraction, _window_max_abs(w.fb, w.valid)) & w.valid
+    mask = thesis_conflict_mask(w.driver, w.fb, p.weber_fraction, _threshold_max(w.fb, w.run_max_fb, w, p, "T_fb")) & w.valid
     return ConflictIndicator(mask, w.fb)
 
 
@@ -201,14 +239,34 @@ def get_definition(name: str) -> ConflictDefinition:
         ) from None
 
 
-def phase_conflict(indicator: ConflictIndicator, driver: np.ndarray, phase: np.ndarray) -> dict[str, np.ndarray]:
-    """Conflict time [%], conflict torque [Nm] and conflict torque over all samples per window row.
+def phase_conflict(indicator: ConflictIndicator, driver: np.ndarray, phase: np.ndarray,
+                   torque: str = "mean_in_conflict") -> dict[str, np.ndarray]:
+    """Conflict time [%], conflict torque [Nm] and mean torque difference per window row.
 
-    conflict_time_pct = 100 * (number of conflict samples in the phase) / (samples in the phase);
-    conflict_torque_nm = mean |opponent - T_dr| over the phase's conflict samples (0 if none);
-    conflict_torque_all_nm = the same mean over all samples of the phase.
+    With N = samples of the phase, C = its conflict samples, d(t) = |opponent - T_dr|:
+
+    * conflict_time_pct = 100 |C| / N;
+    * conflict_torque_nm: ``torque="mean_in_conflict"`` (default) sum_C d / |C| (0 if C is
+      empty); ``torque="time_weighted"`` sum_C d / N = mean of O(t) d(t) over the phase
+      (= mean_in_conflict x conflict time / 100);
+    * conflict_torque_all_nm = sum d / N over all samples of the phase -- not a conflict
+      measure (agreeing samples count too).
+
     Rows whose phase is empty get NaN.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ind = ConflictIndicator(np.array([[True, False, True, False]]), np.array([[2.0, 2.0, 2.0, 2.0]]))
+    >>> driver, phase = np.array([[-1.0, 1.0, -2.0, 1.5]]), np.ones((1, 4), bool)
+    >>> {k: float(v[0]) for k, v in phase_conflict(ind, driver, phase).items()}  # d = 3, 1, 4, 0.5
+    {'conflict_time_pct': 50.0, 'conflict_torque_nm': 3.5, 'conflict_torque_all_nm': 2.125}
+    >>> float(phase_conflict(ind, driver, phase, "time_weighted")["conflict_torque_nm"][0])  # (3 + 4) / 4
+    1.75
     """
+    if torque not in CONFLICT_TORQUES:
+        raise PipelineError(f"unknown conflict torque {torque!r}", column="metrics.conflict_torque",
+                            hint=f"use one of {', '.join(CONFLICT_TORQUES)}")
     phase = np.asarray(phase, dtype=bool)
     mask = indicator.mask & phase
     diff = np.abs(indicator.opponent - driver)
@@ -216,7 +274,11 @@ def phase_conflict(indicator: ConflictIndicator, driver: np.ndarray, phase: np.n
     n_conf = mask.sum(axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
         time_pct = np.where(n_phase > 0, 100.0 * n_conf / n_phase, np.nan)
-        torque = np.where(n_conf > 0, np.where(mask, diff, 0.0).sum(axis=-1) / n_conf, 0.0)
-        torque = np.where(n_phase > 0, torque, np.nan)
+        in_conflict = np.where(mask, diff, 0.0).sum(axis=-1)
+        if torque == "mean_in_conflict":
+            value = np.where(n_conf > 0, in_conflict / n_conf, 0.0)
+        else:
+            value = in_conflict / n_phase
+        value = np.where(n_phase > 0, value, np.nan)
         torque_all = np.where(n_phase > 0, np.where(phase, diff, 0.0).sum(axis=-1) / n_phase, np.nan)
-    return {"conflict_time_pct": time_pct, "conflict_torque_nm": torque, "conflict_torque_all_nm": torque_all}
+    return {"conflict_time_pct": time_pct, "conflict_torque_nm": value, "conflict_torque_all_nm": torque_all}

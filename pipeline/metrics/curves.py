@@ -19,10 +19,15 @@ import pandas as pd
 from pipeline.errors import PipelineError
 from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, WindowTorques, get_definition, phase_conflict
 from pipeline.metrics.driving import (
+    entropy_alpha,
     frenet_kinematics,
+    lane_exceedances,
     sd_lateral_position,
+    steering_entropies,
+    steering_prediction_errors,
     steering_reversal_rates,
     time_to_line_crossing,
+    windowed_reversal_rates,
 )
 
 PHASES = ("prepositioning", "curve")
@@ -30,7 +35,8 @@ PHASES = ("prepositioning", "curve")
 #: Metric columns of the curve table, in order.
 TORQUE_COLUMNS = ["driver_torque_nm", "hsc_torque_nm", "feedback_torque_nm", "feedforward_torque_nm"]
 CONFLICT_COLUMNS = ["conflict_time_pct", "conflict_torque_nm", "conflict_torque_all_nm"]
-DRIVING_COLUMNS = ["srr_per_min", "tlc_min_s", "sdlp_m", "lat_acc_max_mps2"]
+DRIVING_COLUMNS = ["srr_per_min", "tlc_min_s", "sdlp_m", "lat_acc_max_mps2", "lane_exceedances", "lane_exceedance_s",
+                   "steering_entropy"]
 METRIC_COLUMNS = TORQUE_COLUMNS + CONFLICT_COLUMNS + DRIVING_COLUMNS
 
 _TORQUE_CHANNELS = {"driver_torque_nm": "torque_driver", "hsc_torque_nm": "torque_hsc",
@@ -93,8 +99,19 @@ def _stacked_phase(values: np.ndarray, start: np.ndarray, length: np.ndarray, ro
     return values[start[rows, None] + np.arange(length[rows[0]])[None, :]]
 
 
-def _phase_reversal_rates(steer_deg: np.ndarray, start: np.ndarray, length: np.ndarray, fs_hz: float, gap_deg: float, cutoff_hz: float) -> np.ndarray:
-    """SRR of each curve's phase; phases of equal length are filtered together (one filtfilt)."""
+def _phase_reversal_rates(steer_deg: np.ndarray, start: np.ndarray, length: np.ndarray, fs_hz: float, gap_deg: float,
+                          cutoff_hz: float, srr_window: str = "window") -> np.ndarray:
+    """SRR of each curve's phase (``metrics.srr_window``).
+
+    ``whole_run``: reversals of the whole run's filtered signal, counted in the phase where they
+    complete (:func:`~pipeline.metrics.driving.windowed_reversal_rates`). ``window``: each phase
+    filtered and walked alone (the reference MATLAB code); phases of equal length are filtered
+    together (one filtfilt).
+    """
+    if srr_window == "whole_run":
+        return windowed_reversal_rates(steer_deg, fs_hz, start, length, gap_deg, cutoff_hz)
+    if srr_window != "window":
+        raise PipelineError(f"unknown srr window {srr_window!r}", column="metrics.srr_window", hint="use whole_run or window")
     out = np.full(len(start), np.nan)
     for n in np.unique(length):
         if n < 2:
@@ -102,6 +119,24 @@ def _phase_reversal_rates(steer_deg: np.ndarray, start: np.ndarray, length: np.n
         rows = np.flatnonzero(length == n)
         out[rows] = steering_reversal_rates(_stacked_phase(steer_deg, start, length, rows), fs_hz, gap_deg, cutoff_hz)
     return out
+
+
+def _phase_entropies(steer_deg: np.ndarray, start: np.ndarray, length: np.ndarray, fs_hz: float, alpha: float,
+                     interval_s: float) -> np.ndarray:
+    """Steering entropy of each curve's phase (resampled from the phase's first sample)."""
+    out = np.full(len(start), np.nan)
+    for n in np.unique(length):
+        if n < 2:
+            continue
+        rows = np.flatnonzero(length == n)
+        errors = steering_prediction_errors(_stacked_phase(steer_deg, start, length, rows), fs_hz, interval_s)
+        out[rows] = steering_entropies(errors, alpha)
+    return out
+
+
+def run_entropy_alpha(steer_rad: np.ndarray, fs_hz: float, interval_s: float = 0.15, percentile: float = 90.0) -> float:
+    """alpha of the steering entropy from one whole run: the ``percentile`` of |prediction error| [deg]."""
+    return entropy_alpha(steering_prediction_errors(np.degrees(np.asarray(steer_rad, dtype=float)), fs_hz, interval_s), percentile)
 
 
 def sample_rate_hz(t_s: np.ndarray) -> float:
@@ -118,8 +153,17 @@ def window_torques(df, windows: CurveWindows) -> WindowTorques:
     def channel(name: str) -> np.ndarray:
         return windows.take(np.asarray(df[name], dtype=float) if name in df else nan)
 
+    def run_max(name: str) -> float:
+        values = np.abs(np.asarray(df[name], dtype=float)) if name in df else nan
+        return float(np.nanmax(values)) if np.isfinite(values).any() else float("nan")
+
     return WindowTorques(channel("torque_driver"), channel("torque_hsc"), channel("torque_ff"), channel("torque_fb"),
-                         windows.prep, windows.curve)
+                         windows.prep, windows.curve, run_max("torque_hsc"), run_max("torque_fb"))
+
+
+def conflict_params(cfg) -> ConflictParams:
+    """The conflict definitions' parameters from the ``metrics`` section."""
+    return ConflictParams(cfg.weber_fraction, cfg.curve_threshold_fraction, cfg.conflict_max_window, cfg.conflict_torque)
 
 
 def conflict_tables(torques: WindowTorques, params: ConflictParams, definitions: list[str] | None = None) -> dict[str, dict[str, dict[str, np.ndarray]]]:
@@ -131,7 +175,7 @@ def conflict_tables(torques: WindowTorques, params: ConflictParams, definitions:
         out[name] = {}
         for phase in PHASES:
             mask = torques.prep if phase == "prepositioning" else torques.curve
-            values = phase_conflict(indicator, torques.driver, mask)
+            values = phase_conflict(indicator, torques.driver, mask, params.torque)
             if not haptic:
                 values = {k: np.full_like(v, np.nan) for k, v in values.items()}
             out[name][phase] = values
@@ -146,6 +190,7 @@ def curve_metrics(
     car_width_m: float = 1.8,
     definition: str | None = None,
     all_definitions: bool = False,
+    entropy_alpha_deg: float | None = None,
 ) -> pd.DataFrame | tuple[pd.DataFrame, pd.DataFrame]:
     """Metrics of every curve and phase of one run.
 
@@ -161,6 +206,9 @@ def curve_metrics(
         Weber fraction, conflict definition, SRR gap and cut-off, TLC cap.
     lane_width_m, car_width_m : float
         From the road section.
+    entropy_alpha_deg : float, optional
+        alpha of the steering entropy [deg] (the participant's baseline); None = from this
+        run's whole signal (:func:`run_entropy_alpha`).
     definition : str, optional
         Conflict definition (default ``cfg.conflict_definition``).
     all_definitions : bool
@@ -177,16 +225,24 @@ def curve_metrics(
     -----
     * torque metrics: mean |T| over the phase's samples.
     * conflict: the named definition (pipeline.metrics.conflict), window = prepositioning +
-      curve phase of the curve; :func:`~pipeline.metrics.conflict.phase_conflict` per phase.
-    * ``srr_per_min``: :func:`~pipeline.metrics.driving.steering_reversal_rate` of the phase's
-      steering-wheel angle in degrees.
+      curve phase of the curve (max|T| over it, or over the run: ``conflict_max_window``);
+      :func:`~pipeline.metrics.conflict.phase_conflict` per phase (``conflict_torque``).
+    * ``srr_per_min``: steering reversal rate of the steering-wheel angle in degrees:
+      reversals of the whole run counted in the phase where they complete
+      (``srr_window: whole_run``) or :func:`~pipeline.metrics.driving.steering_reversal_rate`
+      of the phase alone (``window``).
+    * ``lane_exceedances``, ``lane_exceedance_s``: number and duration of the phase's runs of
+      |lateral| > lane_width/2 - car_width/2 (:func:`~pipeline.metrics.driving.lane_exceedances`).
+    * ``steering_entropy``: :func:`~pipeline.metrics.driving.steering_entropy` of the phase
+      with the given alpha.
     * ``tlc_min_s``: minimum over the phase of
       :func:`~pipeline.metrics.driving.time_to_line_crossing` (kinematics from the whole run).
     * ``sdlp_m``: sample SD of ``lateral`` over the phase.
     * ``lat_acc_max_mps2``: max |V psi'| over the phase
       (:func:`~pipeline.metrics.driving.frenet_kinematics`).
     """
-    table, long = curve_metric_columns(df, segments, cfg, lane_width_m, car_width_m, definition, all_definitions)
+    table, long = curve_metric_columns(df, segments, cfg, lane_width_m, car_width_m, definition, all_definitions,
+                                       entropy_alpha_deg)
     if not all_definitions:
         return pd.DataFrame(table)
     return pd.DataFrame(table), pd.DataFrame(long)
@@ -198,7 +254,8 @@ def _interleave(prep: np.ndarray, curve: np.ndarray) -> np.ndarray:
 
 
 def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_width_m: float = 3.6, car_width_m: float = 1.8,
-                         definition: str | None = None, all_definitions: bool = False) -> tuple[dict, dict | None]:
+                         definition: str | None = None, all_definitions: bool = False,
+                         entropy_alpha_deg: float | None = None) -> tuple[dict, dict | None]:
     """:func:`curve_metrics` as dicts of column arrays (cheap to concatenate over many runs)."""
     missing = [c for c in _NEEDED if c not in df.columns]
     if missing:
@@ -211,7 +268,7 @@ def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_wid
     windows = curve_windows(segments, n)
     torques = window_torques(ch, windows)
     haptic = bool(np.isfinite(torques.hsc).any())
-    params = ConflictParams(cfg.weber_fraction, cfg.curve_threshold_fraction)
+    params = conflict_params(cfg)
     names = list(DEFINITIONS) if all_definitions else [definition]
     conflicts = conflict_tables(torques, params, names)
 
@@ -226,6 +283,9 @@ def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_wid
                                   lane_width_m, car_width_m, cfg.tlc_cap_s)
     acc_w = np.abs(windows.take(kin.lateral_acc_mps2))
     steer_deg = np.degrees(ch["steer"])
+    interval_s = cfg.entropy_interval_s
+    if entropy_alpha_deg is None:
+        entropy_alpha_deg = run_entropy_alpha(ch["steer"], fs, interval_s, cfg.entropy_alpha_percentile) if n > 1 else float("nan")
     torque_w = dict(zip(TORQUE_COLUMNS, (torques.driver, torques.hsc, torques.fb, torques.ff)))
 
     per_phase = {}
@@ -239,12 +299,17 @@ def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_wid
                 cols.update({c: np.full(len(n_phase), np.nan) for c in TORQUE_COLUMNS[1:]})
             cols.update(conflicts[definition][phase])
             start, length = (windows.prep_start, windows.prep_len) if phase == "prepositioning" else (windows.curve_start, windows.curve_len)
-            cols["srr_per_min"] = _phase_reversal_rates(steer_deg, start, length, fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz)
+            cols["srr_per_min"] = _phase_reversal_rates(steer_deg, start, length, fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz,
+                                                        cfg.srr_window)
             cols["tlc_min_s"] = np.where(n_phase > 0, np.min(np.where(mask, tlc_w, np.inf), axis=1, initial=np.inf), np.nan)
             lat_phase = np.where(mask, lat_w, np.nan)
             sd = sd_lateral_position(lat_phase, axis=1) if n_phase.size and lat_phase.shape[1] else np.full(n_phase.size, np.nan)
             cols["sdlp_m"] = np.where(n_phase > 1, sd, np.nan)
             cols["lat_acc_max_mps2"] = np.where(n_phase > 0, np.max(np.where(mask, acc_w, -np.inf), axis=1, initial=-np.inf), np.nan)
+            count, duration = lane_exceedances(lat_phase, fs, lane_width_m, car_width_m, axis=1) if lat_phase.shape[1] else (np.zeros(n_phase.size), np.zeros(n_phase.size))
+            cols["lane_exceedances"] = np.where(n_phase > 0, count, np.nan)
+            cols["lane_exceedance_s"] = np.where(n_phase > 0, duration, np.nan)
+            cols["steering_entropy"] = _phase_entropies(steer_deg, start, length, fs, entropy_alpha_deg, interval_s)
         per_phase[phase] = cols
 
     n_curves = len(segments)
@@ -275,7 +340,7 @@ def conflict_indicator(df: pd.DataFrame, segments: pd.DataFrame, cfg, definition
     """
     windows = curve_windows(segments, len(df))
     torques = window_torques(df, windows)
-    indicator = get_definition(definition or cfg.conflict_definition)(torques, ConflictParams(cfg.weber_fraction, cfg.curve_threshold_fraction))
+    indicator = get_definition(definition or cfg.conflict_definition)(torques, conflict_params(cfg))
     out = np.zeros(len(df), dtype=bool)
     out[windows.index[indicator.mask]] = True
     return out

@@ -20,6 +20,13 @@ __all__ = [
     "steering_reversal_rate",
     "steering_reversal_rates",
     "reversal_count",
+    "reversal_samples",
+    "windowed_reversal_rates",
+    "lane_exceedances",
+    "steering_prediction_errors",
+    "entropy_alpha",
+    "steering_entropy",
+    "steering_entropies",
     "FrenetKinematics",
     "frenet_kinematics",
     "time_to_line_crossing",
@@ -56,18 +63,23 @@ def _stationary_points(filtered: np.ndarray) -> np.ndarray:
     return np.flatnonzero((np.abs(sign[:-1] - sign[1:]) == 2) | (d[:-1] == 0))
 
 
-def _upward_reversals(values: list[float], gap: float) -> int:
+def _upward_reversal_positions(values: list[float], gap: float) -> list[int]:
+    """Positions (into ``values``) of the stationary points that complete an upward reversal."""
     # Sequential by nature (each reversal resets the reference point); runs over the few
     # stationary points of the low-passed signal, never over samples.
-    n = 0
+    out = []
     ref = values[0] if values else 0.0
-    for v in values:
+    for k, v in enumerate(values):
         if v - ref > gap:
-            n += 1
+            out.append(k)
             ref = v
         elif v <= ref:
             ref = v
-    return n
+    return out
+
+
+def _upward_reversals(values: list[float], gap: float) -> int:
+    return len(_upward_reversal_positions(values, gap))
 
 
 def _reversals(filtered: np.ndarray, gap: float) -> int:
@@ -158,6 +170,196 @@ def steering_reversal_rates(angle_deg: np.ndarray, fs_hz: float, gap_deg: float 
     duration_min = (x.shape[1] - 1) / fs_hz / 60.0
     counts = [_reversals(row, gap_deg) for row in filtered]
     return np.asarray(counts, dtype=float) / duration_min
+
+
+def reversal_samples(angle_deg: np.ndarray, fs_hz: float, gap_deg: float = 2.0, cutoff_hz: float | None = 0.6) -> np.ndarray:
+    """Sample indices at which the steering reversals of a whole signal complete, sorted.
+
+    The algorithm of :func:`steering_reversal_rate` (filter, stationary points, upward and
+    downward walk) on the whole signal; a reversal is placed at the stationary point that
+    completes it (the one more than ``gap_deg`` beyond the reference point).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> angle = np.array([0.0, 1.0, 3.0, 4.0, 3.0, 1.0, 0.0, 1.0])
+    >>> reversal_samples(angle, 100.0, gap_deg=2.0, cutoff_hz=None).tolist()  # up at the peak, down at the trough
+    [3, 6]
+    """
+    x = np.asarray(angle_deg, dtype=float)
+    if x.size < 2:
+        return np.zeros(0, dtype=np.int64)
+    filtered = _lowpass_zero_phase(x, fs_hz, cutoff_hz)
+    points = _stationary_points(filtered)
+    values = filtered[points]
+    up = _upward_reversal_positions(values.tolist(), gap_deg)
+    down = _upward_reversal_positions((-values).tolist(), gap_deg)
+    return np.sort(points[np.asarray(up + down, dtype=np.int64)])
+
+
+def windowed_reversal_rates(angle_deg: np.ndarray, fs_hz: float, start: np.ndarray, length: np.ndarray,
+                            gap_deg: float = 2.0, cutoff_hz: float | None = 0.6) -> np.ndarray:
+    """Reversal rate [1/min] of windows of one long signal, reversals found on the whole signal.
+
+    ``metrics.srr_window: whole_run``: the signal (a whole run) is filtered and walked once
+    (:func:`reversal_samples`); window i = samples ``[start[i], start[i] + length[i])`` counts
+    the reversals that complete inside it, N_i, and its rate is N_i / ((length[i] - 1) / fs) * 60,
+    the duration convention of :func:`steering_reversal_rate`. Unlike running that function on
+    the window alone, the window's first sample is no stationary point and the filter has no
+    edge inside the run, so a steering ramp through the window start is no reversal. Windows
+    shorter than 2 samples get NaN.
+
+    Examples
+    --------
+    Up from 0 to 30 deg (samples 0..1000), back to 20 deg (..1200), then held; the window
+    [950, 1300) starts 1.5 deg below the peak:
+
+    >>> import numpy as np
+    >>> x = np.concatenate([np.linspace(0, 30, 1001), np.linspace(30, 20, 201)[1:], np.full(300, 20.0)])
+    >>> reversal_samples(x, 100.0, cutoff_hz=None).tolist()  # up at the peak, down where the hold begins
+    [1000, 1201]
+    >>> round(float(windowed_reversal_rates(x, 100.0, [950], [350], cutoff_hz=None)[0]), 2)  # both: 2 / 3.49 s
+    34.38
+    >>> round(steering_reversal_rate(x[950:1300], 100.0, cutoff_hz=None), 2)  # the window alone misses the peak: 1
+    17.19
+    """
+    start = np.asarray(start, dtype=np.int64)
+    length = np.asarray(length, dtype=np.int64)
+    points = reversal_samples(angle_deg, fs_hz, gap_deg, cutoff_hz)
+    counts = np.searchsorted(points, start + length, side="left") - np.searchsorted(points, start, side="left")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(length >= 2, counts / ((length - 1) / fs_hz) * 60.0, np.nan)
+
+
+# --------------------------------------------------------------------------------------------
+# Lane exceedances
+# --------------------------------------------------------------------------------------------
+def lane_exceedances(lateral_m: np.ndarray, fs_hz: float, lane_width_m: float = 3.6, car_width_m: float = 1.8,
+                     axis: int = -1) -> tuple[np.ndarray, np.ndarray]:
+    """Number and total duration [s] of lane exceedances (a car edge beyond a lane edge).
+
+    A sample exceeds when |lateral| > lane_width/2 - car_width/2 (0.9 m by default); an
+    exceedance is a run of consecutive exceeding samples, counted where it begins (an
+    exceedance already under way at the first sample counts once). Duration = number of
+    exceeding samples / fs. NaN samples (padding) never exceed.
+
+    Returns ``(count, duration_s)`` reduced over ``axis``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lat = np.array([0.95, 0.0, 0.0, -1.0, -1.2, 0.5, 0.92, 0.0])
+    >>> n, d = lane_exceedances(lat, 10.0)
+    >>> int(n), float(d)  # three runs: [0], [3, 4], [6]; 4 samples at 10 Hz
+    (3, 0.4)
+    """
+    lat = np.moveaxis(np.asarray(lateral_m, dtype=float), axis, -1)
+    with np.errstate(invalid="ignore"):
+        over = np.abs(lat) > (lane_width_m - car_width_m) / 2.0
+    before = np.zeros_like(over)
+    before[..., 1:] = over[..., :-1]
+    count = (over & ~before).sum(axis=-1)
+    return count, over.sum(axis=-1) / fs_hz
+
+
+# --------------------------------------------------------------------------------------------
+# Steering entropy
+# --------------------------------------------------------------------------------------------
+#: Bin edges of the steering entropy in units of alpha, on |prediction error| (Nakayama et al. 1999).
+ENTROPY_EDGES = (0.5, 1.0, 2.5, 5.0)
+
+
+def steering_prediction_errors(angle_deg: np.ndarray, fs_hz: float, interval_s: float = 0.15) -> np.ndarray:
+    """Prediction errors of the steering angle by 2nd-order Taylor extrapolation, per row.
+
+    The angle is resampled every k = round(interval_s * fs) samples (every k-th sample from the
+    first, no filter), theta_n, and each sample is predicted from the three before it:
+
+        theta^_n = theta_{n-1} + (theta_{n-1} - theta_{n-2})
+                   + 1/2 [(theta_{n-1} - theta_{n-2}) - (theta_{n-2} - theta_{n-3})],
+        e_n = theta_n - theta^_n                      (n = 3, 4, ...; Nakayama et al. 1999)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> steering_prediction_errors(np.array([0.0, 1.0, 2.0, 3.0, 4.0, 6.0]), 1.0, 1.0).tolist()  # exact on a line
+    [0.0, 0.0, 1.0]
+    """
+    x = np.asarray(angle_deg, dtype=float)
+    k = max(int(round(interval_s * fs_hz)), 1)
+    x = x[..., ::k]
+    if x.shape[-1] < 4:
+        return np.zeros(x.shape[:-1] + (0,))
+    predicted = 2.5 * x[..., 2:-1] - 2.0 * x[..., 1:-2] + 0.5 * x[..., :-3]
+    return x[..., 3:] - predicted
+
+
+def entropy_alpha(errors: np.ndarray, percentile: float = 90.0) -> float:
+    """alpha: the ``percentile`` (90th) of |prediction error| of a baseline (NaN when empty).
+
+    Linear interpolation between order statistics (numpy's default, R type 7).
+    """
+    e = np.abs(np.asarray(errors, dtype=float).ravel())
+    e = e[np.isfinite(e)]
+    return float(np.percentile(e, percentile)) if e.size else float("nan")
+
+
+def steering_entropies(errors: np.ndarray, alpha: float) -> np.ndarray:
+    """Steering entropy of each row of prediction errors, given the baseline's alpha.
+
+    Nine bins of the error, symmetric about 0, with edges at +-0.5, 1, 2.5 and 5 alpha
+    (|e| <= 0.5 alpha is the middle bin; (0.5, 1], (1, 2.5], (2.5, 5] and > 5 alpha on each
+    side); p_i = share of the row's errors in bin i, and
+
+        H = - sum_i p_i log_9 p_i        (0 log 0 = 0; 0 <= H <= 1).
+
+    Rows without errors, or a non-positive or NaN alpha, give NaN.
+    """
+    e = np.atleast_2d(np.asarray(errors, dtype=float))
+    out = np.full(e.shape[0], np.nan)
+    if e.shape[1] == 0 or not np.isfinite(alpha) or alpha <= 0:
+        return out
+    ring = np.digitize(np.abs(e), alpha * np.asarray(ENTROPY_EDGES), right=True)  # 0 (middle) .. 4
+    bins = 4 + np.sign(e).astype(int) * ring  # 0 .. 8
+    counts = np.stack([(bins == b).sum(axis=1) for b in range(9)], axis=1)
+    p = counts / e.shape[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = np.where(p > 0, -p * np.log(p) / np.log(9.0), 0.0)
+    return terms.sum(axis=1)
+
+
+def steering_entropy(angle_deg: np.ndarray, fs_hz: float, alpha: float, interval_s: float = 0.15) -> float:
+    """Steering entropy (Boer 1999 / Nakayama et al. 1999; SAE J2944 lists it) of one signal.
+
+    Parameters
+    ----------
+    angle_deg : steering-wheel angle [deg] of the analysed window, constant sampling rate.
+    fs_hz : sampling rate [Hz].
+    alpha : the baseline's 90th percentile of |prediction error| [deg]
+        (:func:`entropy_alpha` of :func:`steering_prediction_errors` of baseline driving).
+    interval_s : resampling interval of the prediction (0.15 s, Nakayama et al.).
+
+    Returns
+    -------
+    H in [0, 1]: :func:`steering_entropies` of :func:`steering_prediction_errors`. Higher =
+    less predictable, more corrective steering; a smooth polynomial-like steering gives 0.
+
+    References
+    ----------
+    Nakayama, O., Futami, T., Nakamura, T. and Boer, E.R. (1999). Development of a steering
+    entropy method for evaluating driver workload. SAE Technical Paper 1999-01-0892.
+    Boer, E.R. (2000). Behavioral entropy as an index of workload. Proc. HFES 44th Annual Meeting.
+    SAE J2944 (2015).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> angle = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # errors 0, 1, -2.5, 2, -0.5 at 1 Hz
+    >>> round(steering_entropy(angle, 1.0, alpha=1.0, interval_s=1.0), 4)  # bins 4, 5, 2, 6, 4: shares .4 .2 .2 .2
+    0.6063
+    """
+    x = np.asarray(angle_deg, dtype=float)
+    return float(steering_entropies(steering_prediction_errors(x, fs_hz, interval_s)[None, :], alpha)[0])
 
 
 # --------------------------------------------------------------------------------------------

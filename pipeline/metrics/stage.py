@@ -27,7 +27,7 @@ RUN_COLUMNS = ["run_id", "participant", "day", "hcr", "ff", "trial", "training",
 
 
 def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
-                   definition: str | None = None) -> tuple[dict, dict]:
+                   definition: str | None = None, entropy_alpha_deg: float | None = None) -> tuple[dict, dict]:
     """Curve columns and all-definitions conflict columns of one canonical run file (dicts of arrays)."""
     import pyarrow.parquet as pq
 
@@ -43,7 +43,8 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
     df, meta = read_run(path, columns=[c for c in CHANNELS_USED if c in present])
     try:
         segments = segment_run(df, segment_cfg, road)
-        table, conflicts = curve_metric_columns(df, segments, cfg, lane_width_m, car_width_m, definition, all_definitions=True)
+        table, conflicts = curve_metric_columns(df, segments, cfg, lane_width_m, car_width_m, definition, all_definitions=True,
+                                                entropy_alpha_deg=entropy_alpha_deg)
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
     values = {c: getattr(meta, c) for c in RUN_COLUMNS}
@@ -55,13 +56,40 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
 
 
 #: Bump when the metrics of the same run and parameters change, so earlier results are redone.
-METRICS_VERSION = 1
+METRICS_VERSION = 2
 
 
 def _stage_key_parts(cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
                      definition: str | None) -> tuple:
     return (cfg.model_dump(mode="json", exclude={"workers"}), segment_cfg.model_dump(mode="json"), road.curves.to_json(),
             lane_width_m, car_width_m, definition, METRICS_VERSION)
+
+
+def baseline_entropy_alphas(files: list[Path], cfg: Any) -> dict[str, float]:
+    """participant -> alpha [deg] of the steering entropy (``metrics.entropy_baseline: manual``).
+
+    alpha = the ``entropy_alpha_percentile`` of |prediction error| pooled over the
+    participant's measured runs without controller (no ``hcr``, not training), each whole run
+    resampled from its first sample (:func:`pipeline.metrics.driving.steering_prediction_errors`).
+    """
+    import numpy as np
+
+    from pipeline.metrics.curves import sample_rate_hz
+    from pipeline.metrics.driving import entropy_alpha, steering_prediction_errors
+    from pipeline.schema import read_run, read_run_meta
+
+    errors: dict[str, list] = {}
+    for path in files:
+        meta = read_run_meta(path)
+        if meta.hcr is not None or meta.training:
+            continue
+        df, _ = read_run(path, columns=["t", "steer"])
+        if len(df) < 2:
+            continue
+        steer_deg = np.degrees(df["steer"].to_numpy(dtype=float))
+        errors.setdefault(str(meta.participant), []).append(
+            steering_prediction_errors(steer_deg, sample_rate_hz(df["t"].to_numpy()), cfg.entropy_interval_s))
+    return {p: entropy_alpha(np.concatenate(e), cfg.entropy_alpha_percentile) for p, e in errors.items()}
 
 
 def _metrics_task(job: tuple) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -99,8 +127,18 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
     from pipeline.cache import map_runs_reusing, run_keys
 
     workers = cfg.workers if workers is None else workers
+    from pipeline.cache import content_key
+    from pipeline.schema import read_run_meta
+
     keys = run_keys(files, *_stage_key_parts(cfg, segment_cfg, road, lane_width_m, car_width_m, definition))
-    jobs = [(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition) for f in files]
+    if cfg.entropy_baseline == "manual":
+        # the participant's baseline alpha is an input of each of their runs' entropies
+        by_participant = baseline_entropy_alphas(files, cfg)
+        alphas = [by_participant.get(str(read_run_meta(f).participant), float("nan")) for f in files]
+        keys = [content_key(k, a) for k, a in zip(keys, alphas)]
+    else:
+        alphas = [None] * len(files)
+    jobs = [(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition, a) for f, a in zip(files, alphas)]
     (tables, conflicts), n_computed = map_runs_reusing(_metrics_task, jobs, keys, previous, tables=2,
                                                        workers=workers, desc="metrics")
     if n_computed < len(files):
@@ -134,5 +172,5 @@ def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: An
     written["conflict_definitions"] = write_parquet(conflicts, conflicts_out)
     conditions_out = Path(conditions_out) if conditions_out else out.with_name("condition_metrics.csv")
     if ((table["day"] == 2) & table["hcr"].notna() & ~table["training"].astype(bool)).any():
-        written["condition_metrics"] = write_csv(aggregate_conditions(table, cfg.aggregate), conditions_out)
+        written["condition_metrics"] = write_csv(aggregate_conditions(table, cfg.aggregate, day2_runs=cfg.day2_runs), conditions_out)
     return written

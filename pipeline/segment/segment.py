@@ -1,8 +1,13 @@
 """Curve segmentation (METHOD.md section 3): where each curve starts, and its two phases.
 
-Curve start = start of the entry clothoid, where |curvature| first rises. Each curve gets a
-*prepositioning* phase (the ``prepositioning_s`` seconds before its start) and a *curve* phase
-(the ``curve_s`` seconds from its start). The phases are time windows; their sample rows are
+Curve start = start of the entry clothoid, where |curvature| first rises (``curve_start:
+clothoid_start``, default), or the start of the constant-radius arc (``arc_start``); both are
+**choices** of METHOD.md section 3. Each curve gets a *prepositioning* phase (the
+``prepositioning_s`` seconds before its start) and a *curve* phase (the ``curve_s`` seconds
+from its start, ``curve_window: fixed_s``; or up to the time the car reaches the curve's end,
+the end of the exit clothoid, ``to_curve_end``). ``t_start`` is the time of the curve-phase
+start; ``station_start`` / ``station_end`` stay the curve's geometric start and end (the
+HCR profiles are placed by them). The phases are time windows; their sample rows are
 
 * prepositioning = rows ``[i_prep_start, i_curve_start)``: ``t_prep_start <= t < t_start``
 * curve          = rows ``[i_curve_start, i_curve_end)``: ``t_start <= t < t_curve_end``
@@ -20,7 +25,9 @@ Two sources of curve starts:
     against station on the entry edge (samples from the threshold up to
     ``onset_fit_fraction`` of the curve's peak) reaches zero: exact for a clothoid, unbiased
     under noise. The end is found the same way on the exit edge. ``onset: threshold`` uses
-    the threshold crossings themselves.
+    the threshold crossings themselves. The arc start (``curve_start: arc_start``) is where
+    the straight line fitted to the entry edge reaches the plateau, the median |curvature| of
+    the samples at or above ``onset_fit_fraction`` of the peak (both onsets).
 
 On the default road both sources give the same starts (tested).
 """
@@ -81,9 +88,11 @@ def segment_run(df: pd.DataFrame, cfg: Any, road: Road | None = None) -> pd.Data
         direction = curves["direction"].to_numpy(dtype=object)
         s_start = curves["station_start"].to_numpy(dtype=float)
         s_end = curves["station_end"].to_numpy(dtype=float)
+        clothoid = np.minimum(curves["clothoid_m"].to_numpy(dtype=float), (s_end - s_start) / 2)
+        s_arc = s_start + clothoid
     else:
         curvature = df["curvature"].to_numpy(dtype=float)
-        s_start, s_end, sign = curves_from_curvature(station, curvature, cfg)
+        s_start, s_end, sign, s_arc = curves_from_curvature(station, curvature, cfg, arc_start=True)
         direction = np.where(sign > 0, "left", "right").astype(object)
         number = np.arange(1, s_start.size + 1)
         if road is not None and s_start.size:
@@ -91,9 +100,15 @@ def segment_run(df: pd.DataFrame, cfg: Any, road: Road | None = None) -> pd.Data
             if np.all(on_road > 0) and np.unique(on_road).size == on_road.size:
                 number = on_road.astype(int)
 
-    t_start = time_at_station(t, station, s_start)
+    s_phase = s_arc if cfg.curve_start == "arc_start" else s_start
+    reached = s_phase <= station.max()
+    t_start = np.where(reached, time_at_station(t, station, np.minimum(s_phase, station.max())), np.inf)
     t_prep_start = t_start - cfg.prepositioning_s
-    t_curve_end = t_start + cfg.curve_s
+    if cfg.curve_window == "to_curve_end":
+        ends = s_end <= station.max()
+        t_curve_end = np.where(ends, time_at_station(t, station, np.minimum(s_end, station.max())), np.inf)
+    else:
+        t_curve_end = t_start + cfg.curve_s
     half_dt = 0.5 * float(np.median(np.diff(t)))
     out = pd.DataFrame({
         "curve": number.astype(int),
@@ -140,12 +155,13 @@ def time_at_station(t: np.ndarray, station: np.ndarray, s: np.ndarray) -> np.nda
     return np.where(s <= station[0], t[0], result)
 
 
-def curves_from_curvature(station: np.ndarray, curvature: np.ndarray, cfg: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def curves_from_curvature(station: np.ndarray, curvature: np.ndarray, cfg: Any, arc_start: bool = False) -> tuple[np.ndarray, ...]:
     """Curves found in a curvature signal: start and end stations [m] and sign (+1 left).
 
     A curve is a run of samples with ``|curvature| > cfg.curvature_threshold`` of one sign
     spanning at least ``cfg.min_curve_length_m`` of station; a run that begins at the first
-    sample (the log starts inside a curve) is dropped because its start is unknown.
+    sample (the log starts inside a curve) is dropped because its start is unknown. With
+    ``arc_start`` a fourth array: the station where the entry edge reaches the arc's plateau.
     """
     thr = cfg.curvature_threshold
     label = np.sign(curvature) * (np.abs(curvature) > thr)
@@ -161,6 +177,7 @@ def curves_from_curvature(station: np.ndarray, curvature: np.ndarray, cfg: Any) 
     abs_k = np.abs(curvature)
     s_start = np.empty(starts.size)
     s_end = np.empty(starts.size)
+    s_arc = np.empty(starts.size)
     lower = station[0]
     for j, (a, b) in enumerate(zip(starts, ends)):  # one iteration per curve, not per sample
         seg = abs_k[a:b]
@@ -168,14 +185,17 @@ def curves_from_curvature(station: np.ndarray, curvature: np.ndarray, cfg: Any) 
         cross_in = _threshold_station(station, abs_k, a - 1, a, thr)
         cross_out = _threshold_station(station, abs_k, b - 1, b, thr) if b < abs_k.size else station[b - 1]
         s_start[j], s_end[j] = cross_in, cross_out
+        high = seg >= cfg.onset_fit_fraction * peak
+        p = a + int(np.argmax(high))  # first sample at the top of the entry edge
+        q = a + int(high.size - 1 - np.argmax(high[::-1]))  # last sample before the exit edge
+        s_arc[j] = _edge_level(station[a:p + 1], abs_k[a:p + 1], float(np.median(seg[high])), station[p], cross_in, s_end[j])
         if cfg.onset == "extrapolate":
-            high = seg >= cfg.onset_fit_fraction * peak
-            p = a + int(np.argmax(high))  # first sample at the top of the entry edge
-            q = a + int(high.size - 1 - np.argmax(high[::-1]))  # last sample before the exit edge
             s_start[j] = _edge_zero(station[a:p + 1], abs_k[a:p + 1], cross_in, lower, cross_in)
             if b < abs_k.size:
                 s_end[j] = _edge_zero(station[q:b], abs_k[q:b], cross_out, cross_out, station[-1])
         lower = s_end[j]
+    if arc_start:
+        return s_start, s_end, run_sign.astype(int), s_arc
     return s_start, s_end, run_sign.astype(int)
 
 
@@ -184,6 +204,16 @@ def _threshold_station(station: np.ndarray, abs_k: np.ndarray, i: int, k: int, t
     k0, k1 = abs_k[i], abs_k[k]
     frac = 0.0 if k1 == k0 else float(np.clip((thr - k0) / (k1 - k0), 0.0, 1.0))
     return float(station[i] + frac * (station[k] - station[i]))
+
+
+def _edge_level(s: np.ndarray, k: np.ndarray, level: float, fallback: float, lo: float, hi: float) -> float:
+    """Station where a straight line fitted to |curvature| on an edge reaches ``level``."""
+    if s.size < _FIT_MIN_SAMPLES or np.ptp(s) <= 0:
+        return fallback
+    slope, intercept = np.polyfit(s, k, 1)
+    if slope == 0 or not np.isfinite(slope):
+        return fallback
+    return float(np.clip((level - intercept) / slope, lo, hi))
 
 
 def _edge_zero(s: np.ndarray, k: np.ndarray, fallback: float, lo: float, hi: float) -> float:

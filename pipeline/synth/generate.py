@@ -249,18 +249,29 @@ def latin_square_order(hcrs: list[str], ff_gains: list[float], index: int) -> li
 
 
 def build_references(profiles, classes: pd.DataFrame, hcrs: list[str], participants: list[str], road, params) -> dict:
-    """HCR name (or ``Personalised:<id>``) -> road reference DataFrame, from the hcr stage."""
-    from pipeline.hcr.hcr import (centreline_profile, class_average_profile, parse_pair, personalised_profile,
-                                  road_reference)
+    """HCR name (or ``Personalised:<id>``) -> road reference DataFrame, from the hcr stage.
+
+    As ``hsc hcr``: the centreline (``hcr.centreline``) stands for every class-4 direction; the
+    class averages come from the generated day 1 or, with ``hcr.class_average_source: PATH``,
+    from the earlier day-1 runs in PATH.
+    """
+    from pipeline.hcr.hcr import centreline_profiles, class_average_profile, parse_pair, personalised_profile, road_reference
 
     hcfg = params.hcr
     refs = {}
+    centre = centreline_profiles(profiles.station_rel_m, hcfg.centreline, road, params.sim)
+    class_profiles, class_drivers = profiles, classes
+    if hcfg.class_average_source != "day1":
+        from pipeline.hcr.run import earlier_day1_source
+
+        class_profiles, class_drivers = earlier_day1_source(hcfg.class_average_source, profiles.station_rel_m, params.segment,
+                                                            params.classify, road, params.road)
 
     def direction_profile(label: str, direction: str):
         cls = parse_pair(label)[direction]
-        if cls == 4 and hcfg.class4_is_centreline:
-            return centreline_profile(profiles.station_rel_m)
-        return class_average_profile(profiles, classes, direction, cls)
+        if cls == 4:
+            return centre[direction]
+        return class_average_profile(class_profiles, class_drivers, direction, cls)
 
     def reference(left, right):
         return road_reference(left, right, road, hcfg, params.sim.vehicle, params.road.speed_mps)[["station", "lateral", "psi", "steer"]]
@@ -325,7 +336,7 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
 
     curves = pd.concat([r["curves"] for r in res1], ignore_index=True)
     profiles = CurveProfiles(curves=curves, station_rel_m=res1[0]["grid"], lateral_m=np.vstack([r["profiles"] for r in res1]))
-    classes = driver_classes(curves)
+    classes = driver_classes(curves, params.classify.dominant_tie)
     labels = driver_labels(classes)
     r3l5, cutters, warnings = select_day2(labels, sc.n_day2_r3l5, sc.n_day2_cutters, np.random.default_rng(np.random.SeedSequence([seed, 1])))
     day2_ids = r3l5 + cutters

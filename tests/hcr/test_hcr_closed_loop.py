@@ -19,12 +19,15 @@ GRID = profile_grid(0.5, V, 5.0, 6.0)
 SETUPS = {"sim_defaults": ("thesis_simulation", "identity"), "synth_defaults": ("experiment", "inverse_wheel")}
 
 
-def centreline_reference(road, heading="tangent", steer_model="steady_state"):
+DEFAULT_HEADING, DEFAULT_STEER_MODEL = Config().reference_heading, Config().steer_model
+
+
+def centreline_reference(road, heading=DEFAULT_HEADING, steer_model=DEFAULT_STEER_MODEL):
     return road_reference(centreline_profile(GRID), centreline_profile(GRID), road,
                           Config(reference_heading=heading, steer_model=steer_model), vehicle=SimConfig().vehicle, speed_mps=V)
 
 
-def drive_centreline(road, heading="tangent", steer_model="steady_state", setup="sim_defaults", duration_s=None):
+def drive_centreline(road, heading=DEFAULT_HEADING, steer_model=DEFAULT_STEER_MODEL, setup="sim_defaults", duration_s=None):
     wheel, feedforward = SETUPS[setup]
     sim = SimConfig(wheel=wheel)
     sim = sim.model_copy(update={"controller": sim.controller.model_copy(update={"feedforward": feedforward})})
@@ -44,12 +47,17 @@ def test_yaw_heading_is_tangent_minus_steady_state_sideslip():
     assert np.allclose(ref_y["psi"], ref_t["psi"] - beta)
 
 
-def test_steer_model_default_is_steady_state_and_dynamic_leads_it_in_the_clothoids():
+def test_defaults_are_dynamic_steer_and_yaw_heading():
+    # issue 16: a reference the controller cannot follow within 0.1 m is not a usable reference
+    assert (Config().steer_model, Config().reference_heading) == ("dynamic", "yaw")
+
+
+def test_dynamic_steer_leads_the_steady_state_angle_in_the_clothoids():
     road = default_road("L")
-    assert Config().steer_model == "steady_state"
-    steady = centreline_reference(road)
+    steady = centreline_reference(road, steer_model="steady_state")
     np.testing.assert_allclose(steady["steer"], steady_state_steering_wheel_angle(steady["path_curvature"], SimConfig().vehicle))
     dynamic = centreline_reference(road, steer_model="dynamic")
+    np.testing.assert_array_equal(dynamic["steer"], centreline_reference(road)["steer"])  # the default
     s = dynamic["station"].to_numpy()
     curve = road.curves.iloc[0]
     arc_middle = (s > curve.station_start + curve.clothoid_m + 20) & (s < curve.station_end - curve.clothoid_m - 20)
@@ -64,14 +72,18 @@ def test_steer_model_default_is_steady_state_and_dynamic_leads_it_in_the_clothoi
 
 
 @pytest.mark.parametrize("setup", list(SETUPS))
-def test_centreline_hcr_with_dynamic_steer_driven_by_the_controller_alone_stays_within_10_cm(setup):
-    # the acceptance test; the yaw heading is needed too (see the tangent test below).
+def test_centreline_hcr_of_the_default_hcr_section_driven_by_the_controller_alone_stays_within_10_cm(setup):
+    # the acceptance test of the defaults (dynamic steer, yaw heading; see the tangent test below).
     # measured: sim defaults 0.024 m (steady-state angle 0.177 m), synth defaults 0.052 m (0.132 m)
     road = default_road("LR")
-    dynamic = max_deviation_m(road, "yaw", "dynamic", setup)
+    default = max_deviation_m(road, DEFAULT_HEADING, DEFAULT_STEER_MODEL, setup)
+    assert default == pytest.approx(max_deviation_m(road, "yaw", "dynamic", setup), abs=0)
     steady = max_deviation_m(road, "yaw", "steady_state", setup)
-    assert dynamic <= 0.1
-    assert dynamic <= 0.5 * steady
+    assert default <= 0.1
+    assert default <= 0.5 * steady
+    # the old defaults (steady state, tangent) do not meet it: 0.249 m with the sim's wheel
+    if setup == "sim_defaults":
+        assert max_deviation_m(road, "tangent", "steady_state", setup) > 0.2
 
 
 def test_with_the_tangent_heading_the_dynamic_steer_helps_but_the_heading_feedback_pulls_the_car_out():
@@ -96,7 +108,7 @@ def test_with_the_tangent_heading_the_dynamic_steer_helps_but_the_heading_feedba
 def test_centreline_hcr_driven_by_the_controller_alone_returns_to_the_centre_on_straights():
     road = default_road("LR")
     for heading in ("tangent", "yaw"):
-        _, run = drive_centreline(road, heading)
+        _, run = drive_centreline(road, heading, "steady_state")
         s, lat = run["station"].to_numpy(), run["lateral"].to_numpy()
         # before the first curve the car is exactly on the centreline
         assert np.all(lat[s < road.curves["station_start"].iloc[0]] == 0)

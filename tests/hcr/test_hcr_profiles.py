@@ -155,8 +155,9 @@ def test_taper_longer_than_the_straight_is_an_error():
 
 
 def test_zero_lateral_reference_follows_road_heading_and_steady_state_steer():
+    # the tangent heading and the steady-state angle of METHOD.md's words (not the defaults)
     road = default_road()
-    cfg = Config()
+    cfg = Config(reference_heading="tangent", steer_model="steady_state")
     grid = profile_grid(0.5, V, 5.0, 6.0)
     ref = road_reference(centreline_profile(grid), centreline_profile(grid), road, cfg, speed_mps=V)
     s = ref["station"].to_numpy()
@@ -176,7 +177,7 @@ def test_zero_lateral_reference_follows_road_heading_and_steady_state_steer():
 
 def test_constant_inner_offset_on_an_arc_has_the_smaller_radius():
     road = default_road()
-    cfg = Config()
+    cfg = Config(reference_heading="tangent")
     grid = profile_grid(0.5, V, 5.0, 6.0)
     c = 0.5
     prof = Profile(grid, np.full(grid.size, c))
@@ -199,7 +200,7 @@ def test_offset_path_curvature_matches_the_curvature_of_the_sampled_world_path()
     bump = (grid > -30) & (grid < 30)
     prof = Profile(grid, np.where(bump, 0.4 * np.sin(np.pi * (grid + 30) / 60) ** 4, 0.0))
     for window_m in (0.0, Config().derivative_window_m):  # plain differences and the default Savitzky-Golay window
-        ref = road_reference(prof, prof, road, Config(derivative_window_m=window_m), speed_mps=V)
+        ref = road_reference(prof, prof, road, Config(derivative_window_m=window_m, reference_heading="tangent"), speed_mps=V)
         s0 = road.curves["station_start"].iloc[0]
         sel = ((ref["station"] > s0 - 100) & (ref["station"] < s0 + 120)).to_numpy()
         x, y = ref["x"][sel].to_numpy(), ref["y"][sel].to_numpy()

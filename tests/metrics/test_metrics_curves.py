@@ -70,9 +70,17 @@ def test_driving_metrics_against_direct_computation(haptic_table):
         t = phase_times(road, row.curve, row.phase)
         lateral = 0.5 * np.sin(2 * np.pi * 0.1 * t)
         assert row.sdlp_m == pytest.approx(np.std(lateral, ddof=1), abs=1e-6)  # float32 storage
+        # srr_window: whole_run (default): every extremum of the 10 deg, 0.25 Hz sine (t = 1, 3,
+        # 5, ... s) completes a reversal of the whole run; the phase counts those inside it
+        extrema = np.sum((np.arange(1, 60, 2) >= t[0]) & (np.arange(1, 60, 2) <= t[-1]))
+        assert row.srr_per_min == pytest.approx(extrema / ((t.size - 1) / FS_HZ) * 60)
+        assert 0 < row.tlc_min_s < CFG.tlc_cap_s
+    # srr_window: window: the phase alone, as the reference MATLAB code
+    window_table = curve_metrics(df, segments, Config(srr_window="window"))
+    for row in window_table.itertuples():
+        t = phase_times(road, row.curve, row.phase)
         steer_deg = 10 * np.sin(2 * np.pi * 0.25 * t)
         assert row.srr_per_min == pytest.approx(steering_reversal_rate(steer_deg, FS_HZ, CFG.srr_gap_deg, CFG.srr_cutoff_hz))
-        assert 0 < row.tlc_min_s < CFG.tlc_cap_s
     # curve phase covers the whole arc (at 1/204 1/m): peak lateral acceleration >= V^2 / R
     curve_rows = table[table["phase"] == "curve"]
     assert (curve_rows["lat_acc_max_mps2"] > V_MPS ** 2 / 204.0 * 0.99).all()
