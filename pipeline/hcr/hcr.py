@@ -186,7 +186,9 @@ def driver_model_centreline_profile(station_rel_m: np.ndarray, direction: str, r
     c = rows.iloc[0]
     length = float(c.station_end - c.station_start)
     margin = 10.0
-    start = max(-grid[0], 0.0) + margin
+    # curve start on a sample (station V k dt), as in the simulation's own scenario
+    step = sim_cfg.vehicle.V * sim_cfg.dt_s
+    start = float(np.ceil((max(-grid[0], 0.0) + margin) / step)) * step
     one_curve = Road(pd.DataFrame([dict(curve=1, direction=direction, station_start=start, station_end=start + length,
                                         radius_m=float(c.radius_m), clothoid_m=float(c.clothoid_m))]),
                      length_m=start + max(grid[-1], length) + margin)
