@@ -74,22 +74,33 @@ def test_no_score_is_imputed(scored, raw):
     assert scored.loc[scored["group"] == "curve_cutters", ["cars", "usefulness", "satisfaction"]].notna().all().all()
 
 
-def test_readme_curve_cutter_means(scored):
-    # data/raw/README.md: the scoring "reproduces the three curve-cutter means quoted in the text
-    # (0.56, 0.85, 1.03)" without saying which means they are. Of all means over HCR / gain
-    # subsets, these are the natural readings: usefulness at K_LoHS = 0.5 (0.559) and 0.92
-    # (1.031) over the four HCRs, and usefulness of the R2L1 HCR at 0.92 (0.850).
+def test_descriptives_agree_with_the_van_der_laan_means_the_thesis_quotes(scored):
+    # The thesis's results section on the Van der Laan scores quotes, for the curve cutters,
+    # R2L1-0.92 satisfaction 0.56 and usefulness 0.85 and Personalised-0.5 satisfaction 1.03,
+    # and for the R3L5 drivers R2L1-0.92 satisfaction -0.42. Compare the pipeline's
+    # descriptives (subjective_descriptives.csv) of the real data with them.
+    table = analysis.descriptives(scored, CFG).set_index(["measure", "group", "hcr", "ff"])
     cc = scored[scored["group"] == "curve_cutters"]
     assert cc["participant"].nunique() == 16
-    assert round(cc.loc[cc["ff"] == 0.5, "usefulness"].mean(), 2) == 0.56  # 179/320
-    assert round(cc.loc[cc["ff"] == 0.92, "usefulness"].mean(), 2) == 1.03  # 330/320
-    r2l1 = cc[(cc["hcr"] == "R2L1") & (cc["ff"] == 0.92)]
-    assert round(r2l1["usefulness"].mean(), 2) == 0.85
-    # Other cells that also round to the quoted values (the alternative reading of the quote):
-    # satisfaction R2L1-0.92 = 0.5625 and satisfaction Personalised-0.5 = 1.03125.
-    assert r2l1["satisfaction"].mean() == pytest.approx(0.5625)
-    pers = cc[(cc["hcr"] == "Personalised") & (cc["ff"] == 0.5)]
-    assert pers["satisfaction"].mean() == pytest.approx(1.03125)
+    for (measure, group, hcr, ff), quoted, exact in [
+        (("satisfaction", "curve_cutters", "R2L1", 0.92), 0.56, 9 / 16),      # 36 quarters / 16
+        (("usefulness", "curve_cutters", "R2L1", 0.92), 0.85, 68 / 80),       # 68 fifths / 16
+        (("satisfaction", "curve_cutters", "Personalised", 0.5), 1.03, 66 / 64),
+    ]:
+        row = table.loc[(measure, group, hcr, ff)]
+        assert row["n"] == 16 and row["n_missing"] == 0
+        assert row["mean"] == pytest.approx(exact, abs=1e-12)
+        assert round(row["mean"], 2) == quoted  # complete group: agrees to the quoted digits
+    # R3L5, R2L1-0.92 satisfaction: 12 of 16 drivers known (3 not in the file, 1 item set
+    # unreadable): mean -4.75 / 12 = -0.396, 0.026 above the quoted -0.42. Not a contradiction:
+    # satisfaction is a multiple of 1/4, so a 16-driver mean that rounds to -0.42 has the sum
+    # -6.75 (-27/4), which the 4 unknown drivers reach with a sum of -2.0 (mean -0.5).
+    row = table.loc[("satisfaction", "R3L5", "R2L1", 0.92)]
+    assert (row["n"], row["n_missing"]) == (12, 1)
+    assert row["mean"] == pytest.approx(-4.75 / 12, abs=1e-12)
+    assert abs(row["mean"] - (-0.42)) == pytest.approx(0.0242, abs=1e-3)
+    sums_rounding_to_quote = [k / 4 for k in range(-64, 65) if round(k / 4 / 16, 2) == -0.42]
+    assert sums_rounding_to_quote == [-6.75]
 
 
 def test_curve_cutters_friedman_not_significant(scored, raw):
