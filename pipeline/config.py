@@ -109,6 +109,7 @@ MOVED_OPTIONS: dict[tuple[str, str], str] = {
     ("subjective", "hcrs"): "design.within",
     ("subjective", "ff_gains"): "design.within",
     ("subjective", "participants_per_group"): "participants.csv (participants per group are counted from it)",
+    ("hcr", "class4_is_centreline"): "hcr.centreline",
 }
 
 
