@@ -220,6 +220,17 @@ sim:
   # |lateral| beyond which a simulation counts as diverged (unstable configuration) and raises an error [m]
   divergence_lateral_m: 20.0
 
+# How every figure of the pipeline is drawn and saved (a params dependency of every figure-making stage).
+figures:
+  # file formats of every figure: png (default; what the report embeds), pdf and/or svg (vector, for a journal) on request
+  formats: [png]
+  # figure widths [mm]: every figure is drawn at the single or the double column width
+  width_mm: {single: 88.0, double: 180.0}
+  # true = no figure titles and no stamps (the caption says what a title would; figures of synthetic data keep 'synthetic' in their file names)
+  journal: false
+  # resolution of PNG files [dots per inch] at the declared width
+  dpi: 200
+
 # Synthetic thesis-scale experiment generated with the simulation (labelled synthetic).
 synth:
   # random seed; the dataset is a deterministic function of it

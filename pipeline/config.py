@@ -24,6 +24,7 @@ DEFAULT_PARAMS = Path("params.yaml")
 
 def _sections() -> dict[str, type[StageConfig]]:
     from pipeline.classify.config import Config as ClassifyConfig
+    from pipeline.figures.config import Config as FiguresConfig
     from pipeline.hcr.config import Config as HcrConfig
     from pipeline.ingest.config import Config as IngestConfig
     from pipeline.metrics.config import Config as MetricsConfig
@@ -51,6 +52,7 @@ def _sections() -> dict[str, type[StageConfig]]:
         "objective": ObjectiveConfig,
         "subjective": SubjectiveConfig,
         "sim": SimConfig,
+        "figures": FiguresConfig,
         "synth": SynthConfig,
         "report": ReportConfig,
     }

@@ -29,6 +29,20 @@ def set_scheduler(address: str | None) -> None:
     _SCHEDULER = address or None
 
 
+def progress_shown(progress: bool = True) -> bool:
+    """Whether a progress bar is drawn: asked for, and stderr is a terminal or ``HSC_PROGRESS=1``
+    (``HSC_PROGRESS=0`` hides it even on a terminal)."""
+    flag = os.environ.get("HSC_PROGRESS")
+    if not progress or flag == "0":
+        return False
+    return flag == "1" or sys.stderr.isatty()
+
+
+def progress_bar(items, *, desc: str, total: int | None = None, unit: str = "run", progress: bool = True):
+    """``items`` wrapped in a progress bar on stderr when :func:`progress_shown`."""
+    return tqdm(items, desc=desc, total=total, unit=unit, disable=not progress_shown(progress), file=sys.stderr)
+
+
 def default_workers(requested: int = 0) -> int:
     return requested if requested > 0 else max(1, os.cpu_count() or 1)
 
@@ -51,7 +65,7 @@ def map_runs(
     if not items:
         return []
     address = scheduler or _SCHEDULER
-    show = progress and (sys.stderr.isatty() or os.environ.get("HSC_PROGRESS") == "1")
+    show = progress_shown(progress)
     if address:
         return _map_dask(func, items, address, desc, show)
     n = min(default_workers(workers), len(items))

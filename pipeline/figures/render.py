@@ -22,14 +22,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-#: File formats of every figure (as :func:`pipeline.io.save_figure`).
-FORMATS = ("png", "pdf")
+#: File formats when no ``figures`` section is given (its default).
+FORMATS = ("png",)
 DPI = 200
 
 
 @dataclass(frozen=True)
 class FigureJob:
-    """One figure: ``make(*args)`` saved as ``<out_dir>/<stem>.png`` and ``.pdf``.
+    """One figure: ``make(*args)`` saved as ``<out_dir>/<stem>.<format>`` for each of ``figures.formats``.
 
     ``key`` defaults to :func:`figure_key` of ``make`` and ``args``; give it when the args do
     not hold the data by value (then it must cover everything the figure shows).
@@ -53,55 +53,81 @@ def figure_key(make: Callable[..., Any], *args: Any) -> str:
     return value_key(f"{make.__module__}.{make.__qualname__}", matplotlib.__version__, *args)
 
 
+def figure_bytes(fig, formats: tuple[str, ...] = FORMATS, dpi: int = DPI) -> dict[str, bytes]:
+    """The files of ``fig`` in each format, at its own size.
+
+    No ``bbox_inches="tight"``: the figures are laid out at their declared print width
+    (:func:`pipeline.figures.style.new_figure`), which a tight bounding box would change.
+    """
+    files = {}
+    for fmt in formats:
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=dpi)
+        files[fmt] = buf.getvalue()
+    return files
+
+
 def _render(job: tuple) -> dict[str, bytes] | None:
     """The file bytes of one figure (in a worker); None when ``make`` draws nothing."""
     import matplotlib.pyplot as plt
 
-    make, args = job
+    make, args, formats, dpi = job
     fig = make(*args)
     if fig is None:
         return None
-    files = {}
-    for fmt in FORMATS:
-        buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=DPI, bbox_inches="tight")
-        files[fmt] = buf.getvalue()
+    files = figure_bytes(fig, formats, dpi)
     plt.close(fig)
     return files
 
 
 def render_figures(jobs: list[FigureJob], out_dir: str | Path, owner: str, *, force: bool = False,
-                   workers: int = 0) -> list[Path]:
+                   workers: int = 0, cfg: Any = None) -> list[Path]:
     """Write every figure of ``jobs`` into ``out_dir``, redrawing only the changed ones.
 
     ``owner`` names the record of keys (one per stage, so stages may share a folder).
-    Figures recorded by an earlier call of the same owner but absent from ``jobs`` (or drawing
-    nothing now) are deleted. ``force`` redraws everything. Returns the files written or kept.
+    ``cfg`` is the ``figures`` section (formats, dpi; default: its defaults). Figures recorded by
+    an earlier call of the same owner but absent from ``jobs`` (or drawing nothing now) are
+    deleted, and so are files of a format no longer asked for. ``force`` redraws everything.
+    ``workers`` = 1 draws in this process (no process start-up: fastest for one or two
+    figures). Returns the files written or kept.
     """
-    from pipeline.cache import OutputRecord
+    from pipeline.cache import OutputRecord, value_key
     from pipeline.io import atomic_path
     from pipeline.parallel import map_runs
 
+    formats = tuple(cfg.formats) if cfg is not None else FORMATS
+    dpi = int(cfg.dpi) if cfg is not None else DPI
     out_dir = Path(out_dir)
     record = OutputRecord(out_dir / f".figures_{owner}.json", force=force)
-    keys = [job.content_key() for job in jobs]
-    paths = [[out_dir / f"{job.stem}.{fmt}" for fmt in FORMATS] for job in jobs]
+    # the files' format and resolution are part of what they were made from
+    keys = [value_key(job.content_key(), list(formats), dpi) for job in jobs]
+    paths = [[out_dir / f"{job.stem}.{fmt}" for fmt in formats] for job in jobs]
     todo = []
     for i, job in enumerate(jobs):
         if record.current(job.stem, keys[i], paths[i]):
             record.keep(job.stem, keys[i], paths[i])
         else:
             todo.append(i)
-    rendered = map_runs(_render, [(jobs[i].make, jobs[i].args) for i in todo], workers=workers, desc="figures",
-                        progress=False)
+    rendered = map_runs(_render, [(jobs[i].make, jobs[i].args, formats, dpi) for i in todo], workers=workers,
+                        desc="figures", progress=False)
     for i, files in zip(todo, rendered):
         if files is None:
             continue
-        for fmt, target in zip(FORMATS, paths[i]):
+        for fmt, target in zip(formats, paths[i]):
             with atomic_path(target) as tmp:
                 tmp.write_bytes(files[fmt])
         record.made(jobs[i].stem, keys[i], paths[i])
+    _remove_dropped_formats(record, out_dir)
     record.close()
     if record.n_kept:
         print(f"hsc {owner}: {len(todo)} figure(s) drawn, {record.n_kept} unchanged", file=sys.stderr)
     return [p for i, job in enumerate(jobs) if job.stem in record.new for p in paths[i]]
+
+
+def _remove_dropped_formats(record: Any, out_dir: Path) -> None:
+    """Delete files an earlier call wrote for a figure that is still made, in a format no longer made."""
+    for name, entry in record.new.items():
+        old = record.old.get(name)
+        if isinstance(old, dict):
+            for f in set(old.get("files", [])) - set(entry["files"]):
+                (out_dir / f).unlink(missing_ok=True)

@@ -1,17 +1,41 @@
-"""One look for every figure of the pipeline.
+"""One look for every figure of the pipeline, sized for print.
 
-Colours are fixed per reference trajectory (HCR) and per driver group so that a condition has
-the same colour in every figure of a paper; feedforward gains differ by marker and line style.
-Colour-blind-safe (Okabe-Ito palette).
+Every figure is drawn at a journal's column width (``figures.width_mm``: single or double
+column) with fonts of at least :data:`MIN_FONT_PT` at that width, so a figure placed in a paper
+at its declared width is never scaled down. Colours are fixed per level, in the order of the
+design (``params.design``), so that a condition has the same colour in every figure of a paper;
+the second within factor differs by marker and line style. Colour-blind-safe (Okabe-Ito).
+
+``figures.journal: true`` drops figure titles and stamps (:func:`finish`): the caption then says
+what the title said, and a figure of synthetic data keeps ``synthetic`` in its file name
+(:func:`figure_stem`). Use the helpers from any stage::
+
+    from pipeline.figures import style
+    fig, axes = style.new_figure(cfg, "single", 60, nrows=1, ncols=2)
+    ...
+    style.finish(fig, cfg, "Title of the figure", synthetic=True)
+    stem = style.figure_stem("my_figure", synthetic=True)   # 'my_figure_synthetic'
+
+Importing this module does not import matplotlib (analyses read its level orders); the first
+figure does.
 """
 
 from __future__ import annotations
 
-import matplotlib
+from collections.abc import Sequence
+from typing import Any
 
-matplotlib.use("Agg")  # figures are files; never needs a display
-import matplotlib.pyplot as plt  # noqa: E402
+MM_PER_INCH = 25.4
+#: Smallest font of any text of a figure at its declared width [pt].
+MIN_FONT_PT = 7.0
 
+# Okabe & Ito (2008) colour-blind-safe palette, in the order levels are given them.
+PALETTE = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#F0E442", "#000000"]
+GROUP_PALETTE = ["#56B4E9", "#D55E00", "#009E73", "#CC79A7", "#0072B2", "#E69F00", "#F0E442", "#000000"]
+MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
+LINESTYLES = ["--", "-", ":", "-."]
+
+# The thesis's levels (the default design): kept for figures that have no design yet.
 HCR_ORDER = ["R4L4", "R3L5", "R2L1", "Personalised"]
 HCR_LABEL = {"R4L4": "R4L4 (centreline)", "R3L5": "R3L5", "R2L1": "R2L1", "Personalised": "Personalised"}
 HCR_COLOR = {"R4L4": "#0072B2", "R3L5": "#E69F00", "R2L1": "#009E73", "Personalised": "#CC79A7"}
@@ -28,35 +52,110 @@ SIGNAL_COLOR = {
     "torque_hsc": "#0072B2",
     "torque_fb": "#009E73",
     "torque_ff": "#CC79A7",
+    "torque_wheel": "#000000",
     "lateral": "#000000",
     "curvature": "#999999",
 }
+#: Shading of conflict behind the torque lines: low alpha so that no signal is hidden.
+CONFLICT_COLOR = "#B00000"
+CONFLICT_ALPHA = 0.18
 
 SYNTHETIC_TAG = "SYNTHETIC DATA"
+SYNTHETIC_SUFFIX = "_synthetic"
 
-
-def condition_label(hcr: str, ff: float) -> str:
-    return f"{HCR_LABEL.get(hcr, hcr)}, K$_{{LoHS}}$={ff:g}"
+_RC = {
+    "figure.dpi": 100,
+    "savefig.dpi": 200,
+    "font.size": 8,
+    "axes.titlesize": 8,
+    "axes.labelsize": 8,
+    "legend.fontsize": 7,
+    "legend.title_fontsize": 7,
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "figure.titlesize": 9,
+    "axes.linewidth": 0.6,
+    "lines.linewidth": 1.0,
+    "xtick.major.width": 0.6,
+    "ytick.major.width": 0.6,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.5,
+    "legend.frameon": False,
+    "pdf.fonttype": 42,
+    "ps.fonttype": 42,
+    "svg.fonttype": "none",
+}
 
 
 def apply() -> None:
-    """Matplotlib defaults for publication figures (call before creating a figure)."""
-    plt.rcParams.update({
-        "figure.dpi": 100,
-        "savefig.dpi": 200,
-        "font.size": 9,
-        "axes.titlesize": 10,
-        "axes.labelsize": 9,
-        "legend.fontsize": 8,
-        "xtick.labelsize": 8,
-        "ytick.labelsize": 8,
-        "axes.spines.top": False,
-        "axes.spines.right": False,
-        "axes.grid": True,
-        "grid.alpha": 0.3,
-        "pdf.fonttype": 42,
-        "ps.fonttype": 42,
-    })
+    """Matplotlib defaults for print figures (call before creating a figure)."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # figures are files; never needs a display
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update(_RC)
+
+
+def _figures_config(cfg: Any):
+    if cfg is None:
+        from pipeline.figures.config import Config
+
+        return Config()
+    return cfg
+
+
+def width_inches(cfg: Any, width: str = "single") -> float:
+    """The declared ``single`` or ``double`` column width of ``cfg`` (``figures`` section) [in]."""
+    cfg = _figures_config(cfg)
+    if width not in ("single", "double"):
+        raise ValueError(f"width must be 'single' or 'double', not {width!r}")
+    return getattr(cfg.width_mm, width) / MM_PER_INCH
+
+
+def new_figure(cfg: Any, width: str = "single", height_mm: float = 60.0, *, nrows: int = 1, ncols: int = 1,
+               constrained: bool = True, **subplots: Any):
+    """A figure of the declared column ``width`` and ``height_mm`` with its axes (always 2-D).
+
+    ``constrained`` lays out with matplotlib's constrained layout, which keeps the figure's size
+    (``bbox_inches="tight"`` would change it, and with it the printed font size).
+    """
+    import matplotlib.pyplot as plt
+
+    apply()
+    cfg = _figures_config(cfg)
+    size = (width_inches(cfg, width), height_mm / MM_PER_INCH)
+    fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, layout="constrained" if constrained else None,
+                             **subplots)
+    return fig, axes
+
+
+def finish(fig, cfg: Any, title: str | None, synthetic: bool) -> None:
+    """Title and synthetic stamp of a figure, both dropped in journal mode (``figures.journal``)."""
+    cfg = _figures_config(cfg)
+    if cfg.journal:
+        return
+    if title:
+        fig.suptitle(synthetic_title(title, synthetic))
+    mark_synthetic(fig, synthetic)
+
+
+def figure_stem(name: str, synthetic: bool) -> str:
+    """File stem of a figure: ``name``, with ``_synthetic`` when it shows synthetic data."""
+    return f"{name}{SYNTHETIC_SUFFIX}" if synthetic and not name.endswith(SYNTHETIC_SUFFIX) else name
+
+
+def base_stem(stem: str) -> str:
+    """``stem`` without the synthetic suffix (to look up a caption)."""
+    return stem.removesuffix(SYNTHETIC_SUFFIX)
+
+
+def caption(text: str, synthetic: bool) -> str:
+    """A caption that says so when the figure shows synthetic data (the stamp's place in journal mode)."""
+    return f"{SYNTHETIC_TAG}. {text}" if synthetic else text
 
 
 def synthetic_title(text: str, synthetic: bool) -> str:
@@ -67,4 +166,76 @@ def synthetic_title(text: str, synthetic: bool) -> str:
 def mark_synthetic(fig, synthetic: bool) -> None:
     """Stamp a figure made from synthetic data, so it cannot be mistaken for real results."""
     if synthetic:
-        fig.text(0.995, 0.005, SYNTHETIC_TAG, ha="right", va="bottom", fontsize=7, color="#B00000", alpha=0.8)
+        fig.text(0.995, 0.002, SYNTHETIC_TAG, ha="right", va="bottom", fontsize=MIN_FONT_PT, color="#B00000", alpha=0.8)
+
+
+# -- levels of the design ----------------------------------------------------------------------
+def ordered_levels(values, order: Sequence | None = None) -> list:
+    """The distinct ``values`` in the order of ``order`` (design levels, compared as
+    :func:`pipeline.experiment.same_level`), then any value not in ``order`` as first seen.
+    Returned values are those of ``values`` (so they select rows)."""
+    import pandas as pd
+
+    from pipeline.experiment import same_level
+
+    present = list(pd.unique(pd.Series(list(values)).dropna()))
+    ordered = []
+    for level in order or []:
+        ordered += [v for v in present if same_level(v, level) and v not in ordered]
+    return ordered + [v for v in present if v not in ordered]
+
+
+def level_label(value) -> str:
+    """A level as text in a figure: 0.5 -> '0.5', 'curve_cutters' -> 'curve cutters'."""
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value).replace("_", " ")
+
+
+def level_colors(levels: Sequence, palette: Sequence[str] = PALETTE) -> dict:
+    """One palette colour per level, by position."""
+    return {level: palette[i % len(palette)] for i, level in enumerate(levels)}
+
+
+def level_markers(levels: Sequence) -> dict:
+    return {level: MARKERS[i % len(MARKERS)] for i, level in enumerate(levels)}
+
+
+def level_linestyles(levels: Sequence) -> dict:
+    """Line style per level; with two levels the first is dashed, the second solid (as the thesis's FF)."""
+    return {level: LINESTYLES[i % len(LINESTYLES)] for i, level in enumerate(levels)}
+
+
+def factor_label(factor: str) -> str:
+    """Axis text of a within factor (known thesis factors get their symbol)."""
+    return {"hcr": "HCR", "ff": "K$_{LoHS}$", "group": "group"}.get(factor, factor.replace("_", " "))
+
+
+def condition_label(hcr: str, ff: float) -> str:
+    return f"{HCR_LABEL.get(hcr, hcr)}, K$_{{LoHS}}$={ff:g}"
+
+
+# -- axes helpers ------------------------------------------------------------------------------
+def integer_ticks(ax, axis: str = "y") -> None:
+    """Integer tick positions on a count axis (no fractional drivers)."""
+    from matplotlib.ticker import MaxNLocator
+
+    target = ax.yaxis if axis == "y" else ax.xaxis
+    target.set_major_locator(MaxNLocator(integer=True))
+
+
+def labelled_colorbar(fig, mappable, ax, label: str, *, integer: bool = False, **kw: Any):
+    """A colour bar with its quantity and unit; integer ticks for counts."""
+    from matplotlib.ticker import MaxNLocator
+
+    bar = fig.colorbar(mappable, ax=ax, **kw)
+    bar.set_label(label)
+    if integer:
+        bar.locator = MaxNLocator(integer=True)
+        bar.update_ticks()
+    return bar
+
+
+def significance_mark(p: float) -> str:
+    """``**`` p < .01, ``*`` p < .05, empty otherwise (METHOD.md section 8)."""
+    return "**" if p < 0.01 else "*" if p < 0.05 else ""

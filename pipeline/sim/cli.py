@@ -11,17 +11,20 @@ def register(subparsers) -> None:
         help="offline simulation: driver model x HCR x feedforward gain, conflict per scenario",
         description="Simulate every driver tuning with the FDCA controller tracking every HCR (the driver-alone "
         "run of each tuning) at each K_LoHS of sim.grid_k_lohs on one curve; write "
-        "tables/simulation_conflicts.csv, figures/simulation/*.png|pdf and figures/simulation_grid.png|pdf.",
+        "tables/simulation_conflicts.csv and, in figures/simulation/, every scenario as small multiples and the "
+        "conflict heat maps (figures.formats; kept while their data are unchanged).",
     )
     p.add_argument("--out-dir", default="reports", help="folder receiving tables/ and figures/ (default: reports)")
     p.add_argument("--no-figures", action="store_true", help="write only the table")
+    p.add_argument("--recompute", action="store_true", help="redraw the figures even when their data are unchanged")
     p.set_defaults(handler=handle)
 
 
 def handle(args, params) -> int:
     from pipeline.sim.grid import describe_grid, run_simulation_grid
 
-    table = run_simulation_grid(params.sim, args.out_dir, figures=not args.no_figures)
+    table = run_simulation_grid(params.sim, args.out_dir, figures=not args.no_figures,
+                                figures_cfg=getattr(params, "figures", None), force=args.recompute)
     print(describe_grid(table))
     print(f"hsc simulate: {len(table)} scenarios -> {args.out_dir}/tables/simulation_conflicts.csv", file=sys.stderr)
     return 0
