@@ -1,12 +1,15 @@
 """Figures of the classification (METHOD.md section 9): heat map, consistency, reclassification.
 
-Each function takes the tables of :mod:`pipeline.classify.drivers` and returns a matplotlib
-figure; :func:`write_figures` saves them (PNG + PDF).
+Each function takes the tables of :mod:`pipeline.classify.drivers`, the ``figures`` section
+(``cfg``: width, journal mode) and, where groups appear, the design, and returns a matplotlib
+figure drawn at print width; :func:`write_figures` saves them (``figures.formats``). Counts
+have integer ticks and labelled colour scales.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -23,43 +26,40 @@ def _count_matrix(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     return mat
 
 
-def _matrix_axes(ax, mat: np.ndarray, xlabel: str, ylabel: str) -> None:
-    import matplotlib.pyplot as plt
-
-    ax.imshow(mat, cmap=plt.get_cmap("Blues"), origin="lower", vmin=0, vmax=max(int(mat.max()), 1))
+def _matrix_axes(ax, mat: np.ndarray, xlabel: str, ylabel: str, vmax: int | None = None, labels: bool = True):
+    """A 7 x 7 count matrix with its counts written in; returns the image (for a colour bar)."""
+    vmax = max(int(mat.max()) if vmax is None else int(vmax), 1)
+    im = ax.imshow(mat, cmap="Blues", origin="lower", vmin=0, vmax=vmax)
     for (i, j), n in np.ndenumerate(mat):
         if n:
-            ax.text(j, i, str(n), ha="center", va="center", fontsize=7,
-                    color="white" if n > 0.6 * mat.max() else "black")
-    ax.set_xticks(range(7), CLASSES)
+            ax.text(j, i, str(n), ha="center", va="center", fontsize=style.MIN_FONT_PT,
+                    color="white" if n > 0.6 * vmax else "black")
+    ax.set_xticks(range(7), CLASSES if labels else [])
     ax.set_yticks(range(7), CLASSES)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(False)
+    return im
 
 
-def classification_heatmap(labels: pd.DataFrame, synthetic: bool = False):
+def classification_heatmap(labels: pd.DataFrame, synthetic: bool = False, cfg: Any = None):
     """Drivers per (right class, left class) of their day-1 dominant classes, with counts."""
-    import matplotlib.pyplot as plt
-
-    style.apply()
     mat = _count_matrix(labels["right_class"].to_numpy(int), labels["left_class"].to_numpy(int))
-    fig, ax = plt.subplots(figsize=(4.2, 3.8))
-    _matrix_axes(ax, mat, "left-curve class [-]", "right-curve class [-]")
+    fig, axes = style.new_figure(cfg, "single", 80)
+    ax = axes[0, 0]
+    im = _matrix_axes(ax, mat, "left-curve class [-]", "right-curve class [-]")
+    style.labelled_colorbar(fig, im, ax, "drivers [-]", integer=True, shrink=0.85)
     unclassified = int(((labels["right_class"] == 0) | (labels["left_class"] == 0)).sum())
     note = f"; {unclassified} without a class not shown" if unclassified else ""
-    ax.set_title(style.synthetic_title(f"Day-1 classes of {len(labels)} drivers{note}", synthetic))
-    style.mark_synthetic(fig, synthetic)
+    style.finish(fig, cfg, f"Day-1 classes of {len(labels)} drivers{note}", synthetic)
     return fig
 
 
-def consistency_figure(classes: pd.DataFrame, synthetic: bool = False):
+def consistency_figure(classes: pd.DataFrame, synthetic: bool = False, cfg: Any = None):
     """Distribution of consistency (share of curves in the dominant class) per direction."""
-    import matplotlib.pyplot as plt
-
-    style.apply()
     classes = classes[classes["dominant_class"] != 0]
-    fig, ax = plt.subplots(figsize=(5, 3.2))
+    fig, axes = style.new_figure(cfg, "single", 62)
+    ax = axes[0, 0]
     n_max = int(classes["n_curves"].max()) if len(classes) else 12
     edges = (np.arange(n_max + 2) - 0.5) / max(n_max, 1)  # one bin per possible share k / n_max
     width = 0.4 / max(n_max, 1)
@@ -72,48 +72,76 @@ def consistency_figure(classes: pd.DataFrame, synthetic: bool = False):
     ax.set_xlim(-0.5 / max(n_max, 1), 1 + 0.5 / max(n_max, 1))
     ax.set_xlabel("consistency: share of curves in the dominant class [-]")
     ax.set_ylabel("drivers [-]")
-    ax.set_title(style.synthetic_title("Consistency of the day-1 class", synthetic))
-    ax.legend()
-    style.mark_synthetic(fig, synthetic)
+    style.integer_ticks(ax, "y")
+    ax.legend(loc="upper left")
+    style.finish(fig, cfg, "Consistency of the day-1 class", synthetic)
     return fig
 
 
-def reclassification_figure(by_driver: pd.DataFrame, hcr: str, synthetic: bool = False):
-    """Day-1 class -> day-2 class under one HCR: one count matrix per direction and FF gain."""
-    import matplotlib.pyplot as plt
+def reclassification_figure(by_driver: pd.DataFrame, hcr: str, synthetic: bool = False, cfg: Any = None,
+                            design: Any = None):
+    """Day-1 class -> day-2 class under one HCR: a count matrix per group, direction and FF gain.
 
-    style.apply()
+    Rows = curve direction; columns = group x FF gain (groups in design order, each headed by
+    its name), so the groups are told apart by panel. One colour scale for all panels, with a
+    labelled colour bar (drivers). Double column width.
+    """
+    from pipeline.experiment import DesignConfig
+
+    design = design if design is not None else DesignConfig()
     part = by_driver[by_driver["hcr"] == hcr]
-    gains = sorted(part["ff"].astype(float).unique()) or style.FF_ORDER
-    fig, axes = plt.subplots(2, len(gains), figsize=(3.3 * len(gains), 6.2), squeeze=False)
-    for i, direction in enumerate(["left", "right"]):
-        for j, ff in enumerate(gains):
-            cell = part[(part["direction"] == direction) & (part["ff"].astype(float) == ff)]
-            mat = _count_matrix(cell["day1_class"].to_numpy(int), cell["day2_class"].to_numpy(int))
+    gains = sorted(part["ff"].astype(float).unique()) or [float(v) for v in design.within.get("ff", [])]
+    groups = style.ordered_levels(part["group"], design.groups) if "group" in part and len(part) else ["all"]
+    cells = [(g, ff) for g in groups for ff in gains]
+    directions = ["left", "right"]
+    mats = {}
+    for direction in directions:
+        for g, ff in cells:
+            cell = part[(part["direction"] == direction) & (part["ff"].astype(float) == ff)
+                        & ((part["group"] == g) if g != "all" else True)]
+            mats[(direction, g, ff)] = (_count_matrix(cell["day1_class"].to_numpy(int), cell["day2_class"].to_numpy(int)),
+                                        int(cell["kept"].sum()), len(cell))
+    vmax = max([int(m.max()) for m, _, _ in mats.values()] + [1])
+    fig, axes = style.new_figure(cfg, "double", 108, nrows=len(directions), ncols=len(cells), sharex=True, sharey=True)
+    im = None
+    for i, direction in enumerate(directions):
+        for j, (g, ff) in enumerate(cells):
+            mat, kept, n = mats[(direction, g, ff)]
             ax = axes[i, j]
-            _matrix_axes(ax, mat, "day-2 class [-]", "day-1 class [-]")
+            im = _matrix_axes(ax, mat, "day-2 class [-]" if i == len(directions) - 1 else "",
+                              f"{direction}: day-1 class [-]" if j == 0 else "", vmax=vmax)
             ax.plot([-0.5, 6.5], [-0.5, 6.5], color="#999999", lw=0.6, ls=":")
-            kept = int(cell["kept"].sum())
-            ax.set_title(f"{direction}, K$_{{LoHS}}$={ff:g}: {kept}/{len(cell)} kept", fontsize=8)
-    fig.suptitle(style.synthetic_title(f"Reclassification day 1 -> day 2 with HCR {style.HCR_LABEL.get(hcr, hcr)}", synthetic))
-    fig.tight_layout()
-    style.mark_synthetic(fig, synthetic)
+            ax.set_title(f"{style.GROUP_LABEL.get(g, style.level_label(g))}\nK$_{{LoHS}}$={ff:g}: {kept}/{n} kept")
+            for side in ("top", "right", "bottom", "left"):
+                # the group's colour frames its panels: groups told apart at a glance, too
+                ax.spines[side].set_visible(True)
+                ax.spines[side].set_color(style.level_colors(groups, style.GROUP_PALETTE)[g])
+                ax.spines[side].set_linewidth(1.2)
+    if im is not None:
+        style.labelled_colorbar(fig, im, list(axes.ravel()), "drivers [-]", integer=True, shrink=0.8, aspect=30)
+    style.finish(fig, cfg, f"Reclassification day 1 -> day 2 with HCR {style.level_label(hcr)}", synthetic)
     return fig
 
 
-def write_figures(tables: dict[str, pd.DataFrame], out_dir: str | Path, synthetic: bool, force: bool = False) -> list[Path]:
+def write_figures(tables: dict[str, pd.DataFrame], out_dir: str | Path, synthetic: bool, force: bool = False,
+                  cfg: Any = None, design: Any = None) -> list[Path]:
     """Save every classification figure into ``out_dir``; returns the files written.
 
-    Figures whose data are unchanged since they were written are kept (``force`` redraws
-    them); the others are drawn in parallel (:func:`pipeline.figures.render.render_figures`).
+    ``cfg`` is the ``figures`` section (formats, widths, journal mode), ``design`` orders the
+    groups; stems end in ``_synthetic`` for synthetic data. Figures whose data are unchanged
+    since they were written are kept (``force`` redraws them); the others are drawn in
+    parallel (:func:`pipeline.figures.render.render_figures`).
     """
     from pipeline.figures.render import FigureJob, render_figures
+    from pipeline.figures.style import figure_stem
 
-    jobs = [FigureJob("classification_heatmap", classification_heatmap, (tables["driver_labels"], synthetic)),
-            FigureJob("consistency", consistency_figure, (tables["driver_classes"], synthetic))]
+    jobs = [FigureJob(figure_stem("classification_heatmap", synthetic), classification_heatmap,
+                      (tables["driver_labels"], synthetic, cfg)),
+            FigureJob(figure_stem("consistency", synthetic), consistency_figure, (tables["driver_classes"], synthetic, cfg))]
     by_driver = tables["reclassification_drivers"]
     for hcr in sorted(by_driver["hcr"].dropna().unique()) if len(by_driver) else []:
         # only this HCR's rows are drawn: keyed by them, the figure is redrawn only when they change
         part = by_driver[by_driver["hcr"] == hcr]
-        jobs.append(FigureJob(f"reclassification_{hcr}", reclassification_figure, (part, hcr, synthetic)))
-    return render_figures(jobs, out_dir, "classify", force=force)
+        jobs.append(FigureJob(figure_stem(f"reclassification_{hcr}", synthetic), reclassification_figure,
+                              (part, hcr, synthetic, cfg, design)))
+    return render_figures(jobs, out_dir, "classify", force=force, cfg=cfg)

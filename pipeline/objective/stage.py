@@ -81,10 +81,14 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
     return written
 
 
-def _participant_runs(runs_dir: Path, participant: str) -> list[tuple[Any, Path]]:
-    """(meta, path) of the participant's measured day-2 runs, the first trial of each condition."""
-    from pipeline.figures.style import HCR_ORDER
+def _participant_runs(runs_dir: Path, participant: str, design: Any = None) -> list[tuple[Any, Path]]:
+    """(meta, path) of the participant's measured day-2 runs, the first trial of each condition,
+    in the design's level order."""
+    from pipeline.experiment import DesignConfig, same_level
     from pipeline.schema import list_runs, read_run_meta
+
+    design = design if design is not None else DesignConfig()
+    hcr_levels = list(design.within.get("hcr", []))
 
     chosen: dict[tuple, tuple[Any, Path]] = {}
     for path in list_runs(runs_dir):
@@ -96,47 +100,56 @@ def _participant_runs(runs_dir: Path, participant: str) -> list[tuple[Any, Path]
             chosen[key] = (meta, path)
 
     def order(k):
-        return (HCR_ORDER.index(k[0]) if k[0] in HCR_ORDER else len(HCR_ORDER), k[1] if k[1] is not None else 0)
+        rank = next((i for i, lv in enumerate(hcr_levels) if same_level(lv, k[0])), len(hcr_levels))
+        return (rank, k[1] if k[1] is not None else 0)
 
     return [chosen[k] for k in sorted(chosen, key=order)]
 
 
 def run_figures(conditions: pd.DataFrame, cfg: Any, figures_dir: str | Path, *, runs_dir: str | Path | None = None,
                 labels_path: str | Path | None = None, metrics_cfg: Any = None, segment_cfg: Any = None,
-                road: Any = None, force: bool = False) -> list[Path]:
-    """Overview per measure; per-driver time series and trajectories; conflict per sub-group.
+                road: Any = None, force: bool = False, design: Any = None, figures_cfg: Any = None,
+                pairwise: pd.DataFrame | None = None) -> list[Path]:
+    """Interaction plot per measure; per-driver time series and trajectories; conflict per sub-group.
 
-    A figure whose data are unchanged since it was written is kept (``force`` redraws it);
-    the others are drawn in parallel (:func:`pipeline.figures.render.render_figures`).
+    ``design`` (``params.design``) orders groups and levels; ``figures_cfg`` (``params.figures``)
+    gives formats, widths and the journal mode; ``pairwise`` (columns ``spec, by, level_a,
+    level_b, p_adj``; see :func:`pipeline.objective.figures.interaction`) adds significance
+    marks. File stems end in ``_synthetic`` for synthetic data. A figure whose data are
+    unchanged since it was written is kept (``force`` redraws it); the others are drawn in
+    parallel (:func:`pipeline.figures.render.render_figures`).
     """
     from pipeline.figures.render import FigureJob, render_figures
+    from pipeline.figures.style import figure_stem
     from pipeline.objective import figures
 
     figures_dir = Path(figures_dir)
     synthetic = _is_synthetic(conditions)
-    jobs = [FigureJob(f"overview_{measure}", figures.overview, (conditions, measure, cfg.interval, synthetic))
+    # each figure gets only its measure's comparisons: the others change nothing in it
+    jobs = [FigureJob(figure_stem(f"overview_{measure}", synthetic), figures.interaction,
+                      (conditions, measure, design, figures_cfg, figures.pairwise_rows(pairwise, measure), synthetic))
             for measure in cfg.measures]
 
     if labels_path is not None and Path(labels_path).exists():
         labels = pd.read_csv(labels_path, dtype={"participant": str})
         # the figure joins the labels to the conditions: the labels of other drivers change nothing in it
         labels = labels[labels["participant"].astype(str).isin(conditions["participant"].astype(str))]
-        jobs.append(FigureJob("conflict_subgroups", figures.conflict_subgroups,
-                              (conditions, labels, list(cfg.subgroups), synthetic)))
+        jobs.append(FigureJob(figure_stem("conflict_subgroups", synthetic), figures.conflict_subgroups,
+                              (conditions, labels, list(cfg.subgroups), synthetic, figures_cfg, design)))
 
     if runs_dir is not None and Path(runs_dir).is_dir():
         participant = cfg.figure_participant or sorted(conditions["participant"].astype(str).unique())[0]
-        chosen = _participant_runs(Path(runs_dir), participant)
+        chosen = _participant_runs(Path(runs_dir), participant, design)
         if not chosen:
             raise PipelineError(f"participant {participant} has no measured day-2 run", file=runs_dir,
                                 column="objective.figure_participant",
                                 hint="set objective.figure_participant to a participant of the haptic session")
         paths = [path for _, path in chosen]
         driver_synthetic = synthetic or any(meta.synthetic for meta, _ in chosen)
-        args = (paths, participant, metrics_cfg, segment_cfg, road, driver_synthetic)
-        jobs.append(FigureJob(f"timeseries_p{participant}", driver_timeseries, args))
-        jobs.append(FigureJob(f"trajectories_p{participant}", driver_trajectories, args))
-    return render_figures(jobs, figures_dir, "objective", force=force)
+        args = (paths, participant, metrics_cfg, segment_cfg, road, driver_synthetic, figures_cfg, design)
+        jobs.append(FigureJob(figure_stem(f"timeseries_p{participant}", driver_synthetic), driver_timeseries, args))
+        jobs.append(FigureJob(figure_stem(f"trajectories_p{participant}", driver_synthetic), driver_trajectories, args))
+    return render_figures(jobs, figures_dir, "objective", force=force, cfg=figures_cfg)
 
 
 def _driver_runs(paths: list[Path], metrics_cfg: Any, segment_cfg: Any, road: Any) -> tuple[list, pd.DataFrame]:
@@ -164,18 +177,18 @@ def _driver_runs(paths: list[Path], metrics_cfg: Any, segment_cfg: Any, road: An
 
 
 def driver_timeseries(paths: list[Path], participant: str, metrics_cfg: Any, segment_cfg: Any, road: Any,
-                      synthetic: bool):
+                      synthetic: bool, figures_cfg: Any = None, design: Any = None):
     """:func:`pipeline.objective.figures.timeseries` of one driver's runs (files, in display order)."""
     from pipeline.objective import figures
 
     series, _ = _driver_runs(paths, metrics_cfg, segment_cfg, road)
-    return figures.timeseries(series, participant, synthetic)
+    return figures.timeseries(series, participant, synthetic, figures_cfg, design)
 
 
 def driver_trajectories(paths: list[Path], participant: str, metrics_cfg: Any, segment_cfg: Any, road: Any,
-                        synthetic: bool):
+                        synthetic: bool, figures_cfg: Any = None, design: Any = None):
     """:func:`pipeline.objective.figures.trajectories` of one driver's runs (files, in display order)."""
     from pipeline.objective import figures
 
     _, profiles = _driver_runs(paths, metrics_cfg, segment_cfg, road)
-    return figures.trajectories(profiles, participant, synthetic)
+    return figures.trajectories(profiles, participant, synthetic, figures_cfg, design)

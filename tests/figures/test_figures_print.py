@@ -1,0 +1,192 @@
+"""Every figure at its declared print width: fonts >= 7 pt, integer count ticks, labelled
+colour scales, journal mode without titles and stamps, significance marks from pairwise tables."""
+
+import struct
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.text import Text
+
+from pipeline.experiment import DesignConfig
+from pipeline.figures.config import Config as FiguresConfig
+from pipeline.figures.render import figure_bytes
+from pipeline.figures.style import MIN_FONT_PT, figure_stem
+
+SINGLE = FiguresConfig(width_mm={"single": 88, "double": 180})
+JOURNAL = FiguresConfig(journal=True)
+DESIGN = DesignConfig(groups=["B", "A"], within={"cond": ["low", "mid", "high"], "gain": [1, 2]}, training=[])
+
+
+def _texts(fig):
+    fig.canvas.draw()
+    return [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
+
+
+def _png_width_px(data: bytes) -> int:
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return struct.unpack(">I", data[16:20])[0]
+
+
+def _check_print(fig, width_mm, cfg=SINGLE):
+    assert fig.get_size_inches()[0] * 25.4 == pytest.approx(width_mm, abs=1e-6)
+    small = [(t.get_text()[:30], t.get_fontsize()) for t in _texts(fig) if t.get_fontsize() < MIN_FONT_PT - 1e-9]
+    assert not small, f"text below {MIN_FONT_PT} pt: {small}"
+    # the saved file has the declared width (no tight bounding box changing it)
+    png = figure_bytes(fig, ("png",), cfg.dpi)["png"]
+    assert _png_width_px(png) == pytest.approx(width_mm / 25.4 * cfg.dpi, abs=1)
+
+
+def _integer_ticks(values):
+    values = np.asarray(values, float)
+    return np.allclose(values, np.round(values))
+
+
+# -- data ----------------------------------------------------------------------------------------
+def conditions():
+    rng = np.random.default_rng(0)
+    rows = []
+    for p in range(8):
+        group = "A" if p < 4 else "B"
+        for c in ["high", "low", "mid"]:  # not in design order: the figure orders them
+            for gain in [1.0, 2.0]:
+                for direction in ["left", "right"]:
+                    for phase in ["prepositioning", "curve"]:
+                        rows.append(dict(participant=str(p), group=group, cond=c, gain=gain, direction=direction,
+                                         phase=phase, driver_torque_nm=p * 0.2 + (c == "high") * 0.5 + rng.normal(0, 0.05)))
+    return pd.DataFrame(rows)
+
+
+def driver_classes():
+    # 3 drivers: counts per bin at most 2 -> matplotlib would tick 0, 0.25, 0.5, ...
+    return pd.DataFrame({"participant": ["1", "1", "2", "2", "3", "3"], "direction": ["left", "right"] * 3,
+                         "dominant_class": [1, 2, 1, 3, 4, 2], "consistency": [0.5, 0.75, 0.5, 1.0, 0.75, 0.75],
+                         "n_curves": [4] * 6})
+
+
+def labels():
+    return pd.DataFrame({"participant": ["1", "2", "3"], "right_class": [2, 3, 2], "left_class": [1, 1, 4]})
+
+
+def by_driver():
+    return pd.DataFrame({"participant": ["1", "2", "3", "4"] * 2, "group": ["A", "A", "B", "B"] * 2,
+                         "direction": ["left"] * 4 + ["right"] * 4, "hcr": "mid", "ff": [0.5, 0.92] * 4,
+                         "day1_class": [1, 2, 2, 3, 1, 1, 2, 4], "day2_class": [1, 3, 2, 3, 1, 2, 2, 4],
+                         "kept": [True, False, True, True, True, False, True, True]})
+
+
+@pytest.fixture(scope="module")
+def grid():
+    from pipeline.sim.config import Config
+    from pipeline.sim.grid import simulation_grid
+
+    return simulation_grid(Config())
+
+
+# -- tests ---------------------------------------------------------------------------------------
+def test_single_column_figures_fonts_and_integer_count_ticks():
+    from pipeline.classify.figures import classification_heatmap, consistency_figure
+
+    fig = consistency_figure(driver_classes(), synthetic=True, cfg=SINGLE)
+    _check_print(fig, 88)
+    ax = fig.axes[0]
+    ticks = [t for t in ax.get_yticks() if ax.get_ylim()[0] <= t <= ax.get_ylim()[1]]
+    assert len(ticks) >= 2 and _integer_ticks(ticks), ticks
+    plt.close(fig)
+
+    fig = classification_heatmap(labels(), synthetic=False, cfg=SINGLE)
+    _check_print(fig, 88)
+    bar = fig.axes[-1]  # the colour bar: labelled, integer ticks for driver counts
+    assert bar.get_ylabel() == "drivers [-]"
+    assert _integer_ticks(bar.get_yticks())
+    plt.close(fig)
+
+
+def test_double_column_figures_fonts(grid):
+    from pipeline.classify.figures import reclassification_figure
+    from pipeline.objective.figures import interaction
+    from pipeline.sim.figures import grid_figure, scenarios_figure
+
+    for fig in [interaction(conditions(), "driver_torque_nm", DESIGN, SINGLE, synthetic=True),
+                reclassification_figure(by_driver(), "mid", True, SINGLE, DESIGN),
+                scenarios_figure(grid, 0.1, SINGLE),
+                grid_figure(grid.table, SINGLE)]:
+        _check_print(fig, 180)
+        plt.close(fig)
+
+
+def test_reclassification_groups_in_separate_panels_with_labelled_integer_scale():
+    from pipeline.classify.figures import reclassification_figure
+
+    fig = reclassification_figure(by_driver(), "mid", False, SINGLE, DESIGN)
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    # design order B before A, two gains each, both directions
+    assert len(titles) == 8 and titles[0].startswith("B") and titles[2].startswith("A")
+    # left curves: B at 0.5 (participant 3) and 0.92 (4) kept; A at 0.5 (1) kept, at 0.92 (2) not
+    assert [t.split(": ")[1] for t in titles[:4]] == ["1/1 kept", "1/1 kept", "1/1 kept", "0/1 kept"]
+    bars = [ax for ax in fig.axes if ax.get_ylabel() == "drivers [-]"]
+    assert len(bars) == 1 and _integer_ticks(bars[0].get_yticks())
+    plt.close(fig)
+
+
+def test_interaction_plot_orders_levels_by_design_and_shows_within_ci():
+    from pipeline.figures.intervals import within_subject_ci
+    from pipeline.objective.figures import interaction
+
+    data = conditions()
+    fig = interaction(data, "driver_torque_nm", DESIGN, SINGLE)
+    ax = fig.axes[2]  # right curves, prepositioning (bottom row: tick labels shown)
+    assert ax.get_title() == "right curves, prepositioning"
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["low", "mid", "high"]
+    part = data[(data.direction == "right") & (data.phase == "prepositioning")]
+    want = within_subject_ci(part, "driver_torque_nm", "participant", ["cond", "gain"], "group")
+    want = want[(want.group == "B") & (want.gain == 1.0)].set_index("cond").loc[["low", "mid", "high"]]
+    # the first error-bar line drawn is group B (design order), gain 1: its means and caps
+    data_line, caplines, _ = ax.containers[0].lines
+    np.testing.assert_allclose(np.asarray(data_line.get_ydata(), float), want["mean"], rtol=1e-12)
+    np.testing.assert_allclose(np.asarray(caplines[0].get_ydata(), float), want["ci_low"], rtol=1e-12)
+    np.testing.assert_allclose(np.asarray(caplines[1].get_ydata(), float), want["ci_high"], rtol=1e-12)
+    plt.close(fig)
+
+
+def test_significance_marks_only_for_adjusted_p_below_005():
+    from pipeline.objective.figures import interaction, pairwise_rows
+
+    pairwise = pd.DataFrame({"spec": ["driver_torque_nm/left/curve", "driver_torque_nm/left/curve", "other_measure/left/curve",
+                                      "driver_torque_nm right curve"],
+                             "by": ["group=A, gain=1", "group=B, cond=high", "group=A, gain=1", "gain=2"],
+                             "level_a": ["low", "1", "low", "low"], "level_b": ["high", "2", "high", "mid"],
+                             "p_adj": [0.004, 0.03, 0.001, 0.2]})
+    rows = pairwise_rows(pairwise, "driver_torque_nm")
+    assert len(rows) == 3
+    fig = interaction(conditions(), "driver_torque_nm", DESIGN, SINGLE, pairwise=rows)
+    marks = {(ax.get_title(), t.get_text()) for ax in fig.axes for t in ax.texts}
+    assert marks == {("left curves, curve", "**"), ("left curves, curve", "*")}
+    plt.close(fig)
+    fig = interaction(conditions(), "driver_torque_nm", DESIGN, SINGLE, pairwise=None)
+    assert not [t for ax in fig.axes for t in ax.texts]
+    plt.close(fig)
+
+
+def test_journal_mode_drops_titles_and_stamps_keeps_synthetic_in_file_name(grid):
+    from pipeline.classify.figures import consistency_figure
+    from pipeline.sim.figures import grid_figure
+
+    for fig in [consistency_figure(driver_classes(), synthetic=True, cfg=JOURNAL), grid_figure(grid.table, JOURNAL)]:
+        texts = [t.get_text() for t in _texts(fig)]
+        assert not any("SYNTHETIC" in t or "synthetic" in t for t in texts), texts
+        assert fig._suptitle is None
+        plt.close(fig)
+    fig = consistency_figure(driver_classes(), synthetic=True, cfg=FiguresConfig())
+    assert "SYNTHETIC DATA" in [t.get_text() for t in fig.texts] and "synthetic" in fig._suptitle.get_text()
+    plt.close(fig)
+    assert figure_stem("consistency", True) == "consistency_synthetic"
+    assert figure_stem("consistency", False) == "consistency"
+
+
+def test_png_default_and_pdf_on_request():
+    with pytest.raises(ValueError, match="png"):
+        FiguresConfig(formats=["pdf"])
+    assert FiguresConfig().formats == ["png"]
+    assert FiguresConfig(formats=["png", "pdf", "svg"]).formats == ["png", "pdf", "svg"]
