@@ -110,14 +110,14 @@ def test_figures_written_and_marked_synthetic(stage, monkeypatch):
     real_render = render._render
 
     def spy(job):
-        make, args = job
+        make, args, formats, dpi = job
 
         def recording(*a):
             fig = make(*a)
             titles.append((make.__name__, fig._suptitle.get_text(), [t.get_text() for t in fig.texts]))
             return fig
 
-        return real_render((recording, args))
+        return real_render((recording, args, formats, dpi))
 
     monkeypatch.setattr(render, "_render", spy)
     monkeypatch.setattr(parallel, "default_workers", lambda requested=0: 1)  # draw in this process, seen by the spy
@@ -125,9 +125,11 @@ def test_figures_written_and_marked_synthetic(stage, monkeypatch):
                           labels_path=root / "labels.csv", metrics_cfg=MetricsConfig(), segment_cfg=SegmentConfig(),
                           road=road_from_config(ROAD))
     names = {p.name for p in written}
+    # PNG only by default (figures.formats); synthetic data keep 'synthetic' in the file name
+    assert len(names) == 7 and not [n for n in names if not n.endswith(".png")]
     for stem in ["overview_driver_torque_nm", "overview_conflict_time_pct", "overview_conflict_torque_nm",
                  "overview_feedback_torque_nm", "conflict_subgroups", "timeseries_p4", "trajectories_p4"]:
-        assert f"{stem}.png" in names and f"{stem}.pdf" in names
+        assert f"{stem}_synthetic.png" in names
     assert len(titles) == 7  # every figure drawn once
     for stem, title, texts in titles:
         assert "synthetic" in title.lower() and "SYNTHETIC DATA" in texts, stem

@@ -76,7 +76,7 @@ def test_figures_redrawn_only_when_their_data_change(tmp_path):
                              tmp_path, "test", workers=1)
     assert (tmp_path / "a.png").read_bytes() == b"kept"
     assert (tmp_path / "b.png").read_bytes() != stamp["b.png"]  # other data: drawn anew
-    assert sorted(p.name for p in written) == ["a.pdf", "a.png", "b.pdf", "b.png"]
+    assert sorted(p.name for p in written) == ["a.png", "b.png"]  # PNG only by default
     # a figure no longer produced is removed; force redraws the kept one
     render_figures([FigureJob("a", _figure, (data, "a"))], tmp_path, "test", force=True, workers=1)
     assert not (tmp_path / "b.png").exists() and not (tmp_path / "b.pdf").exists()
