@@ -6,8 +6,10 @@ files by content, the pipeline's code) and the matplotlib version. :func:`render
 redraws a figure only when its key differs from the one recorded when its files were written
 (``<out_dir>/.figures_<owner>.json``, :class:`pipeline.cache.OutputRecord`); an unchanged
 figure's files are kept and touched. Figures are drawn in worker processes
-(:func:`pipeline.parallel.map_runs`), which return the file bytes; the files are written here,
-atomically.
+(:func:`pipeline.parallel.map_runs`; ``workers=1``: in this process), which return the file
+bytes; the files are written here, atomically, in each format of the ``figures`` section
+(``cfg``; PNG by default) at the figure's own size (no tight bounding box: figures are drawn
+at their print width, :mod:`pipeline.figures.style`).
 
 Adding a day-1 participant, for instance, changes no figure of the day-2 session, so those
 are not redrawn.
@@ -46,11 +48,17 @@ class FigureJob:
 
 def figure_key(make: Callable[..., Any], *args: Any) -> str:
     """Content key of the figure ``make(*args)``: its data, the pipeline's code, matplotlib."""
-    import matplotlib
-
     from pipeline.cache import value_key
 
-    return value_key(f"{make.__module__}.{make.__qualname__}", matplotlib.__version__, *args)
+    return value_key(f"{make.__module__}.{make.__qualname__}", _matplotlib_version(), *args)
+
+
+def _matplotlib_version() -> str:
+    # from the installed metadata: importing matplotlib (0.3-0.5 s) only to find that every
+    # figure is unchanged would cost more than checking them
+    from importlib.metadata import version
+
+    return version("matplotlib")
 
 
 def figure_bytes(fig, formats: tuple[str, ...] = FORMATS, dpi: int = DPI) -> dict[str, bytes]:

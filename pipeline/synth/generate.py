@@ -198,12 +198,16 @@ def _simulate_task(task: dict) -> dict:
     return result
 
 
-def _run_tasks(tasks: list[dict], params_dict: dict, directions: str | None, workers: int) -> list[dict]:
+def _run_tasks(tasks: list[dict], params_dict: dict, directions: str | None, workers: int, desc: str = "synth") -> list[dict]:
+    """``_simulate_task`` of every task, in order, with a progress bar (:func:`pipeline.parallel.progress_bar`)."""
+    from pipeline.parallel import progress_bar
+
     if workers <= 1:
         _init_worker(params_dict, directions)
-        return [_simulate_task(t) for t in tasks]
+        return [_simulate_task(t) for t in progress_bar(tasks, desc=desc)]
     with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(params_dict, directions)) as pool:
-        return list(pool.map(_simulate_task, tasks, chunksize=max(1, len(tasks) // (8 * workers))))
+        results = pool.map(_simulate_task, tasks, chunksize=max(1, len(tasks) // (8 * workers)))
+        return list(progress_bar(results, desc=desc, total=len(tasks)))
 
 
 # -- day 2 selection and references ------------------------------------------------------------
@@ -321,7 +325,7 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
     day1 = []
     for d in drivers:
         day1 += [task(d, 1, 0, 1, True, order=0), task(d, 1, 1, 1, False, order=1), task(d, 1, 2, 2, False, order=2)]
-    res1 = _run_tasks(day1, params_dict, sc.directions, workers)
+    res1 = _run_tasks(day1, params_dict, sc.directions, workers, desc="synth day 1")
 
     curves = pd.concat([r["curves"] for r in res1], ignore_index=True)
     profiles = CurveProfiles(curves=curves, station_rel_m=res1[0]["grid"], lateral_m=np.vstack([r["profiles"] for r in res1]))
@@ -342,7 +346,7 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
         for k, (hcr, ff) in enumerate(latin_square_order(cfg.hcrs, cfg.ff_gains, index), start=2):
             ref = refs[f"Personalised:{p}" if hcr == "Personalised" else hcr]
             day2.append(task(d, 2, k, 1, False, hcr, float(ff), ref, g, order=k))
-    res2 = _run_tasks(day2, params_dict, sc.directions, workers)
+    res2 = _run_tasks(day2, params_dict, sc.directions, workers, desc="synth day 2")
 
     runs = pd.DataFrame([r["run"] for r in res1 + res2], columns=RUNS_COLUMNS)
     groups = pd.Series(group_of)
