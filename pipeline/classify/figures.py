@@ -73,7 +73,7 @@ def consistency_figure(classes: pd.DataFrame, synthetic: bool = False, cfg: Any 
     ax.set_xlabel("consistency: share of curves in the dominant class [-]")
     ax.set_ylabel("drivers [-]")
     style.integer_ticks(ax, "y")
-    ax.legend(loc="upper left")
+    ax.legend(loc="best")
     style.finish(fig, cfg, "Consistency of the day-1 class", synthetic)
     return fig
 

@@ -166,6 +166,11 @@ def synthetic_title(text: str, synthetic: bool) -> str:
 def mark_synthetic(fig, synthetic: bool) -> None:
     """Stamp a figure made from synthetic data, so it cannot be mistaken for real results."""
     if synthetic:
+        engine = fig.get_layout_engine()
+        if engine is not None and type(engine).__name__ == "ConstrainedLayoutEngine":
+            # a strip of its own at the bottom, so the stamp never overlaps an axis label
+            strip = 3.2 / MM_PER_INCH / fig.get_size_inches()[1]
+            engine.set(rect=(0, strip, 1, 1 - strip))
         fig.text(0.995, 0.002, SYNTHETIC_TAG, ha="right", va="bottom", fontsize=MIN_FONT_PT, color="#B00000", alpha=0.8)
 
 

@@ -292,8 +292,8 @@ def timeseries(runs: list[tuple[dict, pd.DataFrame, np.ndarray]], participant: s
                                  constrained=False)
     width_in, height_in = fig.get_size_inches()
     # fixed margins: constrained layout over 3 n axes would cost more than drawing them
-    fig.subplots_adjust(left=0.5 / width_in, right=1 - 0.5 / width_in, bottom=0.4 / height_in,
-                        top=1 - (0.72 if not journal else 0.45) / height_in, hspace=0.45, wspace=0.32)
+    fig.subplots_adjust(left=0.66 / width_in, right=1 - 0.08 / width_in, bottom=0.4 / height_in,
+                        top=1 - (0.72 if not journal else 0.45) / height_in, hspace=0.45, wspace=0.36)
     for r, (cond, df, conflict) in enumerate(runs):
         conflict_full = np.asarray(conflict, float)
         s_full = df["station"].to_numpy() / 1000.0
@@ -306,8 +306,8 @@ def timeseries(runs: list[tuple[dict, pd.DataFrame, np.ndarray]], participant: s
         factors = [f for f in design.factors if f in cond] or list(cond)
         ax.set_title(_condition_text(factors, tuple(cond[f] for f in factors)), loc="left")
         twin = ax.twinx()
-        twin.plot(s_km, df["curvature"] * 1000.0, color=style.SIGNAL_COLOR["curvature"], linewidth=0.6, label="road curvature")
-        twin.set_ylabel("curvature [1/km]")
+        twin.plot(s_km, df["curvature"] * 1000.0, color=style.SIGNAL_COLOR["curvature"], linewidth=0.6, label="road curvature $\\kappa$")
+        twin.set_ylabel("$\\kappa$ [1/km]")  # short: the label must fit the row height
         twin.grid(False)
         twin.spines["right"].set_visible(True)
         ax.set_zorder(twin.get_zorder() + 1)  # the lateral line over the curvature

@@ -116,6 +116,32 @@ def test_double_column_figures_fonts(grid):
         plt.close(fig)
 
 
+def test_per_driver_and_hcr_figures_fonts():
+    from pipeline.hcr.figures import hcr_traces
+    from pipeline.objective.figures import conflict_subgroups, timeseries, trajectories
+
+    design = DesignConfig(training=[], groups=["A", "B"], within={"hcr": ["x", "y"], "ff": [0.5, 0.9]})
+    s = np.linspace(0, 2000, 4000)
+    run = pd.DataFrame({"station": s, "lateral": np.sin(s / 100), "curvature": (s % 500 < 100) / 204.0,
+                        "torque_driver": np.sin(s / 80), "torque_hsc": np.cos(s / 80), "torque_fb": 0.1 * s / 2000,
+                        "torque_ff": 0.2 + 0 * s})
+    runs = [({"hcr": h, "ff": f}, run, np.sin(s / 30) > 0.5) for h in ["x", "y"] for f in [0.5, 0.9]]
+    t = np.linspace(-5, 6, 50)
+    profiles = pd.DataFrame([dict(hcr=h, ff=f, direction=d, run_id=f"{h}{f}", curve=1, t_rel_s=v, lateral=np.sin(v))
+                             for h in ["x", "y"] for f in [0.5, 0.9] for d in ["left", "right"] for v in t])
+    cond = pd.DataFrame([dict(participant=str(p), hcr=h, ff=f, phase=ph, direction="left", conflict_time_pct=p + 1.0,
+                              conflict_torque_nm=0.1 * p) for p in range(4) for h in ["x", "y"] for f in [0.5, 0.9]
+                         for ph in ["prepositioning", "curve"]])
+    labs = pd.DataFrame({"participant": ["0", "1", "2", "3"], "label": ["R2L1", "R2L1", "R2L2", "R2L2"]})
+    hcr = pd.DataFrame([dict(direction=d, name=n, station_rel_m=x, lateral_m=0.1 * x / 100, n_curves=3)
+                        for d in ["left", "right"] for n in ["personalised_1", "class_x"] for x in range(0, 200, 10)])
+    for fig in [timeseries(runs, "1", True, SINGLE, design), trajectories(profiles, "1", True, SINGLE, design),
+                conflict_subgroups(cond, labs, ["R2L1", "R2L2"], True, SINGLE, design),
+                hcr_traces(hcr, 0.1, True, SINGLE, design)]:
+        _check_print(fig, 180)
+        plt.close(fig)
+
+
 def test_reclassification_groups_in_separate_panels_with_labelled_integer_scale():
     from pipeline.classify.figures import reclassification_figure
 
