@@ -145,8 +145,6 @@ objective:
   measures: [driver_torque_nm, conflict_time_pct, conflict_torque_nm, feedback_torque_nm]
   # participant of the per-driver time-series and trajectory figures; null = the first participant of the data
   figure_participant: null
-  # error bars of the overview figures: interquartile range around the median (iqr) or standard error around the mean (sem)
-  interval: iqr
   # driver labels (driver_labels.csv) compared in the conflict sub-group figure
   subgroups: [R2L1, R2L2]
 

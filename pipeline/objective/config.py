@@ -12,5 +12,4 @@ class Config(StageConfig):
         description="columns of condition_metrics.csv analysed, each per direction and phase",
     )
     figure_participant: str | None = Field(None, description="participant of the per-driver time-series and trajectory figures; null = the first participant of the data")
-    interval: str = Field("iqr", pattern="^(iqr|sem)$", description="error bars of the overview figures: interquartile range around the median (iqr) or standard error around the mean (sem)")
     subgroups: list[str] = Field(default_factory=lambda: ["R2L1", "R2L2"], description="driver labels (driver_labels.csv) compared in the conflict sub-group figure")
