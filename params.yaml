@@ -201,8 +201,6 @@ objective:
   measures: [driver_torque_nm, conflict_time_pct, conflict_torque_nm, feedback_torque_nm]
   # participant of the per-driver time-series and trajectory figures; null = the first participant of the data
   figure_participant: null
-  # error bars of the overview figures: interquartile range around the median (iqr) or standard error around the mean (sem)
-  interval: iqr
   # driver labels (driver_labels.csv) compared in the conflict sub-group figure
   subgroups: [R2L1, R2L2]
 
@@ -269,6 +267,17 @@ sim:
   weber_fraction: 0.1
   # |lateral| beyond which a simulation counts as diverged (unstable configuration) and raises an error [m]
   divergence_lateral_m: 20.0
+
+# How every figure of the pipeline is drawn and saved (a params dependency of every figure-making stage).
+figures:
+  # file formats of every figure: png (default; what the report embeds), pdf and/or svg (vector, for a journal) on request
+  formats: [png]
+  # figure widths [mm]: every figure is drawn at the single or the double column width
+  width_mm: {single: 88.0, double: 180.0}
+  # true = no figure titles and no stamps (the caption says what a title would; figures of synthetic data keep 'synthetic' in their file names)
+  journal: false
+  # resolution of PNG files [dots per inch] at the declared width
+  dpi: 200
 
 # Synthetic thesis-scale experiment generated with the simulation (labelled synthetic).
 synth:
