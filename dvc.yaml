@@ -244,6 +244,7 @@ stages:
     - objective
     - subjective
     - sim
+    - figures
     - synth
     - report
     outs:
