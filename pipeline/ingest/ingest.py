@@ -307,7 +307,8 @@ def _ingest_task(task: tuple) -> tuple[str, Any, Any]:
 def find_manifests(folder: str | Path) -> list[Path]:
     """The runs.csv of every participant folder added under ``folder`` (``<folder>/<id>/runs.csv``)."""
     folder = Path(folder)
-    return sorted(folder.glob("*/runs.csv")) if folder.is_dir() else []
+    # dot-folders are add-participant's staging: never ingested
+    return sorted(p for p in folder.glob("*/runs.csv") if not p.parent.name.startswith(".")) if folder.is_dir() else []
 
 
 def ingest_manifest(

@@ -186,7 +186,7 @@ def _add_participant(args, params) -> int:
         info[key.strip()] = value.strip()
     folder = add_participant(args.id, args.group, args.logs, main_manifest=Path(params.experiment.manifest),
                              added_dir=Path(args.added_dir), ingest_cfg=params.ingest, road_cfg=params.road,
-                             info=info, runs_file=args.runs)
+                             info=info, runs_file=args.runs, design=params.design)
     print(f"added participant {args.id} ({args.group}) -> {folder}")
     if args.no_run:
         print("run `hsc run` (or `dvc repro`) to process it")

@@ -199,6 +199,7 @@ def run_pipeline(params, params_path: str, only: list[str] | None = None, force:
         argv = ["--params", params_path, *shlex.split(stage.cmd)[1:]]
         status = hsc_main(argv)
         if status != 0:
+            _flag_report(stage.name)
             raise PipelineError(f"stage '{stage.name}' failed (exit status {status}); earlier outputs are intact",
                                 hint="fix the error above and run `hsc run` again: finished stages are not redone")
         stamps[stage.name] = key
@@ -207,3 +208,13 @@ def run_pipeline(params, params_path: str, only: list[str] | None = None, force:
         log(f"[{stage.name}] done in {time.perf_counter() - t0:.1f} s")
     return ran
 
+
+
+def _flag_report(stage: str, report: str = "reports/index.html") -> None:
+    """A failed stage at once puts a banner on the existing report: its numbers are no longer current."""
+    from datetime import datetime, timezone
+
+    from pipeline.report.build import mark_report_failed
+
+    mark_report_failed(Path(report), stage, datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                       f"fix the error of `hsc {stage}` and run `hsc run`")
