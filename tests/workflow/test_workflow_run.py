@@ -19,7 +19,7 @@ def toy_graph(tmp_path, monkeypatch):
     q = tmp_path / "q.csv"
     q.write_text((ROOT / "data/raw/questionnaires.csv").read_text())
     graph = [
-        Stage("plan", "hsc schedule --participants 4 --out plan.csv", deps=(), params=(), outs=("plan.csv",)),
+        Stage("plan", "hsc schedule --participants 4 --group R3L5 --out plan.csv", deps=(), params=(), outs=("plan.csv",)),
         Stage("subjective", "hsc subjective --data q.csv --out-dir out", deps=("q.csv", "plan.csv"),
               params=("subjective",), outs=("out/tables/subjective_kruskal.csv",)),
     ]
