@@ -41,6 +41,7 @@ def project(tmp_path_factory):
     (proj / "data/raw/added").mkdir(parents=True)
     (proj / "data/raw/added/.gitkeep").touch()
     shutil.copy(ROOT / "data/raw/questionnaires.csv", proj / "data/raw/questionnaires.csv")
+    shutil.copy(ROOT / "report_template.html.j2", proj / "report_template.html.j2")  # the demo's report.template
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
     params["synth"]["scale"] = "small"
     params["road"]["directions"] = params["synth"]["scales"]["small"]["directions"]  # the small road
