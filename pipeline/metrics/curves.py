@@ -38,6 +38,23 @@ CONFLICT_COLUMNS = ["conflict_time_pct", "conflict_torque_nm", "conflict_torque_
 DRIVING_COLUMNS = ["srr_per_min", "tlc_min_s", "sdlp_m", "lat_acc_max_mps2", "lane_exceedances", "lane_exceedance_s",
                    "steering_entropy"]
 METRIC_COLUMNS = TORQUE_COLUMNS + CONFLICT_COLUMNS + DRIVING_COLUMNS
+#: What each metric column holds, for tables and the report (docs/metrics.md has the formulas).
+COLUMN_DESCRIPTIONS = {
+    "driver_torque_nm": "mean |T_driver| over the phase [Nm]",
+    "hsc_torque_nm": "mean |T_hsc| over the phase [Nm]",
+    "feedback_torque_nm": "mean |T_fb| over the phase [Nm]",
+    "feedforward_torque_nm": "mean |T_ff| over the phase [Nm]",
+    "conflict_time_pct": "conflict time: share of the phase's samples in conflict [%]",
+    "conflict_torque_nm": "conflict torque: |T_opp - T_driver| over the conflict samples (metrics.conflict_torque) [Nm]",
+    "conflict_torque_all_nm": "mean |T_opp - T_driver| over all samples of the phase, in conflict or not: not a conflict measure [Nm]",
+    "srr_per_min": "steering reversal rate (metrics.srr_window) [1/min]",
+    "tlc_min_s": "minimum time to line crossing [s]",
+    "sdlp_m": "standard deviation of lateral position [m]",
+    "lat_acc_max_mps2": "peak |lateral acceleration| [m/s^2]",
+    "lane_exceedances": "number of lane exceedances (|lateral| > lane_width/2 - car_width/2)",
+    "lane_exceedance_s": "total duration of the lane exceedances [s]",
+    "steering_entropy": "steering entropy (Nakayama et al. 1999; alpha from metrics.entropy_baseline) [-]",
+}
 
 _TORQUE_CHANNELS = {"driver_torque_nm": "torque_driver", "hsc_torque_nm": "torque_hsc",
                     "feedback_torque_nm": "torque_fb", "feedforward_torque_nm": "torque_ff"}

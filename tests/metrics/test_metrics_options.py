@@ -201,3 +201,10 @@ def test_entropy_alpha_comes_from_the_participants_manual_runs(tmp_path):
     # own_run: every run its own alpha
     own, _ = compute_metrics([p3], Config(entropy_baseline="own_run"), SEG, road, 3.6, 1.8, workers=1)
     assert own["steering_entropy"].notna().all()
+
+
+def test_every_metric_column_is_described_and_the_all_samples_torque_is_no_conflict_measure():
+    from pipeline.metrics.curves import COLUMN_DESCRIPTIONS, METRIC_COLUMNS
+
+    assert list(COLUMN_DESCRIPTIONS) == METRIC_COLUMNS
+    assert "not a conflict measure" in COLUMN_DESCRIPTIONS["conflict_torque_all_nm"]
