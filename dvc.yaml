@@ -214,12 +214,11 @@ stages:
     - .hsc/code/simulate.json
     params:
     - sim
+    - figures
     outs:
     - reports/tables/simulation_conflicts.csv:
         cache: false
     - reports/figures/simulation:
-        cache: false
-    - reports/figures/simulation_grid.png:
         cache: false
   report:
     desc: self-contained HTML report

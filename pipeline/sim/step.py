@@ -11,8 +11,8 @@ def declare(params) -> Stage | None:
     if not params.sim.enabled:
         return None
     return Stage(
-        "simulate", f"hsc simulate --out-dir {REPORTS}", deps=(), params=("sim",),
-        outs=(f"{TABLES}/simulation_conflicts.csv", f"{FIGURES}/simulation", f"{FIGURES}/simulation_grid.png"),
+        "simulate", f"hsc simulate --out-dir {REPORTS}", deps=(), params=("sim", "figures"),
+        outs=(f"{TABLES}/simulation_conflicts.csv", f"{FIGURES}/simulation"),
         code=("pipeline.sim", "pipeline.metrics.conflict", "pipeline.figures"),
         description="the thesis's 18-scenario offline simulation grid",
     )
