@@ -35,8 +35,8 @@ def logs_bytes(tmp_path_factory):
     """A manual (day-1) and a haptic (day-2) log, different content, both to be named run1.parquet."""
     helper = _helper()
     folder = tmp_path_factory.mktemp("logs_src")
-    helper.drive_log(duration_s=30.0, haptic=False, seed=1).to_parquet(folder / "manual.parquet", index=False)
-    helper.drive_log(duration_s=30.0, haptic=True, seed=2).to_parquet(folder / "haptic.parquet", index=False)
+    helper.drive_log(duration_s=27.0, haptic=False, seed=1).to_parquet(folder / "manual.parquet", index=False)
+    helper.drive_log(duration_s=27.0, haptic=True, seed=2).to_parquet(folder / "haptic.parquet", index=False)
     return {"manual": (folder / "manual.parquet").read_bytes(), "haptic": (folder / "haptic.parquet").read_bytes()}
 
 
@@ -59,7 +59,7 @@ def project(tmp_path, logs_bytes):
 
 def _add(proj, group="R3L5", design=None, logs=None, pid="900"):
     return add_participant(pid, group, logs or proj / "incoming", main_manifest=proj / "data/raw/runs.csv",
-                           added_dir=proj / "data/raw/added", ingest_cfg=IngestConfig(workers=1), road_cfg=RoadConfig(),
+                           added_dir=proj / "data/raw/added", ingest_cfg=IngestConfig(workers=1), road_cfg=RoadConfig(directions="L"),
                            design=design)
 
 
@@ -85,7 +85,7 @@ def test_sub_folders_are_kept_and_same_names_do_not_clash(project, logs_bytes):
     # the ingest of main + added manifests gets both runs, each from its own log
     out = project / "out"
     summary = ingest_manifest([project / "data/raw/runs.csv", *find_manifests(project / "data/raw/added")], None, out,
-                              IngestConfig(workers=1), RoadConfig(), progress=False)
+                              IngestConfig(workers=1), RoadConfig(directions="L"), progress=False)
     assert summary.ok, summary.text()
     index = pd.read_csv(out / "index.csv", dtype={"participant": str})
     mine = index[index.participant == "900"].sort_values("day")
