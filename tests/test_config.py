@@ -144,8 +144,6 @@ def test_sections_left_out_are_listed_as_on_defaults(tmp_path, monkeypatch):
     ("synth", {"off_class_mean": 1.0}, "synth.off_class_mean"),
     ("synth", {"adaptation_beta": [2.0, 0.0]}, "synth.adaptation_beta.1"),
     ("synth", {"onset_range_s": [-1.0, 7.0]}, "synth.onset_range_s.0"),
-    ("subjective", {"ff_gains": [0.0, 0.92]}, "subjective.ff_gains.0"),
-    ("subjective", {"participants_per_group": {"curve_cutters": 0, "R3L5": 16}}, "subjective.participants_per_group.curve_cutters"),
     ("segment", {"curve_s": 0}, "segment.curve_s"),
     ("road", {"lane_width_m": 0}, "road.lane_width_m"),
     ("stats", {"alpha": 1.0}, "stats.alpha"),

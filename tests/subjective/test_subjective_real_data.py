@@ -80,7 +80,7 @@ def test_descriptives_agree_with_the_van_der_laan_means_the_thesis_quotes(scored
     # R2L1-0.92 satisfaction 0.56 and usefulness 0.85 and Personalised-0.5 satisfaction 1.03,
     # and for the R3L5 drivers R2L1-0.92 satisfaction -0.42. Compare the pipeline's
     # descriptives (subjective_descriptives.csv) of the real data with them.
-    table = analysis.descriptives(scored, CFG).set_index(["measure", "group", "hcr", "ff"])
+    table = analysis.descriptives(scored, CFG, DESIGN).set_index(["measure", "group", "hcr", "ff"])
     cc = scored[scored["group"] == "curve_cutters"]
     assert cc["participant"].nunique() == 16
     for (measure, group, hcr, ff), quoted, exact in [

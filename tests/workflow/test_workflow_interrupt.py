@@ -164,10 +164,13 @@ def ingest_project(tmp_path_factory):
     raw.mkdir(parents=True)
     (proj / "data/raw/added").mkdir()
     _drive_log().to_parquet(raw / "drive.parquet", index=False)
+    for t in range(1, N_RUNS + 1):  # one log per run (a log listed twice is refused); hard links cost no space
+        os.link(raw / "drive.parquet", raw / f"drive_{t}.parquet")
     (raw / "participants.csv").write_text("participant,group\n1,R3L5\n")
     (raw / "runs.csv").write_text("file,participant,day,hcr,ff,trial,training\n"
-                                  + "".join(f"drive.parquet,1,1,,,{t},0\n" for t in range(1, N_RUNS + 1)))
-    (proj / "params.yaml").write_text("ingest:\n  workers: 2\n")
+                                  + "".join(f"drive_{t}.parquet,1,1,,,{t},0\n" for t in range(1, N_RUNS + 1)))
+    (proj / "params.yaml").write_text("experiment:\n  manifest: data/raw/synthetic/runs.csv\n  questionnaires: null\n"
+                                      "ingest:\n  workers: 2\n")
     return proj
 
 

@@ -76,11 +76,14 @@ def ingest_project(tmp_path):
     spec.loader.exec_module(helper)
     raw = tmp_path / "raw"
     raw.mkdir()
-    helper.drive_log(duration_s=30.0).to_parquet(raw / "drive.parquet", index=False)
+    helper.drive_log(duration_s=27.0).to_parquet(raw / "drive.parquet", index=False)
+    for t in range(1, N_RUNS + 1):  # one log per run (a log listed twice is refused)
+        os.link(raw / "drive.parquet", raw / f"drive_{t}.parquet")
     (raw / "participants.csv").write_text("participant,group\n1,R3L5\n")
     (raw / "runs.csv").write_text("file,participant,day,hcr,ff,trial,training\n"
-                                  + "".join(f"drive.parquet,1,1,,,{t},0\n" for t in range(1, N_RUNS + 1)))
-    (tmp_path / "params.yaml").write_text("ingest:\n  workers: 2\n")
+                                  + "".join(f"drive_{t}.parquet,1,1,,,{t},0\n" for t in range(1, N_RUNS + 1)))
+    # the short log drives the first curve: a one-curve road (ingest refuses a log that misses a curve)
+    (tmp_path / "params.yaml").write_text("road:\n  directions: L\ningest:\n  workers: 2\n")
     return tmp_path
 
 
