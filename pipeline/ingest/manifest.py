@@ -142,9 +142,9 @@ def check_against_design(meta: RunMeta, design) -> RunMeta:
     """``meta`` with its levels spelt as ``design`` declares them; a day, group or level it does not declare raises.
 
     ``day`` must be one of ``design.sessions``; a manual-session run has no condition, a
-    haptic-session run has one; a measured (non-training) run's levels must be declared in
-    ``design.within`` (compared numerically where both parse as numbers); the participant's group
-    must be one of ``design.groups``.
+    measured haptic-session run has one (a training run may be a manual warm-up); a measured
+    run's levels must be declared in ``design.within`` (compared numerically where both parse as
+    numbers); the group of a participant with haptic-session runs must be one of ``design.groups``.
     """
     sessions = design.sessions
     days = {d: name for name, d in (("manual", sessions.manual), ("haptic", sessions.haptic)) if d is not None}
@@ -155,15 +155,17 @@ def check_against_design(meta: RunMeta, design) -> RunMeta:
     if days[meta.day] == "manual" and meta.haptic:
         raise PipelineError(f"day {meta.day} is the manual session: hcr and ff must be empty", column="hcr",
                             hint=f"clear hcr/ff, or set day to the haptic session ({sessions.haptic})")
-    if days[meta.day] == "haptic" and not meta.haptic:
+    if days[meta.day] == "haptic" and not meta.haptic and not meta.training:
         raise PipelineError(f"day {meta.day} is the haptic session: the run needs its condition (hcr and ff)", column="hcr",
                             hint="give the run's hcr and ff levels")
     group = design.group(meta.group) if meta.group is not None else None
-    if group is None:
+    # the design's groups are those of the haptic session's analyses; a driver of the manual
+    # session only (e.g. one not invited back) need not belong to one
+    if group is None and meta.haptic:
         raise PipelineError(f"group {meta.group!r} of participant {meta.participant} is not a group of the design "
                             f"(design.groups: {', '.join(design.groups)})", column="group",
                             hint="fix the group in participants.csv (a typo makes a new ANOVA group) or declare it in design.groups")
-    values = {"group": group}
+    values = {"group": group} if group is not None else {}
     if meta.haptic:
         for factor, value in (("hcr", meta.hcr), ("ff", meta.ff)):
             if factor not in design.within:

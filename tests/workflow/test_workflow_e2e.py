@@ -24,8 +24,8 @@ DVC = shutil.which("dvc")
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(DVC is None, reason="dvc not installed")]
 
 
-def _run(cmd, cwd, timeout=900):
-    env = {**os.environ, "PYTHONUNBUFFERED": "1", "HSC_PROGRESS": "0"}
+def _run(cmd, cwd, timeout=900, env=None):
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "HSC_PROGRESS": "0", **(env or {})}
     bindir = str(Path(sys.executable).parent)
     env["PATH"] = bindir + os.pathsep + env.get("PATH", "")
     proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
@@ -91,10 +91,29 @@ def test_tables_hold_the_values_of_their_inputs(project):
 
 
 def test_second_repro_does_nothing(project):
+    """Only the always-run `code` stage runs (it re-records unchanged code stamps); nothing depends on it anew."""
+    import re
+
     proj, _ = project
     log = _run(["dvc", "repro"], proj)
     assert "didn't change, skipping" in log
-    assert "Running stage" not in log
+    assert re.findall(r"Running stage '([^']+)'", log) == ["code"]
+
+
+def test_a_code_change_reruns_the_stage_that_runs_it(project, tmp_path):
+    """The stage depends on its code stamp: a changed module re-runs that stage (and what reads its outputs) only."""
+    import re
+
+    proj, _ = project
+    overlay = tmp_path / "overlay"
+    shutil.copytree(ROOT / "pipeline", overlay / "pipeline", ignore=shutil.ignore_patterns("__pycache__"))
+    with open(overlay / "pipeline/report/build.py", "a") as f:
+        f.write("\n# a code change\n")
+    env_path = {"PYTHONPATH": str(overlay)}
+    log = _run(["dvc", "repro"], proj, env=env_path)
+    assert re.findall(r"Running stage '([^']+)'", log) == ["code", "report"]
+    log = _run(["dvc", "repro"], proj)  # back to the installed code: the report stage again
+    assert re.findall(r"Running stage '([^']+)'", log) == ["code", "report"]
 
 
 def test_adding_a_participant_reruns_only_its_runs_and_the_aggregates(project):
