@@ -150,6 +150,17 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
             if proc.is_alive():
                 proc.kill()
                 proc.join(1.0)
+    # the killed workers' pipes are gone: the executor's exit hook must not print a traceback
+    # ("Exception ignored ... BrokenPipeError") when it wakes the pool's manager thread
+    wakeup = getattr(pool, "_executor_manager_thread_wakeup", None)
+    if wakeup is not None:
+        original = wakeup.wakeup
+
+        def quiet_wakeup() -> None:
+            with contextlib.suppress(OSError, ValueError):
+                original()
+
+        wakeup.wakeup = quiet_wakeup
     pool.shutdown(wait=False, cancel_futures=True)
 
 
