@@ -83,6 +83,8 @@ stages:
     - road
     - ingest
     - design
+    - metrics
+    - figures
     outs:
     - data/processed/curves.csv:
         cache: false
@@ -117,6 +119,7 @@ stages:
     - sim
     - classify
     - design
+    - figures
     outs:
     - data/processed/hcr:
         cache: false
@@ -165,6 +168,7 @@ stages:
     - road
     - ingest
     - design
+    - figures
     outs:
     - reports/tables/objective_anova.csv:
         cache: false

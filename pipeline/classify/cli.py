@@ -34,7 +34,7 @@ def handle(args, params) -> int:
 
     runs_dir = runs_folder(args, params)
     tables = run_classify(runs_dir, args.out, params.classify, params.segment, road_from_config(params.road, params.ingest.frame), params.road,
-                          reuse=not args.recompute)
+                          reuse=not args.recompute, day2_runs=params.metrics.day2_runs)
     curves = tables["curves"]
     reasons = curves.loc[curves["class"] == 0, "reason"].value_counts()
     print(f"hsc classify: {len(curves)} curves of {curves['run_id'].nunique()} runs -> {args.out}; "
@@ -45,6 +45,7 @@ def handle(args, params) -> int:
         from pipeline.classify.figures import write_figures
 
         synthetic = bool(curves["synthetic"].astype(bool).any()) if len(curves) else False
-        files = write_figures(tables, args.figures_dir, synthetic, force=args.recompute)
+        files = write_figures(tables, args.figures_dir, synthetic, force=args.recompute, cfg=params.figures,
+                              design=params.design)
         print(f"hsc classify: {len(files)} figure files -> {args.figures_dir}", file=sys.stderr)
     return 0

@@ -17,7 +17,7 @@ def declare(params) -> Stage | None:
         return None
     return Stage(
         "classify", f"hsc classify --runs {RUNS} --out {OUT} --figures-dir {FIGURES_DIR}",
-        deps=(RUNS,), params=("classify", "segment", "road", "ingest", "design"),
+        deps=(RUNS,), params=("classify", "segment", "road", "ingest", "design", "metrics", "figures"),
         outs=(OUT, *(f"{PROCESSED}/{name}" for name in TABLES), FIGURES_DIR),
         persist=(OUT, FIGURES_DIR),
         code=("pipeline.classify", "pipeline.segment", "pipeline.figures", "pipeline.schema"),

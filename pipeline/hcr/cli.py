@@ -39,7 +39,8 @@ def handle(args, params) -> int:
 
     runs_dir = runs_folder(args, params)
     result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road, params.ingest.frame),
-                     params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute)
+                     params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute,
+                     classify_cfg=params.classify, sim_cfg=params.sim)
     index = result["index"]
     ok = index[index["status"] == "ok"]
     print(f"hsc hcr: {len(ok)} reference trajectories -> {args.out_dir}", file=sys.stderr)
@@ -49,5 +50,6 @@ def handle(args, params) -> int:
         from pipeline.hcr.figures import write_figures
 
         profiles = result["profiles"]
-        write_figures(profiles, args.figures_dir, params.classify.band_m, bool(profiles["synthetic"].any()), force=args.recompute)
+        write_figures(profiles, args.figures_dir, params.classify.band_m, bool(profiles["synthetic"].any()), force=args.recompute,
+                      cfg=params.figures, design=params.design)
     return 0

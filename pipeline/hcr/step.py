@@ -18,7 +18,7 @@ def declare(params) -> Stage | None:
         "hcr", f"hsc hcr --curves {PROCESSED}/curves.csv --runs {RUNS} --out-dir {OUT_DIR} --figures-dir {FIGURES_DIR} "
         f"--profiles-cache {PROFILES_CACHE}",
         deps=(RUNS, f"{PROCESSED}/curves.csv", f"{PROCESSED}/driver_classes.csv"),
-        params=("hcr", "segment", "road", "ingest", "sim", "classify", "design"),
+        params=("hcr", "segment", "road", "ingest", "sim", "classify", "design", "figures"),
         outs=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE), persist=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE),
         code=("pipeline.hcr", "pipeline.sim", "pipeline.figures", "pipeline.schema"),
         description="class-average, personalised and centreline reference trajectories",

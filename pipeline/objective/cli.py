@@ -47,6 +47,6 @@ def handle(args, params) -> int:
     if not args.no_figures:
         figs = run_figures(conditions, params.objective, args.figures, runs_dir=args.runs, labels_path=args.labels,
                            metrics_cfg=params.metrics, segment_cfg=params.segment, road=road_from_config(params.road, params.ingest.frame),
-                           force=args.recompute)
-        print(f"hsc objective: {len(figs) // 2} figures -> {args.figures}", file=sys.stderr)
+                           force=args.recompute, design=params.design, figures_cfg=params.figures)
+        print(f"hsc objective: {len(figs)} figure files -> {args.figures}", file=sys.stderr)
     return 0

@@ -17,7 +17,7 @@ def declare(params) -> Stage:
     outs = (*(f"{TABLES}/{name}" for name in OUTPUT_TABLES), FIGURES_DIR)
     return Stage(
         "objective", "hsc objective", deps=tuple(deps),
-        params=("objective", "stats", "metrics", "segment", "road", "ingest", "design"), outs=outs,
+        params=("objective", "stats", "metrics", "segment", "road", "ingest", "design", "figures"), outs=outs,
         # kept while their data are unchanged (pipeline.cache.OutputRecord)
         persist=outs,
         code=("pipeline.objective", "pipeline.stats", "pipeline.figures"),

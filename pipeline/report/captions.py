@@ -66,6 +66,7 @@ FIGURE_CAPTIONS = {
     "cars": "CARS rating per condition (points: participants; bars: group medians). Higher is better (1-10).",
     "satisfaction_usefulness": "Van der Laan usefulness against satisfaction: median and IQR per condition, one panel per group.",
     "simulation_grid": "Offline simulation (driver model, not participants): conflict time and torque for every driver tuning x reference tuning, per feedforward gain.",
+    "simulation_scenarios": "Offline simulation (driver model, not participants): lateral position and torques of every driver tuning x reference tuning, one 3 x 3 block per feedforward gain; shaded: conflict.",
     "conflict_subgroups": "Conflict time per condition for the driver labels compared in the sub-group analysis.",
 }
 
@@ -73,7 +74,7 @@ _FIGURE_PATTERNS = [
     (re.compile(r"^reclassification_(?P<hcr>.+)$"),
      "Reclassification under the {hcr} reference: day-1 class (rows) x day-2 class (columns) of the drivers, per group."),
     (re.compile(r"^overview_(?P<measure>.+)$"),
-     "{measure} per condition and group (mean or median with intervals as stated on the axis; points: participants)."),
+     "{measure} per condition and group: mean with 95 % within-subject confidence interval (Cousineau-Morey); points: participants."),
     (re.compile(r"^timeseries_p(?P<p>.+)$"),
      "Torques of participant {p} over the road: driver, controller and their conflict, per condition."),
     (re.compile(r"^trajectories_p(?P<p>.+)$"),
@@ -114,7 +115,10 @@ def table_caption(stem: str) -> str:
 
 
 def figure_caption(stem: str) -> str:
-    """Caption of a figure file stem (a generic one when it has no entry)."""
+    """Caption of a figure file stem (a generic one when it has no entry); a `_synthetic` suffix is not part of the key."""
+    from pipeline.figures.style import base_stem
+
+    stem = base_stem(stem)
     if stem in FIGURE_CAPTIONS:
         return FIGURE_CAPTIONS[stem]
     for pattern, text in _FIGURE_PATTERNS:
