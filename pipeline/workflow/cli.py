@@ -112,6 +112,11 @@ def _run(args, params) -> int:
         stage_by_name(name, params)  # unknown names are an error before anything runs
     if args.scheduler:
         parallel.set_scheduler(args.scheduler)
+    from pipeline.config import defaults_note
+
+    note = defaults_note(params)
+    if note:
+        print(f"hsc run: {note}")
     _refresh_dvc_yaml(params)
     ran = run_pipeline(params, args.params, only=args.stages or None, force=args.force)
     total = len(args.stages) or len(stages_for(params)) - 1
