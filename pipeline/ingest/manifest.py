@@ -146,6 +146,12 @@ def check_against_design(meta: RunMeta, design) -> RunMeta:
     run's levels must be declared in ``design.within`` (compared numerically where both parse as
     numbers); the group of a participant with haptic-session runs must be one of ``design.groups``.
     """
+    other = [f for f in design.within if f not in ("hcr", "ff")]
+    if other:
+        raise PipelineError(f"within factor(s) {other} of design.within: the simulator-log stages know the haptic "
+                            "condition as hcr (reference trajectory) and ff (feedforward gain)", column=other[0],
+                            hint="name the log factors hcr and ff (any levels); other factor names work for the "
+                                 "questionnaires and `hsc anova`, not yet for logs")
     sessions = design.sessions
     days = {d: name for name, d in (("manual", sessions.manual), ("haptic", sessions.haptic)) if d is not None}
     if meta.day not in days:
