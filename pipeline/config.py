@@ -151,6 +151,11 @@ def parse_params(raw: dict[str, Any] | None, source: str = "params") -> Params:
 
 def _check_across_sections(params: Params, source: str) -> None:
     """Facts that several sections state must agree (each stage reads only its own section)."""
+    from pipeline.objective.posthoc import effective_specs
+
+    # the pairwise comparisons name the design's factors: a typo fails at load, not after the ANOVAs
+    effective_specs(list(params.objective.pairwise), params.design)
+    effective_specs(list(params.objective.figure_pairwise), params.design)
     v_vehicle, v_road = params.sim.vehicle.V, params.road.speed_mps
     if abs(v_vehicle - v_road) > 1e-9:
         raise PipelineError(

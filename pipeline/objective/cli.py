@@ -43,10 +43,14 @@ def handle(args, params) -> int:
     written = run_tables(conditions, params.objective, params.stats, args.tables, args.conditions, conflicts,
                          params.metrics.aggregate, force=args.recompute, design=params.design)
     n = len(params.objective.measures) * 4
-    print(f"hsc objective: {n} ANOVAs -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
+    print(f"hsc objective: {n} ANOVAs and their pairwise comparisons -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
     if not args.no_figures:
+        from pipeline.objective.posthoc import figure_pairwise
+
+        pairwise = pd.read_csv(written["pairwise"]) if "pairwise" in written else None
         figs = run_figures(conditions, params.objective, args.figures, runs_dir=args.runs, labels_path=args.labels,
                            metrics_cfg=params.metrics, segment_cfg=params.segment, road=road_from_config(params.road, params.ingest.frame),
-                           force=args.recompute)
+                           force=args.recompute, design=params.design, figures_cfg=params.figures,
+                           pairwise=figure_pairwise(pairwise, list(params.objective.figure_pairwise)))
         print(f"hsc objective: {len(figs) // 2} figures -> {args.figures}", file=sys.stderr)
     return 0

@@ -16,6 +16,10 @@ TABLES = {
     "thesis": "objective_anova_thesis.csv",
     "thesis_md": "objective_anova_thesis.md",
     "definitions": "conflict_definitions.csv",
+    "pairwise": "objective_pairwise.csv",
+    "emmeans": "objective_emmeans.csv",
+    "descriptives": "objective_descriptives.csv",
+    "ff_change": "objective_ff_change.csv",
 }
 
 
@@ -44,7 +48,8 @@ def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: s
     from pipeline.metrics.aggregate import measured_haptic_curves
 
     tables_dir = Path(tables_dir)
-    names = [k for k in TABLES if k != "definitions" or conflicts is not None]
+    has_ff = design is None or "ff" in design.within
+    names = [k for k in TABLES if (k != "definitions" or conflicts is not None) and (k != "ff_change" or has_ff)]
     files = {k: tables_dir / TABLES[k] for k in names}
     # only the measured day-2 rows enter the comparison: other rows (a new day-1 driver) change nothing
     used_conflicts = measured_haptic_curves(conflicts) if conflicts is not None else None
@@ -68,7 +73,13 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
 
     anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source,
                                         design=design)
+    from pipeline.objective.posthoc import ff_change, objective_descriptives, objective_posthoc
+
     thesis = thesis_table(anova)
+    measures = list(cfg.measures)
+    pairwise, emmeans = objective_posthoc(conditions, measures, list(cfg.pairwise), cfg.padjust, design)
+    descriptives = objective_descriptives(conditions, measures, design)
+    change = ff_change(conditions, measures, design) if design is None or "ff" in design.within else None
     synthetic = _is_synthetic(conditions)
     # a table copied out of the report must still say where its numbers come from
     written = {
@@ -76,7 +87,12 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
         "normality": write_csv(normality.assign(synthetic=synthetic), tables_dir / TABLES["normality"]),
         "thesis": write_csv(thesis.assign(synthetic=synthetic), tables_dir / TABLES["thesis"]),
         "thesis_md": write_text(thesis_markdown(thesis, synthetic), tables_dir / TABLES["thesis_md"]),
+        "pairwise": write_csv(pairwise.assign(synthetic=synthetic), tables_dir / TABLES["pairwise"]),
+        "emmeans": write_csv(emmeans.assign(synthetic=synthetic), tables_dir / TABLES["emmeans"]),
+        "descriptives": write_csv(descriptives.assign(synthetic=synthetic), tables_dir / TABLES["descriptives"]),
     }
+    if change is not None:
+        written["ff_change"] = write_csv(change.assign(synthetic=synthetic), tables_dir / TABLES["ff_change"])
     if conflicts is not None:
         written["definitions"] = write_csv(compare_definitions(conflicts, aggregate).assign(synthetic=synthetic),
                                            tables_dir / TABLES["definitions"])

@@ -6,7 +6,8 @@ from pipeline.workflow.stages import Stage
 from pipeline.workflow.paths import FIGURES, PROCESSED, RUNS, TABLES
 
 OUTPUT_TABLES = ("objective_anova.csv", "objective_normality.csv", "objective_anova_thesis.csv",
-                 "objective_anova_thesis.md", "conflict_definitions.csv")
+                 "objective_anova_thesis.md", "conflict_definitions.csv", "objective_pairwise.csv",
+                 "objective_emmeans.csv", "objective_descriptives.csv", "objective_ff_change.csv")
 FIGURES_DIR = f"{FIGURES}/objective"
 
 
@@ -14,10 +15,12 @@ def declare(params) -> Stage:
     deps = [f"{PROCESSED}/condition_metrics.csv", f"{PROCESSED}/curve_conflict_definitions.parquet", RUNS]
     if params.design.sessions.manual is not None:
         deps.insert(2, f"{PROCESSED}/driver_labels.csv")
-    outs = (*(f"{TABLES}/{name}" for name in OUTPUT_TABLES), FIGURES_DIR)
+    # the FF change needs a within factor ff
+    tables = [name for name in OUTPUT_TABLES if name != "objective_ff_change.csv" or "ff" in params.design.within]
+    outs = (*(f"{TABLES}/{name}" for name in tables), FIGURES_DIR)
     return Stage(
         "objective", "hsc objective", deps=tuple(deps),
-        params=("objective", "stats", "metrics", "segment", "road", "ingest", "design"), outs=outs,
+        params=("objective", "stats", "metrics", "segment", "road", "ingest", "design", "figures"), outs=outs,
         # kept while their data are unchanged (pipeline.cache.OutputRecord)
         persist=outs,
         code=("pipeline.objective", "pipeline.stats", "pipeline.figures"),
