@@ -186,3 +186,108 @@ def consistency_by_group(day1_classes: pd.DataFrame, by_driver: pd.DataFrame, gr
     g = long.groupby(["group", "direction", "session"], sort=True)["consistency"]
     out = g.agg(n_drivers="size", mean="mean", median="median", min="min", max="max").reset_index()
     return out[CONSISTENCY_COLUMNS]
+
+
+POOLED = "all"
+TABLE_XV_COLUMNS = ["label", "direction", "hcr", "ff", "n_drivers", "n_curves", "n_in_class", "share"]
+RECLASS_SHARE_COLUMNS = ["label", "target_hcr", "ff", "direction", "target_class", "n_drivers", "n_reclassified", "share"]
+
+
+def _haptic_curves(curves: pd.DataFrame, day2_runs: str) -> pd.DataFrame:
+    """The classified curves of the measured haptic-session runs that count (``metrics.day2_runs``)."""
+    from pipeline.metrics.aggregate import condition_runs
+
+    day2 = measured(curves, haptic=True)
+    day2 = condition_runs(day2[day2["hcr"].notna()], day2_runs)
+    return day2[day2["class"] != 0]
+
+
+def table_xv(curves: pd.DataFrame, day1_classes: pd.DataFrame, labels: pd.DataFrame, day2_runs: str = "all") -> pd.DataFrame:
+    """Thesis Table XV: share of haptic-session curves in the driver's manual-session class.
+
+    Per manual-session label (``driver_labels.csv``, e.g. R3L5) and direction: of the
+    classified curves (class 1..7) of the measured haptic-session runs of the drivers with that
+    label, the share whose class equals the driver's manual-session dominant class in that
+    direction (``driver_classes.csv``), share = n_in_class / n_curves, curves pooled over the
+    label's drivers. One row per condition (hcr, ff) and one pooled over the conditions
+    (hcr = ff = ``all``). Drivers without a manual class in the direction (class 0) are left out.
+
+    Example: an R3L5 driver whose 6 right curves under one condition are classes 3, 3, 3, 3, 2, 2
+    contributes n_curves 6, n_in_class 4 (share .67) to (R3L5, right, that condition).
+
+    Columns :data:`TABLE_XV_COLUMNS`.
+    """
+    day2 = _haptic_curves(curves, day2_runs)
+    manual = day1_classes.set_index(["participant", "direction"])["dominant_class"]
+    label_of = labels.set_index("participant")["label"]
+    idx = pd.MultiIndex.from_arrays([day2["participant"], day2["direction"]])
+    day2 = day2.assign(manual_class=manual.reindex(idx).fillna(0).astype(int).to_numpy(),
+                       label=day2["participant"].map(label_of))
+    day2 = day2[(day2["manual_class"] != 0) & day2["label"].notna()]
+    day2 = day2.assign(in_class=day2["class"].astype(int) == day2["manual_class"], ff=day2["ff"].astype(float))
+    if day2.empty:
+        return pd.DataFrame(columns=TABLE_XV_COLUMNS)
+    pooled = day2.assign(hcr=POOLED, ff=POOLED)
+    parts = []
+    for table in (day2, pooled):
+        g = table.groupby(["label", "direction", "hcr", "ff"], sort=False)
+        parts.append(g.agg(n_drivers=("participant", "nunique"), n_curves=("in_class", "size"),
+                           n_in_class=("in_class", "sum")).reset_index())
+    out = pd.concat(parts, ignore_index=True)
+    out["n_in_class"] = out["n_in_class"].astype(int)
+    out["share"] = out["n_in_class"] / out["n_curves"]
+    order = {"ff": lambda s: s.map(lambda v: (1, 0.0) if v == POOLED else (0, float(v)))}
+    return out.sort_values(["label", "direction", "hcr", "ff"], key=lambda s: order.get(s.name, lambda x: x.astype(str))(s),
+                           kind="stable").reset_index(drop=True)[TABLE_XV_COLUMNS]
+
+
+def _class_pair(hcr) -> dict[str, int] | None:
+    """``R2L1`` -> {'right': 2, 'left': 1}; None for an HCR that is no class pair (e.g. Personalised)."""
+    import re
+
+    m = re.fullmatch(r"R([1-7])L([1-7])", str(hcr))
+    return {"right": int(m.group(1)), "left": int(m.group(2))} if m else None
+
+
+def reclassification_shares(curves: pd.DataFrame, labels: pd.DataFrame, tie_rule: str = "later_run_then_lower",
+                            day2_runs: str = "all") -> pd.DataFrame:
+    """Share of each label's drivers whose haptic-session class is the target HCR's class.
+
+    For every HCR that is a class pair (``R2L1``: right class 2, left class 1) and every
+    manual-session label: of the drivers with that label, the share whose dominant class
+    (:func:`dominant_class`, ``tie_rule``) over their classified curves under that HCR equals
+    the HCR's class in the direction -- "x % of R3L5 drivers reclassify as R2L1 under the R2L1
+    HCR". Per FF level (the curves of that condition) and pooled over FF (``ff = all``: the
+    dominant class of the curves of both FF levels together); per direction, and ``both``: the
+    driver's haptic label equals the HCR (both directions). Drivers with no classified curve
+    in a direction there are not counted (n_drivers).
+
+    Columns :data:`RECLASS_SHARE_COLUMNS` (``target_class`` e.g. ``2`` or ``R2L1`` for both).
+    """
+    day2 = _haptic_curves(curves, day2_runs)
+    label_of = labels.set_index("participant")["label"]
+    day2 = day2.assign(label=day2["participant"].map(label_of), ff=day2["ff"].astype(float))
+    day2 = day2[day2["label"].notna() & day2["hcr"].map(lambda h: _class_pair(h) is not None)]
+    if day2.empty:
+        return pd.DataFrame(columns=RECLASS_SHARE_COLUMNS)
+    per_ff = _dominant_table(day2, ["participant", "label", "hcr", "ff", "direction"], tie_rule)
+    pooled = _dominant_table(day2, ["participant", "label", "hcr", "direction"], tie_rule).assign(ff=POOLED)
+    dominant = pd.concat([per_ff, pooled], ignore_index=True)
+    dominant = dominant[dominant["dominant_class"] != 0]
+    target = dominant.apply(lambda r: _class_pair(r["hcr"])[r["direction"]], axis=1)
+    dominant = dominant.assign(hit=dominant["dominant_class"].astype(int) == target.astype(int))
+    both = (dominant.groupby(["participant", "label", "hcr", "ff"], sort=False)
+            .agg(n_dirs=("direction", "nunique"), hit=("hit", "all")).reset_index())
+    both = both[both["n_dirs"] == len(DIRECTIONS)].assign(direction="both")
+    rows = []
+    for table in (dominant, both):
+        g = table.groupby(["label", "hcr", "ff", "direction"], sort=False)
+        rows.append(g.agg(n_drivers=("participant", "nunique"), n_reclassified=("hit", "sum")).reset_index())
+    out = pd.concat(rows, ignore_index=True).rename(columns={"hcr": "target_hcr"})
+    out["n_reclassified"] = out["n_reclassified"].astype(int)
+    out["share"] = out["n_reclassified"] / out["n_drivers"]
+    out["target_class"] = [str(h) if d == "both" else str(_class_pair(h)[d]) for h, d in zip(out["target_hcr"], out["direction"])]
+    out["_ff"] = out["ff"].map(lambda v: 1e9 if v == POOLED else float(v))
+    out["_dir"] = out["direction"].map({"right": 0, "left": 1, "both": 2})
+    out = out.sort_values(["label", "target_hcr", "_ff", "_dir"], kind="stable")
+    return out[RECLASS_SHARE_COLUMNS].reset_index(drop=True)

@@ -14,6 +14,8 @@ from pipeline.classify.drivers import (
     driver_labels,
     participant_groups,
     reclassification,
+    reclassification_shares,
+    table_xv,
     reclassification_by_driver,
 )
 from pipeline.errors import PipelineError
@@ -27,6 +29,8 @@ OUTPUT_NAMES = {
     "reclassification": "reclassification.csv",
     "reclassification_drivers": "reclassification_drivers.csv",
     "consistency_by_group": "consistency_by_group.csv",
+    "table_xv": "classification_table_xv.csv",
+    "reclassification_shares": "reclassification_shares.csv",
 }
 
 
@@ -86,12 +90,15 @@ def summarise(curves: pd.DataFrame, tie_rule: str = "later_run_then_lower", day2
     groups = participant_groups(curves)
     classes = driver_classes(curves, tie_rule)
     by_driver = reclassification_by_driver(curves, classes, groups, tie_rule, day2_runs)
+    labels = driver_labels(classes, groups)
     return {
         "driver_classes": classes,
-        "driver_labels": driver_labels(classes, groups),
+        "driver_labels": labels,
         "reclassification": reclassification(by_driver),
         "reclassification_drivers": by_driver,
         "consistency_by_group": consistency_by_group(classes, by_driver, groups),
+        "table_xv": table_xv(curves, classes, labels, day2_runs),
+        "reclassification_shares": reclassification_shares(curves, labels, tie_rule, day2_runs),
     }
 
 

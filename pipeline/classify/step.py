@@ -8,7 +8,7 @@ from pipeline.workflow.paths import FIGURES, PROCESSED, RUNS
 OUT = f"{PROCESSED}/curves.csv"
 FIGURES_DIR = f"{FIGURES}/classify"
 TABLES = ("driver_classes.csv", "driver_labels.csv", "reclassification.csv", "reclassification_drivers.csv",
-          "consistency_by_group.csv")
+          "consistency_by_group.csv", "classification_table_xv.csv", "reclassification_shares.csv")
 
 
 def declare(params) -> Stage | None:
