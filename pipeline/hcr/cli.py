@@ -10,6 +10,7 @@ DEFAULT_CURVES = "data/processed/curves.csv"
 DEFAULT_OUT_DIR = "data/processed/hcr"
 DEFAULT_FIGURES = "reports/figures"
 DEFAULT_PROFILES_CACHE = "data/processed/hcr_day1_profiles.parquet"
+DEFAULT_OPTIMALITY = "reports/tables/hcr_optimality.csv"
 
 
 def register(subparsers) -> None:
@@ -29,6 +30,8 @@ def register(subparsers) -> None:
     p.add_argument("--profiles-cache", default=DEFAULT_PROFILES_CACHE,
                    help="day-1 curve profiles per run with their content key (Parquet, default: "
                    f"{DEFAULT_PROFILES_CACHE}); the profiles of unchanged runs are taken from it")
+    p.add_argument("--optimality", default=DEFAULT_OPTIMALITY,
+                   help=f"minimum TLC and maximum lateral acceleration of every reference (CSV, default: {DEFAULT_OPTIMALITY})")
     p.add_argument("--recompute", action="store_true", help="recompute every day-1 profile (ignore --profiles-cache's content)")
     p.set_defaults(handler=handle)
 
@@ -39,7 +42,8 @@ def handle(args, params) -> int:
 
     runs_dir = runs_folder(args, params)
     result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road, params.ingest.frame),
-                     params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute)
+                     params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute,
+                     optimality_out=args.optimality, tlc_cap_s=params.metrics.tlc_cap_s)
     index = result["index"]
     ok = index[index["status"] == "ok"]
     print(f"hsc hcr: {len(ok)} reference trajectories -> {args.out_dir}", file=sys.stderr)

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from pipeline.workflow.stages import Stage
-from pipeline.workflow.paths import FIGURES, PROCESSED, RUNS
+from pipeline.workflow.paths import FIGURES, PROCESSED, RUNS, TABLES
 
 OUT_DIR = f"{PROCESSED}/hcr"
 FIGURES_DIR = f"{FIGURES}/hcr"
 PROFILES_CACHE = f"{PROCESSED}/hcr_day1_profiles.parquet"
+OPTIMALITY = f"{TABLES}/hcr_optimality.csv"
 
 
 def declare(params) -> Stage | None:
@@ -16,10 +17,10 @@ def declare(params) -> Stage | None:
         return None
     return Stage(
         "hcr", f"hsc hcr --curves {PROCESSED}/curves.csv --runs {RUNS} --out-dir {OUT_DIR} --figures-dir {FIGURES_DIR} "
-        f"--profiles-cache {PROFILES_CACHE}",
+        f"--profiles-cache {PROFILES_CACHE} --optimality {OPTIMALITY}",
         deps=(RUNS, f"{PROCESSED}/curves.csv", f"{PROCESSED}/driver_classes.csv"),
-        params=("hcr", "segment", "road", "ingest", "sim", "classify", "design"),
-        outs=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE), persist=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE),
+        params=("hcr", "segment", "road", "ingest", "sim", "classify", "design", "metrics"),
+        outs=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE, OPTIMALITY), persist=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE),
         code=("pipeline.hcr", "pipeline.sim", "pipeline.figures", "pipeline.schema"),
-        description="class-average, personalised and centreline reference trajectories",
+        description="class-average, personalised and centreline reference trajectories; their minimum TLC and maximum lateral acceleration",
     )
