@@ -17,7 +17,7 @@ import itertools
 import numpy as np
 import pandas as pd
 
-from pipeline.stats.nonparametric import friedman, kruskal_wallis, significance_mark
+from pipeline.stats.nonparametric import correct_family, friedman, kruskal_wallis, significance_mark
 from pipeline.stats.reliability import cronbach_alpha
 from pipeline.subjective.questionnaire import ALL_GROUPS, conditions
 
@@ -102,8 +102,11 @@ def kruskal_between_groups(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
     available in the cell. With one group there is nothing to compare: every row has H and p
     NaN, df 0 and a note saying so (the table keeps its shape for the report).
 
-    Columns ``measure, <factors>, H, df, p, sig, n_<group> ..., note``, one ``n_<group>`` per
-    design group, named by the group.
+    ``p_holm``: p Holm-adjusted over the family of every test of the table (all measures and
+    conditions; the 24 tests of the thesis's Tables VIII-X), NaN where H is.
+
+    Columns ``measure, <factors>, H, df, p, sig, n_<group> ..., note, p_holm``, one ``n_<group>``
+    per design group, named by the group.
     """
     rows = []
     single = len(design.groups) == 1
@@ -121,7 +124,8 @@ def kruskal_between_groups(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
                 "sig": significance_mark(res["p"], cfg.significance_strong, cfg.significance_weak),
                 **counts, "note": res["note"],
             })
-    return pd.DataFrame(rows)
+    # one family: every measure x condition of the table (the 24 tests of the thesis's Tables VIII-X)
+    return correct_family(pd.DataFrame(rows), p="p", method="holm", out="p_holm")
 
 
 def friedman_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
@@ -170,3 +174,81 @@ def _friedman_not_computed(data: pd.DataFrame, measure: str, factor: str, k: int
     complete = int(wide.notna().all(axis=1).sum()) if wide.shape[1] == k else 0
     return FriedmanResult(np.nan, k - 1, np.nan, np.nan, complete, n_excluded=wide.shape[0] - complete,
                           note=f"{factor} has {k} levels; the Friedman test needs at least {_FRIEDMAN_MIN_LEVELS}")
+
+
+WILCOXON_COLUMNS = ["measure", "factor", "group", "level_a", "level_b", "n", "V", "z", "estimate", "p", "p_adj",
+                    "n_excluded", "apa"]
+
+
+def pairwise_wilcoxon_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
+    """Wilcoxon signed-rank tests between the levels of each within factor, Holm within each family.
+
+    For every measure, group ('all' and each design group; only 'all' with one group), within
+    factor (``factor``) and combination of the other factors' levels (their columns; the
+    compared factor's column is empty): every pair of its levels, by
+    :func:`~pipeline.stats.nonparametric.pairwise_wilcoxon` (R ``wilcox.test(paired = TRUE,
+    exact = FALSE, correct = TRUE)``, zero differences dropped, participants without a value
+    at every level of the factor left out and counted in ``n_excluded``) with Holm over the
+    pairs of that family. For the first factor (the HCR) these are the follow-ups of each
+    Friedman test of :func:`friedman_within`; for a two-level factor (the FF) the test itself.
+    ``estimate`` is the median of the differences a - b of the participants used (zeros
+    included), signed like ``z``; ``apa`` is ``z = z, p`` with the adjusted p.
+
+    Columns ``measure, factor, group, <factors>, level_a, level_b, n, V, z, estimate, p, p_adj,
+    n_excluded, apa``.
+    """
+    from pipeline.stats.apa import apa_z
+    from pipeline.stats.nonparametric import _complete_wide, pairwise_wilcoxon
+
+    rows = []
+    for measure in MEASURES:
+        for group in table_groups(design, all_first=True):
+            in_group = group_rows(scored, group)
+            for factor in design.factors:
+                levels = list(design.within[factor])
+                others = [f for f in design.factors if f != factor]
+                for rest in itertools.product(*(design.within[f] for f in others)):
+                    mask = np.ones(len(in_group), dtype=bool)
+                    for other, level in zip(others, rest):
+                        mask &= (in_group[other] == level).to_numpy()
+                    data = in_group[mask]
+                    data = data.assign(**{factor: pd.Categorical(data[factor], categories=levels)})
+                    pairs = pairwise_wilcoxon(data, measure, factor, "participant", padjust="holm")
+                    used, _ = _complete_wide(data, measure, factor, "participant", levels, "pairwise_wilcoxon")
+                    position = {lv: i for i, lv in enumerate(levels)}
+                    for pair in pairs.to_dict("records"):
+                        i, j = position[pair["level_a"]], position[pair["level_b"]]
+                        diff = used[:, i] - used[:, j]
+                        rows.append({
+                            "measure": measure, "factor": factor, "group": group,
+                            **{f: "" for f in design.factors}, **dict(zip(others, rest)),
+                            "level_a": pair["level_a"], "level_b": pair["level_b"], "n": pair["n"], "V": pair["V"],
+                            "z": pair["z"], "estimate": float(np.median(diff)) if diff.size else np.nan,
+                            "p": pair["p"], "p_adj": pair["p_adj"], "n_excluded": pair["n_excluded"],
+                            "apa": apa_z(pair["z"], pair["p_adj"]),
+                        })
+    columns = WILCOXON_COLUMNS[:3] + list(design.factors) + WILCOXON_COLUMNS[3:]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def dunn_between_groups(scored: pd.DataFrame, design) -> pd.DataFrame:
+    """Dunn's test between every pair of groups, per measure and condition (after Kruskal-Wallis).
+
+    Only meaningful with more than two groups (with two, the Kruskal-Wallis test is the pair's
+    test). Tie-corrected z on the ranks of the Kruskal-Wallis test of the cell
+    (:func:`~pipeline.stats.nonparametric.dunn_test`), Holm over the group pairs of each
+    measure and condition. Columns ``measure, <factors>, level_a, level_b, n_a, n_b,
+    mean_rank_a, mean_rank_b, z, p, p_adj``.
+    """
+    from pipeline.stats.nonparametric import dunn_test
+
+    parts = []
+    for measure in MEASURES:
+        for condition in conditions(design):
+            cell = condition_rows(scored, design, condition)
+            cell = cell.assign(group=pd.Categorical(cell["group"].astype(str), categories=list(design.groups)))
+            pairs = dunn_test(cell, measure, "group", padjust="holm")
+            parts.append(pairs.assign(measure=measure, **_levels(design, condition)))
+    out = pd.concat(parts, ignore_index=True)
+    front = ["measure", *design.factors]
+    return out[front + [c for c in out.columns if c not in front]]

@@ -23,6 +23,8 @@ TABLES = {
     "descriptives": "subjective_descriptives.csv",
     "reliability": "subjective_reliability.csv",
     "scores": "subjective_scores.csv",
+    "wilcoxon": "subjective_wilcoxon.csv",
+    "dunn": "subjective_dunn.csv",  # only with more than two groups
 }
 FIGURES = {"cars": "cars", "satisfaction_usefulness": "satisfaction_usefulness"}
 
@@ -39,13 +41,15 @@ def analyse(scored: pd.DataFrame, cfg, design) -> dict[str, pd.DataFrame]:
         "descriptives": analysis.descriptives(scored, cfg, design),
         "reliability": analysis.reliability(scored, cfg, design),
         "scores": scored[[*ids, *design.factors, *_SCORE_ANSWER_COLUMNS]].astype({"group": str, "cars": "Int64"}),
+        "wilcoxon": analysis.pairwise_wilcoxon_within(scored, cfg, design),
+        **({"dunn": analysis.dunn_between_groups(scored, design)} if len(design.groups) > 2 else {}),
     }
 
 
 def _as_written(table: pd.DataFrame, design) -> pd.DataFrame:
     """Levels as the design writes them (a gain 1.0 declared as 1 is written 1, not 1.0)."""
-    factors = [f for f in design.factors if f in table.columns]
-    return table.assign(**{f: table[f].map(level_text) for f in factors})
+    columns = [f for f in [*design.factors, "level_a", "level_b"] if f in table.columns]
+    return table.assign(**{f: table[f].map(level_text) for f in columns})
 
 
 def run_subjective(
@@ -88,7 +92,8 @@ def run_subjective(
     written: dict[str, Path] = {}
     try:
         for key, name in TABLES.items():
-            written[key] = write_csv(_as_written(tables[key], design), Path(tables_dir) / name)
+            if key in tables:
+                written[key] = write_csv(_as_written(tables[key], design), Path(tables_dir) / name)
         for key, fig in list(figs.items()):
             png, pdf = save_figure(fig, Path(figures_dir) / FIGURES[key])
             figs.pop(key)

@@ -8,7 +8,8 @@ from pathlib import Path
 from pipeline.workflow.paths import FIGURES, REPORTS, TABLES
 
 OUTPUT_TABLES = ("subjective_kruskal.csv", "subjective_friedman.csv", "subjective_descriptives.csv",
-                 "subjective_reliability.csv")
+                 "subjective_reliability.csv", "subjective_wilcoxon.csv")
+DUNN_TABLE = "subjective_dunn.csv"  # Dunn's tests between groups: only with more than two groups
 OUTPUT_FIGURES = ("cars.png", "satisfaction_usefulness.png")
 
 
@@ -19,10 +20,11 @@ def declare(params) -> Stage | None:
         return None
     participants = (Path(params.experiment.manifest).parent / "participants.csv").as_posix()
     deps = (data,) if params.experiment.source == "synthetic" else (data, participants)
+    tables = (*OUTPUT_TABLES, *((DUNN_TABLE,) if len(params.design.groups) > 2 else ()))
     return Stage(
         "subjective", f"hsc subjective --data {data} --out-dir {REPORTS}", deps=deps,
         params=("subjective", "design", "experiment"),
-        outs=(*(f"{TABLES}/{name}" for name in OUTPUT_TABLES), *(f"{FIGURES}/{name}" for name in OUTPUT_FIGURES)),
+        outs=(*(f"{TABLES}/{name}" for name in tables), *(f"{FIGURES}/{name}" for name in OUTPUT_FIGURES)),
         code=("pipeline.subjective", "pipeline.stats", "pipeline.figures"),
-        description="CARS and Van der Laan: Kruskal-Wallis, Friedman, reliability, figures",
+        description="CARS and Van der Laan: Kruskal-Wallis (Holm over the table), Friedman, pairwise Wilcoxon, Dunn, reliability, figures",
     )

@@ -67,7 +67,7 @@ def _gain(value) -> float:
 def test_three_groups_kruskal_equals_scipy(three_groups):
     df, root, _ = three_groups
     kruskal = pd.read_csv(root / "tables" / "subjective_kruskal.csv")
-    assert list(kruskal.columns) == ["measure", "assist", "gain", "H", "df", "p", "sig", "n_A", "n_B", "n_C", "note"]
+    assert list(kruskal.columns) == ["measure", "assist", "gain", "H", "df", "p", "sig", "n_A", "n_B", "n_C", "note", "p_holm"]
     assert len(kruskal) == 3 * 3 * 2 and (kruskal["df"] == 2).all()
     df = df.assign(gain=df["gain"].map(_gain), satisfaction=df[SATISFACTION].mean(axis=1))
     for measure in ("cars", "satisfaction"):
@@ -194,7 +194,7 @@ def test_one_group_design_without_a_group_column(tmp_path):
     df.to_csv(path, index=False)
     written = run_subjective(CFG, SOLO, path, tmp_path / "tables", tmp_path / "figures")
     kruskal = pd.read_csv(written["kruskal"])
-    assert list(kruskal.columns) == ["measure", "assist", "H", "df", "p", "sig", "n_solo", "note"]
+    assert list(kruskal.columns) == ["measure", "assist", "H", "df", "p", "sig", "n_solo", "note", "p_holm"]
     assert kruskal["H"].isna().all() and kruskal["p"].isna().all() and (kruskal["df"] == 0).all()
     assert (kruskal["note"] == "one group (solo) in the design: no between-group test").all() and (kruskal["n_solo"] == 6).all()
     friedman = pd.read_csv(written["friedman"])
