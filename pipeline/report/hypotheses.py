@@ -12,7 +12,10 @@ not supported). The kinds (docs/report.md):
   ``reports/tables/objective_anova.csv`` is < alpha.
 * ``contrast``: the row of ``level_a - level_b`` in the pairwise table (levels matched
   numerically where both parse as numbers; a reversed row is negated); ``greater``/``less``
-  needs that sign and p_adj < alpha, ``significant`` only p_adj < alpha.
+  needs that sign and p_adj < alpha, ``significant`` only p_adj < alpha. A table without
+  ``spec`` (subjective_wilcoxon.csv) is filtered on its ``factor`` column (the compared factor)
+  and on the columns of the conditioning factors; without a ``group`` in the subset its rows
+  of the pooled group ``all`` are read.
 * ``equivalence``: two one-sided t-tests (TOST, Schuirmann 1987) on that row's estimate and SE
   with the row's df: t_lo = (d - lo) / SE, t_hi = (d - hi) / SE, p = max(P(T > t_lo),
   P(T < t_hi)); equivalent when p < alpha (the 1 - 2 alpha CI lies inside [lo, hi]).
@@ -154,6 +157,8 @@ def _by_matches(by: str, wanted: set[str]) -> bool:
 
 
 OPTIMAL, OTHERS = "@optimal", "@others"
+#: The group of a table's rows that pool every participant (subjective tables).
+ALL_GROUPS = "all"
 
 
 @dataclass
@@ -173,11 +178,17 @@ def optimal_levels(ctx: Context) -> dict[str, str | None] | None:
 
     Most optimal = the highest ``min_tlc_s`` and at the same time the lowest
     ``max_lat_acc_mps2`` among the HCRs of that direction (None when no HCR is best on both).
+    Only the HCR levels of the design count (when it is known), and an HCR with several
+    references (Personalised: one per driver) counts with the median of each criterion.
     None when the table has not been computed.
     """
     table = _read(ctx.tables / "hcr_optimality.csv")
     if table is None:
         return None
+    levels = ctx.levels.get("hcr")
+    if levels:
+        table = table[[any(same_level(h, lv) for lv in levels) for h in table["hcr"]]]
+    table = table.groupby(["direction", "hcr"], as_index=False)[["min_tlc_s", "max_lat_acc_mps2"]].median()
     out = {}
     for direction, rows in table.groupby("direction"):
         best_tlc = rows.loc[rows["min_tlc_s"] == rows["min_tlc_s"].max(), "hcr"].astype(str)
@@ -198,7 +209,12 @@ def _pairs(test: HypothesisTestConfig, ctx: Context, direction: str | None) -> l
         optimal = optimal_levels(ctx)
         if optimal is None:
             return "hcr_optimality.csv (minimum TLC and maximum lateral acceleration per HCR) not computed"
-        level = optimal.get(str(direction))
+        if direction is None:  # a table without directions (questionnaires): the same HCR in every direction
+            found = set(optimal.values())
+            level = found.pop() if len(found) == 1 else None
+            direction = "every direction"
+        else:
+            level = optimal.get(str(direction))
         if level is None:
             return f"no HCR has both the highest minimum TLC and the lowest maximum lateral acceleration ({direction})"
         a, b = (level if a == OPTIMAL else a), (level if b == OPTIMAL else b)
@@ -223,9 +239,13 @@ def _pairwise_rows(table: pd.DataFrame, test: HypothesisTestConfig, ctx: Context
                                                       and set(s.split("|")[1].split(",")) == set(rest.split(",")))
         rows = rows[spec_ok]
     else:  # a table with one column per conditioning factor (e.g. group, ff) instead of spec/by
+        if "factor" in rows:  # a table of several compared factors (subjective_wilcoxon.csv)
+            rows = rows[rows["factor"].astype(str) == test.contrast.factor]
         conditioning = dict(test.subset.at)
         if test.subset.group is not None and test.contrast.factor != "group":
             conditioning["group"] = test.subset.group
+        elif test.contrast.factor != "group" and "group" in rows and (rows["group"].astype(str) == ALL_GROUPS).any():
+            conditioning["group"] = ALL_GROUPS  # no group named: the pooled sample, as a main comparison
         for key, value in conditioning.items():
             if key in rows:
                 rows = rows[[same_level(v, value) for v in rows[key]]]

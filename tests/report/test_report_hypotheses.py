@@ -178,3 +178,50 @@ def test_apa_text_exact():
 def test_incomplete_declarations_are_errors(test, message):
     with pytest.raises(PipelineError, match=message):
         _params([{"id": "H", "text": "t", "tests": [test]}])
+
+
+def test_optimal_level_ignores_other_references_and_takes_the_personalised_median(tmp_path):
+    _pairwise(tmp_path, [_row("R2L1", o, -2.0, 0.01) for o in ("R4L4", "R3L5", "Personalised")])
+    h = _contrast("@optimal", "@others", "less", subset={"direction": "left"})
+    # the centreline reference (no design level) is best on TLC but does not count; one personalised
+    # driver's HCR is better than R2L1 on both, but the personalised median (TLC 2.0, acc 2.4) is not
+    opt = pd.DataFrame({"hcr": ["centreline", "R4L4", "R3L5", "R2L1", "Personalised", "Personalised", "Personalised"],
+                        "direction": "left", "min_tlc_s": [20.0, 1.0, 1.5, 2.5, 3.0, 2.0, 1.0],
+                        "max_lat_acc_mps2": [1.0, 3.0, 2.8, 2.1, 2.0, 2.4, 2.6]})
+    opt.to_csv(tmp_path / "reports/tables/hcr_optimality.csv", index=False)
+    assert _verdicts(tmp_path, h)[0][0] == SUPPORTED
+
+
+def _subjective(root, rows):
+    (root / "reports/tables").mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(root / "reports/tables/subjective_wilcoxon.csv", index=False)
+
+
+def _wil(factor, a, b, estimate, p_adj, group="all", hcr="", ff=""):
+    return dict(measure="cars", factor=factor, group=group, hcr=hcr, ff=ff, level_a=a, level_b=b, n=10, V=5.0, z=-2.0,
+                estimate=estimate, p=p_adj, p_adj=p_adj)
+
+
+def test_subjective_contrasts_read_the_factor_and_the_pooled_group(tmp_path):
+    rows = [_wil("ff", "0.5", "0.92", 1.0, 0.01, hcr=h) for h in ("R4L4", "R3L5")]
+    rows += [_wil("ff", "0.5", "0.92", -1.0, 0.01, hcr="R4L4", group="R3L5")]  # a group's row: not the pooled sample
+    rows += [_wil("hcr", "0.5", "0.92", -5.0, 0.01, ff="0.5")]  # a row of another factor with look-alike levels
+    _subjective(tmp_path, rows)
+    h = [{"id": "H", "text": "t", "tests": [{"kind": "contrast", "measure": "cars", "table": "subjective_wilcoxon",
+                                            "contrast": {"factor": "ff", "a": 0.92, "b": 0.5}, "predicted": "less"}]}]
+    assert _verdicts(tmp_path, h)[0][0] == SUPPORTED  # 0.92 - 0.5 = -1 in both pooled rows
+    h[0]["tests"][0]["subset"] = {"group": "R3L5"}
+    assert _verdicts(tmp_path, h)[0][0] == NOT_SUPPORTED  # the group's row: 0.92 - 0.5 = +1
+
+
+def test_optimal_in_a_table_without_directions_needs_one_hcr_in_every_direction(tmp_path):
+    _subjective(tmp_path, [_wil("hcr", "R2L1", o, 2.0, 0.01, ff="0.5") for o in ("R4L4", "R3L5", "Personalised")])
+    h = [{"id": "H", "text": "t", "tests": [{"kind": "contrast", "measure": "cars", "table": "subjective_wilcoxon",
+                                            "contrast": {"factor": "hcr", "a": "@optimal", "b": "@others"},
+                                            "predicted": "greater"}]}]
+    opt = pd.DataFrame({"hcr": ["R4L4", "R2L1"] * 2, "direction": ["left", "left", "right", "right"],
+                        "min_tlc_s": [1.0, 2.0, 1.0, 2.0], "max_lat_acc_mps2": [3.0, 2.0, 3.0, 2.0]})
+    opt.to_csv(tmp_path / "reports/tables/hcr_optimality.csv", index=False)
+    assert _verdicts(tmp_path, h)[0][0] == SUPPORTED
+    opt.assign(min_tlc_s=[1.0, 2.0, 3.0, 2.0]).to_csv(tmp_path / "reports/tables/hcr_optimality.csv", index=False)
+    assert _verdicts(tmp_path, h)[0][0] == NOT_EVALUATED  # right: no HCR best on both
