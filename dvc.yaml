@@ -97,13 +97,17 @@ stages:
         cache: false
     - data/processed/consistency_by_group.csv:
         cache: false
+    - data/processed/classification_table_xv.csv:
+        cache: false
+    - data/processed/reclassification_shares.csv:
+        cache: false
     - reports/figures/classify:
         cache: false
         persist: true
   hcr:
-    desc: class-average, personalised and centreline reference trajectories
+    desc: class-average, personalised and centreline reference trajectories; their minimum TLC and maximum lateral acceleration
     cmd: hsc hcr --curves data/processed/curves.csv --runs data/processed/runs --out-dir data/processed/hcr --figures-dir
-      reports/figures/hcr --profiles-cache data/processed/hcr_day1_profiles.parquet
+      reports/figures/hcr --profiles-cache data/processed/hcr_day1_profiles.parquet --optimality reports/tables/hcr_optimality.csv
     deps:
     - .hsc/code/hcr.json
     - data/processed/runs
@@ -117,6 +121,7 @@ stages:
     - sim
     - classify
     - design
+    - metrics
     outs:
     - data/processed/hcr:
         cache: false
@@ -127,6 +132,8 @@ stages:
     - data/processed/hcr_day1_profiles.parquet:
         cache: false
         persist: true
+    - reports/tables/hcr_optimality.csv:
+        cache: false
   metrics:
     desc: torques, conflicts and driving metrics per curve and phase; per-condition aggregates
     cmd: hsc metrics --runs data/processed/runs --out data/processed/curve_metrics.parquet
@@ -165,6 +172,7 @@ stages:
     - road
     - ingest
     - design
+    - figures
     outs:
     - reports/tables/objective_anova.csv:
         cache: false
@@ -181,11 +189,23 @@ stages:
     - reports/tables/conflict_definitions.csv:
         cache: false
         persist: true
+    - reports/tables/objective_pairwise.csv:
+        cache: false
+        persist: true
+    - reports/tables/objective_emmeans.csv:
+        cache: false
+        persist: true
+    - reports/tables/objective_descriptives.csv:
+        cache: false
+        persist: true
+    - reports/tables/objective_ff_change.csv:
+        cache: false
+        persist: true
     - reports/figures/objective:
         cache: false
         persist: true
   subjective:
-    desc: 'CARS and Van der Laan: Kruskal-Wallis, Friedman, reliability, figures'
+    desc: 'CARS and Van der Laan: Kruskal-Wallis (Holm over the table), Friedman, pairwise Wilcoxon, Dunn, reliability, figures'
     cmd: hsc subjective --data data/raw/questionnaires.csv --out-dir reports
     deps:
     - .hsc/code/subjective.json
@@ -202,6 +222,8 @@ stages:
     - reports/tables/subjective_descriptives.csv:
         cache: false
     - reports/tables/subjective_reliability.csv:
+        cache: false
+    - reports/tables/subjective_wilcoxon.csv:
         cache: false
     - reports/figures/cars.png:
         cache: false
