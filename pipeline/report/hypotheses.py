@@ -267,7 +267,7 @@ def _pairwise_rows(table: pd.DataFrame, test: HypothesisTestConfig, ctx: Context
                     out.append(r)
                     found = True
                 elif same_level(r["level_a"], b) and same_level(r["level_b"], a):
-                    flipped = dict(r, level_a=r["level_b"], level_b=r["level_a"], estimate=-r["estimate"])
+                    flipped = dict(r, level_a=r["level_b"], level_b=r["level_a"], estimate=0.0 - r["estimate"])  # 0 - 0 is 0, not -0
                     if "t" in r:
                         flipped["t"] = -r["t"]
                     out.append(flipped)
