@@ -23,6 +23,8 @@ stages:
         cache: false
     - .hsc/code/simulate.json:
         cache: false
+    - .hsc/code/sensitivity.json:
+        cache: false
     - .hsc/code/report.json:
         cache: false
     always_changed: true
@@ -220,6 +222,34 @@ stages:
         cache: false
     - reports/figures/simulation:
         cache: false
+  sensitivity:
+    desc: headline quantities recomputed under each alternative analysis reading, one at a time
+    cmd: hsc sensitivity --runs data/processed/runs --out reports/tables/sensitivity.csv --figures-dir reports/figures/sensitivity
+    deps:
+    - .hsc/code/sensitivity.json
+    - data/processed/runs
+    - data/processed/curves.csv
+    - data/processed/curve_metrics.parquet
+    - data/processed/curve_conflict_definitions.parquet
+    params:
+    - sensitivity
+    - classify
+    - segment
+    - metrics
+    - road
+    - ingest
+    - design
+    - stats
+    - figures
+    outs:
+    - reports/tables/sensitivity.csv:
+        cache: false
+    - reports/figures/sensitivity:
+        cache: false
+        persist: true
+    - data/processed/sensitivity:
+        cache: false
+        persist: true
   report:
     desc: self-contained HTML report
     cmd: hsc report --out reports/index.html
@@ -243,6 +273,7 @@ stages:
     - objective
     - subjective
     - sim
+    - sensitivity
     - figures
     - synth
     - report

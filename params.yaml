@@ -268,6 +268,29 @@ sim:
   # |lateral| beyond which a simulation counts as diverged (unstable configuration) and raises an error [m]
   divergence_lateral_m: 20.0
 
+# Sensitivity of the headline quantities to the analysis choices, one alternative reading at a time (docs/sensitivity.md).
+sensitivity:
+  # run the sensitivity stage (hsc sensitivity): recompute the headline quantities under each reading (the demo: true; a new project: false)
+  enabled: true
+  # alternative readings tried one at a time, each 'section.key=value' of the classify, segment or metrics section (default: every alternative analysis reading of METHOD.md's choices)
+  readings:
+    - metrics.conflict_max_window=run
+    - metrics.conflict_torque=time_weighted
+    - classify.band_entry=literal_table
+    - classify.many_transitions=unclassified
+    - segment.curve_start=arc_start
+    - segment.curve_window=to_curve_end
+    - classify.dominant_tie=unresolved
+    - metrics.day2_runs=first
+    - metrics.day2_runs=last
+    - metrics.srr_window=window
+  # day-1 driver labels whose share and count are headline quantities (H.I: the R3L5 share, the count of R4L4 drivers)
+  labels: [R3L5, R4L4, R2L1]
+  # condition_metrics.csv columns whose mean per HCR x FF, FF change and ANOVA main effects are headline quantities
+  measures: [conflict_time_pct, conflict_torque_nm, srr_per_min]
+  # parallel worker processes over runs; 0 = number of cores, 1 = no parallelism
+  workers: 0
+
 # How every figure of the pipeline is drawn and saved (a params dependency of every figure-making stage).
 figures:
   # file formats of every figure: png (default; what the report embeds), pdf and/or svg (vector, for a journal) on request

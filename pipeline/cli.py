@@ -27,6 +27,7 @@ STAGE_CLI_MODULES = [
     "pipeline.objective.cli",
     "pipeline.subjective.cli",
     "pipeline.sim.cli",
+    "pipeline.sensitivity.cli",
     "pipeline.report.cli",
     "pipeline.workflow.cli",
 ]

@@ -38,6 +38,7 @@ def _sections() -> dict[str, type[StageConfig]]:
     from pipeline.report.config import Config as ReportConfig
     from pipeline.road.config import Config as RoadConfig
     from pipeline.segment.config import Config as SegmentConfig
+    from pipeline.sensitivity.config import Config as SensitivityConfig
     from pipeline.sim.config import Config as SimConfig
     from pipeline.stats.config import Config as StatsConfig
     from pipeline.subjective.config import Config as SubjectiveConfig
@@ -58,6 +59,7 @@ def _sections() -> dict[str, type[StageConfig]]:
         "objective": ObjectiveConfig,
         "subjective": SubjectiveConfig,
         "sim": SimConfig,
+        "sensitivity": SensitivityConfig,
         "figures": FiguresConfig,
         "synth": SynthConfig,
         "report": ReportConfig,

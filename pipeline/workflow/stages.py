@@ -34,7 +34,7 @@ from pipeline.io import write_json
 from pipeline.workflow.paths import CODE_STAMPS
 
 #: Stage packages in pipeline order; each has a ``step.py`` with ``declare(params)``.
-STAGE_PACKAGES = ["synth", "ingest", "segment", "classify", "hcr", "metrics", "objective", "subjective", "sim", "report"]
+STAGE_PACKAGES = ["synth", "ingest", "segment", "classify", "hcr", "metrics", "objective", "subjective", "sim", "sensitivity", "report"]
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,44 @@
+"""``hsc sensitivity``: the headline quantities under each alternative analysis reading."""
+
+from __future__ import annotations
+
+import sys
+
+from pipeline.cli import add_runs_option, runs_folder
+
+DEFAULT_OUT = "reports/tables/sensitivity.csv"
+DEFAULT_FIGURES = "reports/figures/sensitivity"
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "sensitivity",
+        help="headline quantities recomputed under each alternative analysis reading (sensitivity.readings)",
+        description="Recompute the headline quantities (class shares, consistency, conflict per condition, the FF "
+        "change, the ANOVA main effects) under the defaults and under each reading of sensitivity.readings, one "
+        "option changed at a time, and write the table (--out) and its figure (--figures-dir).",
+    )
+    add_runs_option(p)
+    p.add_argument("--out", default=DEFAULT_OUT, help=f"the table (CSV, default: {DEFAULT_OUT})")
+    p.add_argument("--figures-dir", default=DEFAULT_FIGURES, help=f"where the figure goes (default: {DEFAULT_FIGURES})")
+    p.add_argument("--processed", default="data/processed",
+                   help="folder of the classify and metrics stages' tables, reused as caches (default: data/processed)")
+    p.add_argument("--workers", type=int, default=None, help="parallel processes (default: sensitivity.workers)")
+    p.add_argument("--recompute", action="store_true", help="recompute every run of every reading and redraw the figure")
+    p.set_defaults(handler=handle)
+
+
+def handle(args, params) -> int:
+    from pipeline.io import write_csv
+    from pipeline.sensitivity.figures import write_figures
+    from pipeline.sensitivity.stage import sensitivity_table
+
+    table = sensitivity_table(runs_folder(args, params), params, args.processed, workers=args.workers,
+                              reuse=not args.recompute)
+    write_csv(table, args.out)
+    synthetic = bool(table["synthetic"].any()) if len(table) else False
+    files = write_figures(table, args.figures_dir, params.stats.alpha, synthetic, params.figures, force=args.recompute)
+    n_readings = table["reading"].nunique() - 1
+    print(f"hsc sensitivity: {len(table)} rows ({n_readings} readings) -> {args.out}; {len(files)} figure file(s) -> "
+          f"{args.figures_dir}", file=sys.stderr)
+    return 0
