@@ -366,6 +366,12 @@ def collect_items(root: Path, params, out: Path, stages, logs_synthetic) -> list
             item.html = ""
         elif stem == "objective_anova":
             item.html = anova_apa_html(df, params.stats.alpha)
+        elif stem == "sensitivity":
+            from pipeline.sensitivity.stage import largest_changes
+
+            # the full table has every quantity of every reading; the report shows what moved most
+            item.html = ("<p class='note'>Per reading, the three quantities that changed most: an ANOVA effect whose "
+                         "significance flips first, then a change from 0, then the largest relative change.</p>" + table_html(largest_changes(df, 3, params.stats.alpha), cfg.max_table_rows))
         else:
             item.html = table_html(df, cfg.max_table_rows)
         items.append(item)

@@ -54,7 +54,7 @@ TABLE_CAPTIONS = {
     "objective_anova_thesis": "The ANOVAs in the thesis's layout (df, F and significance marks per effect).",
     "objective_normality": "Normality of every ANOVA cell (Kolmogorov-Smirnov and Shapiro-Wilk).",
     "conflict_definitions": "Conflict time and torque per condition under each conflict definition, and their rank agreement with the thesis definition.",
-    "sensitivity": "Headline quantities recomputed under each alternative reading of the thesis, one choice at a time.",
+    "sensitivity": "Headline quantities recomputed under each alternative reading of the thesis, one choice at a time (sensitivity.readings, docs/sensitivity.md): day-1 label shares and counts, class shares and consistency; per measure the mean per HCR x FF, the FF change 100 (high - low) / low and the F and p of the ANOVA main effects. change = value - default_value, change_pct = 100 change / |default_value|; a reading has rows only for the quantities it can change.",
     "simulation_conflicts": "Offline simulation: conflict and torques for every driver tuning x reference tuning x feedforward gain.",
 }
 
@@ -66,6 +66,7 @@ FIGURE_CAPTIONS = {
     "cars": "CARS rating per condition (points: participants; bars: group medians). Higher is better (1-10).",
     "satisfaction_usefulness": "Van der Laan usefulness against satisfaction: median and IQR per condition, one panel per group.",
     "simulation_grid": "Offline simulation (driver model, not participants): conflict time and torque for every driver tuning x reference tuning, per feedforward gain.",
+    "sensitivity": "Sensitivity to the analysis choices: per alternative reading (columns, one option changed) and headline quantity (rows), the largest relative change over the quantity's subsets (colour, capped at 100 %; text: that change, 'from 0' when the default was 0); for ANOVA p the number of effects whose significance at alpha flips. Grey '-': the reading cannot change that quantity and it was not recomputed.",
     "conflict_subgroups": "Conflict time per condition for the driver labels compared in the sub-group analysis.",
 }
 

@@ -224,18 +224,24 @@ def _remove_stale_caches(cache_dir: Path, slugs: set[str]) -> None:
             path.unlink(missing_ok=True)
 
 
-def largest_changes(table: pd.DataFrame, per_reading: int = 3) -> pd.DataFrame:
+def largest_changes(table: pd.DataFrame, per_reading: int = 3, alpha: float = 0.05) -> pd.DataFrame:
     """Per reading, the ``per_reading`` rows with the largest relative change (the report's view).
 
-    Rank: |change_pct|, a change from a default of 0 (change_pct NaN) first; rows without
-    change are left out.
+    Rank: an ANOVA p whose significance at ``alpha`` flips first, then a change from a default
+    of 0 (change_pct NaN), then |change_pct|; the relative change of a p-value (1e-18 to 1e-9
+    is +1e11 %) says little, so other ``anova_p`` rows are left out, and so are rows without change.
     """
     rows = table[(table["reading"] != DEFAULT) & (table["change"].abs() > 0)].copy()
+    is_p = rows["quantity"] == "anova_p"
+    flips = is_p & ((rows["value"] < alpha) != (rows["default_value"] < alpha))
+    rows = rows[~is_p | flips]
     if rows.empty:
-        return rows
-    rows["_rank"] = rows["change_pct"].abs().fillna(float("inf"))
-    rows = rows.sort_values(["reading", "_rank"], ascending=[True, False], kind="stable")
+        return rows.reset_index(drop=True)
+    rank = rows["change_pct"].abs().fillna(float("inf"))
+    rows["_rank"] = rank.where(~flips[rows.index], float("inf"))
+    rows["_flip"] = flips[rows.index].astype(int)
+    rows = rows.sort_values(["_flip", "_rank"], ascending=[False, False], kind="stable")
     order = {r: i for i, r in enumerate(pd.unique(table["reading"]))}
     top = rows.groupby("reading", sort=False).head(per_reading)
     top = top.sort_values("reading", key=lambda s: s.map(order), kind="stable")
-    return top.drop(columns="_rank").reset_index(drop=True)
+    return top.drop(columns=["_rank", "_flip"]).reset_index(drop=True)

@@ -142,6 +142,11 @@ def test_largest_changes_ranks_from_zero_first():
                           change_pct=[0.0, 50.0, np.nan, 0.0]))
     top = largest_changes(t, per_reading=5)
     assert top["subset"].tolist() == ["c", "b"]  # no-change rows and the default left out
+    p = pd.DataFrame(dict(quantity=["anova_p", "anova_p", "q"], subset=["e1", "e2", "x"], reading="r",
+                          value=[1e-9, 0.2, 2.0], default_value=[1e-18, 0.01, 1.0], change=[1e-9, 0.19, 1.0],
+                          change_pct=[1e11, 1900.0, 100.0]))
+    # the flip of e2 (.01 -> .2) first; e1's huge relative change of a tiny p left out
+    assert largest_changes(p, per_reading=5, alpha=0.05)["subset"].tolist() == ["e2", "x"]
 
 
 # -- a small synthetic experiment ------------------------------------------------------------------
@@ -299,3 +304,25 @@ def test_figure_at_print_width_with_readable_text(experiment, tmp_path):
     assert set(summary["reading"]) == set(READINGS)
     files = write_figures(table, tmp_path, params.stats.alpha, True, params.figures)
     assert [f.name for f in files] == ["sensitivity_synthetic.png"]
+
+
+def test_report_shows_the_largest_changes_in_its_sensitivity_section(tmp_path):
+    from pipeline.report.build import build_report
+
+    (tmp_path / "reports/tables").mkdir(parents=True)
+    (tmp_path / "data/processed/runs").mkdir(parents=True)
+    pd.DataFrame({"run_id": ["r1"], "participant": ["1"], "day": [1], "synthetic": [False]}).to_csv(
+        tmp_path / "data/processed/runs/index.csv", index=False)
+    rows = [("label_share", "label=R3L5", "default", 0.4, 0.4), ("label_share", "label=R3L5", "classify.x=1", 0.3, 0.4),
+            ("consistency", "direction=all", "classify.x=1", 0.81, 0.8),
+            ("anova_F", "measure=m, direction=left, phase=curve, effect=hcr", "metrics.y=2", 7.0, 7.0)]
+    t = pd.DataFrame(rows, columns=["quantity", "subset", "reading", "value", "default_value"])
+    t = t.assign(change=t["value"] - t["default_value"], change_pct=100 * (t["value"] - t["default_value"]) / t["default_value"],
+                 synthetic=False)
+    t.to_csv(tmp_path / "reports/tables/sensitivity.csv", index=False)
+    text = build_report(tmp_path, parse_params({}), tmp_path / "reports/index.html")
+    section = text[text.index('id="sensitivity"'):]
+    assert "table-sensitivity" in section and "three quantities that changed most" in section
+    table = section[section.index("<table>"):section.index("</table>")]
+    # the two changed rows of classify.x=1, largest relative change first; nothing of the unchanged reading
+    assert table.index("label=R3L5") < table.index("direction=all") and "metrics.y=2" not in table
