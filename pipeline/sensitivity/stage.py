@@ -229,7 +229,8 @@ def largest_changes(table: pd.DataFrame, per_reading: int = 3, alpha: float = 0.
 
     Rank: an ANOVA p whose significance at ``alpha`` flips first, then a change from a default
     of 0 (change_pct NaN), then |change_pct|; the relative change of a p-value (1e-18 to 1e-9
-    is +1e11 %) says little, so other ``anova_p`` rows are left out, and so are rows without change.
+    is +1e11 %) says little, so other ``anova_p`` rows are left out (and the shown ones have no
+    change_pct), and so are rows without change.
     """
     rows = table[(table["reading"] != DEFAULT) & (table["change"].abs() > 0)].copy()
     is_p = rows["quantity"] == "anova_p"
@@ -244,4 +245,6 @@ def largest_changes(table: pd.DataFrame, per_reading: int = 3, alpha: float = 0.
     order = {r: i for i, r in enumerate(pd.unique(table["reading"]))}
     top = rows.groupby("reading", sort=False).head(per_reading)
     top = top.sort_values("reading", key=lambda s: s.map(order), kind="stable")
-    return top.drop(columns=["_rank", "_flip"]).reset_index(drop=True)
+    top = top.drop(columns=["_rank", "_flip"]).reset_index(drop=True)
+    top.loc[top["quantity"] == "anova_p", "change_pct"] = float("nan")  # not shown: see above
+    return top

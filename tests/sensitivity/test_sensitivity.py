@@ -146,7 +146,9 @@ def test_largest_changes_ranks_from_zero_first():
                           value=[1e-9, 0.2, 2.0], default_value=[1e-18, 0.01, 1.0], change=[1e-9, 0.19, 1.0],
                           change_pct=[1e11, 1900.0, 100.0]))
     # the flip of e2 (.01 -> .2) first; e1's huge relative change of a tiny p left out
-    assert largest_changes(p, per_reading=5, alpha=0.05)["subset"].tolist() == ["e2", "x"]
+    top = largest_changes(p, per_reading=5, alpha=0.05)
+    assert top["subset"].tolist() == ["e2", "x"]
+    assert np.isnan(top["change_pct"].iloc[0]) and top["change_pct"].iloc[1] == 100.0
 
 
 # -- a small synthetic experiment ------------------------------------------------------------------

@@ -30,7 +30,7 @@ def test_stage_params_are_sections_and_code_modules_exist():
 
 def test_graph_follows_the_experiment():
     assert _names(DEMO) == ["code", "synth", "ingest", "segment", "classify", "hcr", "metrics", "objective",
-                            "subjective", "simulate", "report"]
+                            "subjective", "simulate", "sensitivity", "report"]
     lab = parse_params({"experiment": {"source": "manifest", "manifest": "data/raw/lab/runs.csv", "questionnaires": None},
                         "design": {"sessions": {"manual": None, "haptic": 1}}, "sim": {"enabled": False}})
     assert _names(lab) == ["code", "ingest", "segment", "metrics", "objective", "report"]
