@@ -14,6 +14,6 @@ def declare(params) -> Stage:
     return Stage(
         "report", f"hsc report --out {REPORTS}/index.html", deps=tuple(deps),
         params=tuple(params.section_names()), outs=(f"{REPORTS}/index.html",),
-        code=("pipeline.report",),
+        code=("pipeline.report", "pipeline.sensitivity"),
         description="self-contained HTML report",
     )
