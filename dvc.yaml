@@ -56,7 +56,6 @@ stages:
     outs:
     - data/processed/runs:
         cache: false
-        persist: true
   segment:
     desc: cut every curve into prepositioning and curve phase
     cmd: hsc segment --runs data/processed/runs --out data/processed/segments.csv
@@ -70,7 +69,6 @@ stages:
     outs:
     - data/processed/segments.csv:
         cache: false
-        persist: true
   classify:
     desc: 7-class trajectory classification, dominant class and consistency, haptic-session reclassification
     cmd: hsc classify --runs data/processed/runs --out data/processed/curves.csv --figures-dir reports/figures/classify
@@ -86,7 +84,6 @@ stages:
     outs:
     - data/processed/curves.csv:
         cache: false
-        persist: true
     - data/processed/driver_classes.csv:
         cache: false
     - data/processed/driver_labels.csv:
@@ -99,11 +96,10 @@ stages:
         cache: false
     - reports/figures/classify:
         cache: false
-        persist: true
   hcr:
     desc: class-average, personalised and centreline reference trajectories
     cmd: hsc hcr --curves data/processed/curves.csv --runs data/processed/runs --out-dir data/processed/hcr --figures-dir
-      reports/figures/hcr --profiles-cache data/processed/hcr_day1_profiles.parquet
+      reports/figures/hcr
     deps:
     - .hsc/code/hcr.json
     - data/processed/runs
@@ -120,13 +116,8 @@ stages:
     outs:
     - data/processed/hcr:
         cache: false
-        persist: true
     - reports/figures/hcr:
         cache: false
-        persist: true
-    - data/processed/hcr_day1_profiles.parquet:
-        cache: false
-        persist: true
   metrics:
     desc: torques, conflicts and driving metrics per curve and phase; per-condition aggregates
     cmd: hsc metrics --runs data/processed/runs --out data/processed/curve_metrics.parquet
@@ -142,10 +133,8 @@ stages:
     outs:
     - data/processed/curve_metrics.parquet:
         cache: false
-        persist: true
     - data/processed/curve_conflict_definitions.parquet:
         cache: false
-        persist: true
     - data/processed/condition_metrics.csv:
         cache: false
   objective:
@@ -168,22 +157,16 @@ stages:
     outs:
     - reports/tables/objective_anova.csv:
         cache: false
-        persist: true
     - reports/tables/objective_normality.csv:
         cache: false
-        persist: true
     - reports/tables/objective_anova_thesis.csv:
         cache: false
-        persist: true
     - reports/tables/objective_anova_thesis.md:
         cache: false
-        persist: true
     - reports/tables/conflict_definitions.csv:
         cache: false
-        persist: true
     - reports/figures/objective:
         cache: false
-        persist: true
   subjective:
     desc: 'CARS and Van der Laan: Kruskal-Wallis, Friedman, reliability, figures'
     cmd: hsc subjective --data data/raw/questionnaires.csv --out-dir reports

@@ -3,18 +3,39 @@
 A per-run result is kept with the key of what it was computed from (the input file's
 content, the stage's parameters, the stage's version). A stage recomputes a run only when the
 key changed, so adding a participant re-processes that participant's runs and nothing else,
-whether the pipeline is run by ``hsc run`` or by ``dvc repro`` (whose stage outputs are
-declared ``persist: true`` so that the cache survives between runs).
+whether the pipeline is run by ``hsc run`` or by ``dvc repro``.
+
+The kept results live in the cache folder (:func:`stage_cache`: ``data/cache/<stage>/`` of the
+project, or ``$HSC_CACHE_DIR/<stage>/``), apart from the stage outputs: a stage never trusts its
+own earlier output (which may be truncated, edited or half-written by a killed run), the
+outputs need no ``persist`` in dvc.yaml, and deleting the cache folder is always safe (the
+next run recomputes everything).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 from pathlib import Path
 from typing import Any
 
+from pipeline.io import write_json
+
 _CHUNK = 1 << 20
+
+#: Environment variable naming the cache folder (default ``data/cache`` of the current folder).
+CACHE_ENV = "HSC_CACHE_DIR"
+DEFAULT_CACHE = "data/cache"
+
+
+def stage_cache(stage: str, cache_dir: str | Path | None = None) -> Path:
+    """The cache folder of ``stage``: ``cache_dir`` if given, else ``$HSC_CACHE_DIR/<stage>``
+    or ``data/cache/<stage>`` (relative to the project folder, where ``hsc`` and ``dvc repro``
+    run). Never a stage output: it holds content-keyed results only."""
+    if cache_dir is not None:
+        return Path(cache_dir)
+    return Path(os.environ.get(CACHE_ENV) or DEFAULT_CACHE) / stage
 
 
 def file_digest(path: str | Path) -> str:
@@ -26,31 +47,74 @@ def file_digest(path: str | Path) -> str:
     return h.hexdigest()
 
 
-def file_digests(paths: list[Path], record: str | Path) -> list[str]:
-    """:func:`file_digest` of each file, re-reading only files whose size or modification time
-    changed since their digest was recorded in ``record`` (a JSON file shared by calls over
-    different files, rewritten atomically when it changes). Inputs are immutable by convention (a replaced file gets a new
-    modification time), the same assumption make and DVC's state database rely on."""
-    from pipeline.io import write_json
+class DigestRecord:
+    """File digests remembered by (absolute path, size, modification time) in a JSON file.
 
-    record = Path(record)
-    try:
-        known = json.loads(record.read_text()) if record.exists() else {}
-    except (OSError, ValueError):
-        known = {}
-    out, seen = [], {}
-    for path in paths:
+    ``digest(path)`` re-reads a file only when its size or modification time changed since
+    its digest was recorded; ``save()`` rewrites the record (atomically) when it changed.
+    Files are replaced, not edited in place, by convention (a replaced or edited file gets a
+    new modification time), the same assumption make and DVC's state database rely on.
+    One record serves many files; entries of files that no longer exist are dropped on save.
+    """
+
+    def __init__(self, record: str | Path):
+        self.path = Path(record)
+        try:
+            self.known: dict[str, list] = json.loads(self.path.read_text()) if self.path.exists() else {}
+        except (OSError, ValueError):
+            self.known = {}
+        self.changed = False
+
+    def digest(self, path: str | Path) -> str:
         path = Path(path)
         st = path.stat()
-        name = str(path.resolve())
-        entry = known.get(name)
-        digest = entry[2] if entry and entry[0] == st.st_size and entry[1] == st.st_mtime_ns else file_digest(path)
-        seen[name] = [st.st_size, st.st_mtime_ns, digest]
-        out.append(digest)
-    merged = {**known, **seen}  # one record serves many calls over different files
-    if merged != known:
-        write_json(merged, record)
+        name = os.path.abspath(path)
+        entry = self.known.get(name)
+        if entry and entry[0] == st.st_size and entry[1] == st.st_mtime_ns:
+            return entry[2]
+        digest = file_digest(path)
+        self.known[name] = [st.st_size, st.st_mtime_ns, digest]
+        self.changed = True
+        return digest
+
+    def save(self) -> None:
+        if not self.changed:
+            return
+        self.known = {name: entry for name, entry in self.known.items() if os.path.exists(name)}
+        write_json(self.known, self.path)
+        self.changed = False
+
+
+def file_digests(paths: list[Path], record: str | Path) -> list[str]:
+    """:func:`file_digest` of each file, re-reading only files whose size or modification time
+    changed since their digest was recorded in ``record`` (:class:`DigestRecord`)."""
+    digests = DigestRecord(record)
+    out = [digests.digest(p) for p in paths]
+    digests.save()
     return out
+
+
+def link_into_place(source: str | Path, target: str | Path) -> Path:
+    """Make ``target`` a hard link to ``source`` (a copy where links are impossible), atomically:
+    ``target`` is either its previous content or ``source``'s, never half a file. A target
+    that already is ``source`` is left alone."""
+    import shutil
+
+    from pipeline.io import atomic_path
+
+    source, target = Path(source), Path(target)
+    try:
+        if os.path.samefile(source, target):
+            return target
+    except OSError:
+        pass
+    with atomic_path(target) as tmp:
+        tmp.unlink()
+        try:
+            os.link(source, tmp)
+        except OSError:  # another file system, or links not supported
+            shutil.copyfile(source, tmp)
+    return target
 
 
 def content_key(*parts: Any) -> str:
@@ -90,17 +154,32 @@ def run_keys(files: list[Path], *parts: Any) -> list[str]:
     return [content_key(run_source_key(f), stage) for f in files]
 
 
-def read_previous(path: str | Path, reader) -> Any:
-    """``reader(path)`` if ``path`` exists and holds a ``run_key`` column, else None (the
-    earlier output is missing, unreadable or from before keys: everything is recomputed)."""
+def read_previous(path: str | Path, reader=None) -> Any:
+    """``reader(path)`` (default: ``pandas.read_parquet``) if ``path`` exists and holds a
+    ``run_key`` column, else None (the kept rows are missing, unreadable -- a truncated file --
+    or from before keys: everything is recomputed). ``path`` is a file of the stage's cache
+    folder (:func:`write_rows`), never the stage's own output."""
     path = Path(path)
     if not path.exists():
         return None
+    if reader is None:
+        import pandas as pd
+
+        reader = pd.read_parquet
     try:
         frame = reader(path)
-    except (OSError, ValueError, KeyError):
+    except Exception:  # pyarrow's ArrowInvalid, a parser error, a half file: nothing is reused
         return None
     return frame if RUN_KEY in frame.columns else None
+
+
+def write_rows(frame: Any, path: str | Path) -> Path:
+    """Keep a per-run table (with its ``run_key`` column) in the cache folder for the next call
+    (Parquet, atomic); read back by :func:`read_previous`."""
+    from pipeline.io import write_parquet
+
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return write_parquet(frame, path)
 
 
 def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables: int = 1, workers: int = 0,
@@ -206,6 +285,15 @@ def value_key(*parts: Any) -> str:
     return content_key(code_key(), _value_part(list(parts)))
 
 
+def _stat(path: str | Path) -> list[int] | None:
+    """[size, modification time in ns] of a file, None if it does not exist."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return [st.st_size, st.st_mtime_ns]
+
+
 class OutputRecord:
     """Which key each named output of a stage was made from (a JSON file beside them).
 
@@ -226,24 +314,27 @@ class OutputRecord:
         self.n_kept = 0
 
     def current(self, name: str, key: str, files: list[Path]) -> bool:
+        """Whether every file exists, was made from ``key`` and is as it was written (same size
+        and modification time: an edited or truncated file is made anew)."""
         entry = self.old.get(name)
-        return (not self.force and isinstance(entry, dict) and entry.get("key") == key
-                and all(Path(f).exists() for f in files))
+        if self.force or not isinstance(entry, dict) or entry.get("key") != key:
+            return False
+        stats = entry.get("stats")
+        if not isinstance(stats, list) or len(stats) != len(files):
+            return False
+        return all(_stat(f) == list(s) for f, s in zip(files, stats))
 
     def keep(self, name: str, key: str, files: list[Path]) -> None:
-        import os
-
         for f in files:
             os.utime(f)  # checked against the current inputs: as new as they are
         self.n_kept += 1
         self.made(name, key, files)
 
     def made(self, name: str, key: str, files: list[Path]) -> None:
-        self.new[name] = {"key": key, "files": [str(Path(f).relative_to(self.path.parent)) for f in files]}
+        self.new[name] = {"key": key, "files": [str(Path(f).relative_to(self.path.parent)) for f in files],
+                          "stats": [_stat(f) for f in files]}
 
     def close(self) -> None:
-        from pipeline.io import write_json
-
         kept = {f for entry in self.new.values() for f in entry["files"]}
         for name in set(self.old) - set(self.new):
             for f in self.old[name].get("files", []) if isinstance(self.old[name], dict) else []:

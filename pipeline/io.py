@@ -14,9 +14,10 @@ import tempfile
 from collections.abc import Iterator
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
+if TYPE_CHECKING:  # only for annotations: `hsc run`'s start-up path does not import pandas
+    import pandas as pd
 
 
 def _current_umask() -> int:

@@ -151,7 +151,8 @@ def read_run(path: str | Path, columns: list[str] | None = None) -> tuple[pd.Dat
     try:
         table = pq.read_table(path, columns=columns)
     except (OSError, pa.ArrowInvalid) as err:
-        raise PipelineError(f"cannot read canonical run: {err}", file=path, hint="re-run `hsc ingest`") from None
+        raise PipelineError(f"cannot read canonical run: {err}", file=path,
+                            hint="run `hsc run` (or `hsc ingest`): the run is made anew") from None
     meta_raw = (pq.read_schema(path).metadata or {}).get(META_KEY)
     if meta_raw is None:
         raise PipelineError("no run metadata (not written by hsc ingest)", file=path, hint="re-run `hsc ingest`")
@@ -161,7 +162,11 @@ def read_run(path: str | Path, columns: list[str] | None = None) -> tuple[pd.Dat
 
 def read_run_meta(path: str | Path) -> RunMeta:
     """Only the metadata of a canonical run (cheap: reads the footer)."""
-    meta_raw = (pq.read_schema(path).metadata or {}).get(META_KEY)
+    try:
+        meta_raw = (pq.read_schema(path).metadata or {}).get(META_KEY)
+    except (OSError, pa.ArrowInvalid) as err:  # a truncated or foreign file: one line, not a traceback
+        raise PipelineError(f"cannot read canonical run: {err}", file=path,
+                            hint="run `hsc run` (or `hsc ingest`): the run is made anew") from None
     if meta_raw is None:
         raise PipelineError("no run metadata (not written by hsc ingest)", file=path, hint="re-run `hsc ingest`")
     return RunMeta.from_json(meta_raw)

@@ -96,19 +96,22 @@ def summarise(curves: pd.DataFrame, tie_rule: str = "later_run_then_lower", day2
 
 
 def run_classify(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: Any, road: Any, road_cfg: Any,
-                 reuse: bool = True, day2_runs: str = "all") -> dict[str, pd.DataFrame]:
+                 reuse: bool = True, day2_runs: str = "all", cache_dir: str | Path | None = None) -> dict[str, pd.DataFrame]:
     """Classify every run ``runs_dir/*.parquet``; write ``out`` and the summaries beside it.
 
-    With ``reuse``, the rows of ``out`` of runs whose content key is unchanged are kept.
+    With ``reuse``, the rows of runs whose content key is unchanged are taken from the stage's
+    cache folder (``cache_dir``, default :func:`pipeline.cache.stage_cache` ``("classify")``).
     ``day2_runs``: ``metrics.day2_runs`` (the day-2 reclassification follows it).
     """
-    from pipeline.cache import read_previous
+    from pipeline.cache import read_previous, stage_cache, write_rows
     from pipeline.io import write_csv
     from pipeline.schema import list_runs
 
     files = list_runs(runs_dir)
-    previous = read_previous(out, read_curves) if reuse else None
+    kept = stage_cache("classify", cache_dir) / "curves.parquet"
+    previous = read_previous(kept) if reuse else None
     curves = classify_runs(files, cfg, segment_cfg, road, road_cfg, previous)
+    write_rows(curves, kept)
     tables = {"curves": curves, **summarise(curves, cfg.dominant_tie, day2_runs)}
     out = Path(out)
     write_csv(curves, out)

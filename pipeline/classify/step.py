@@ -19,7 +19,6 @@ def declare(params) -> Stage | None:
         "classify", f"hsc classify --runs {RUNS} --out {OUT} --figures-dir {FIGURES_DIR}",
         deps=(RUNS,), params=("classify", "segment", "road", "ingest", "design"),
         outs=(OUT, *(f"{PROCESSED}/{name}" for name in TABLES), FIGURES_DIR),
-        persist=(OUT, FIGURES_DIR),
         code=("pipeline.classify", "pipeline.segment", "pipeline.figures", "pipeline.schema"),
         description="7-class trajectory classification, dominant class and consistency, haptic-session reclassification",
     )

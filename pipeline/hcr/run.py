@@ -171,13 +171,14 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
             reuse: bool = True, classify_cfg: Any = None, sim_cfg: Any = None) -> dict[str, Any]:
     """Build and write every HCR: ``<out_dir>/<name>.parquet``, ``profiles.csv``, ``index.csv``.
 
-    ``profiles_cache`` (Parquet): the day-1 curve profiles of every run with its content key;
-    read (with ``reuse``) to reuse the profiles of unchanged runs, and rewritten, when given.
+    ``profiles_cache`` (Parquet; default ``day1_profiles.parquet`` of the stage's cache folder,
+    :func:`pipeline.cache.stage_cache` ``("hcr")``): the day-1 curve profiles of every run with
+    its content key; read (with ``reuse``) to reuse the profiles of unchanged runs, and rewritten.
     ``classify_cfg`` (the classify section; default its defaults) classifies the earlier
     day-1 runs of ``hcr.class_average_source: PATH``; ``sim_cfg`` (the sim section; default
     its defaults with ``vehicle``) drives the ``hcr.centreline: driver_model`` centreline.
     """
-    from pipeline.cache import OutputRecord, content_key, read_previous, value_key
+    from pipeline.cache import OutputRecord, content_key, read_previous, stage_cache, value_key, write_rows
     from pipeline.classify.run import read_curves
     from pipeline.io import write_csv, write_parquet
     from pipeline.schema import list_runs
@@ -191,10 +192,11 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     driver_classes = pd.read_csv(classes_file, dtype={"participant": str})
     files = list_runs(runs_dir)
     grid = profile_grid(cfg.grid_step_m, road_cfg.speed_mps, segment_cfg.prepositioning_s, segment_cfg.curve_s)
-    previous = read_previous(profiles_cache, pd.read_parquet) if reuse and profiles_cache is not None else None
+    if profiles_cache is None:
+        profiles_cache = stage_cache("hcr") / "day1_profiles.parquet"
+    previous = read_previous(profiles_cache) if reuse else None
     profiles, rows = day1_profiles(files, curves, grid, segment_cfg, road, previous)
-    if profiles_cache is not None:
-        write_parquet(rows, profiles_cache)
+    write_rows(rows, profiles_cache)
     if sim_cfg is None:
         from pipeline.sim.config import Config as SimConfig
 

@@ -7,7 +7,6 @@ from pipeline.workflow.paths import FIGURES, PROCESSED, RUNS
 
 OUT_DIR = f"{PROCESSED}/hcr"
 FIGURES_DIR = f"{FIGURES}/hcr"
-PROFILES_CACHE = f"{PROCESSED}/hcr_day1_profiles.parquet"
 
 
 def declare(params) -> Stage | None:
@@ -15,11 +14,10 @@ def declare(params) -> Stage | None:
     if params.design.sessions.manual is None:
         return None
     return Stage(
-        "hcr", f"hsc hcr --curves {PROCESSED}/curves.csv --runs {RUNS} --out-dir {OUT_DIR} --figures-dir {FIGURES_DIR} "
-        f"--profiles-cache {PROFILES_CACHE}",
+        "hcr", f"hsc hcr --curves {PROCESSED}/curves.csv --runs {RUNS} --out-dir {OUT_DIR} --figures-dir {FIGURES_DIR}",
         deps=(RUNS, f"{PROCESSED}/curves.csv", f"{PROCESSED}/driver_classes.csv"),
         params=("hcr", "segment", "road", "ingest", "sim", "classify", "design"),
-        outs=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE), persist=(OUT_DIR, FIGURES_DIR, PROFILES_CACHE),
+        outs=(OUT_DIR, FIGURES_DIR),
         code=("pipeline.hcr", "pipeline.sim", "pipeline.figures", "pipeline.schema"),
         description="class-average, personalised and centreline reference trajectories",
     )

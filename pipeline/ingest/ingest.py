@@ -10,6 +10,7 @@ writes nothing; the other runs are still ingested.
 from __future__ import annotations
 
 import dataclasses
+import json
 import functools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -252,26 +253,32 @@ def run_key(raw_digest: str, meta: RunMeta, cfg: Any, road_cfg: Any) -> str:
                        road_cfg.model_dump(mode="json"), INGEST_VERSION)
 
 
-#: Record of the raw files' digests (pipeline.cache.file_digests): only files whose size or
-#: modification time changed are re-hashed; hashing ~1 GB of logs on every ingest would
-#: otherwise dominate re-running the pipeline after adding one participant.
+#: Record of the raw files' digests (pipeline.cache.file_digests), in the ingest cache folder:
+#: only files whose size or modification time changed are re-hashed; hashing ~1 GB of logs on
+#: every ingest would otherwise dominate re-running the pipeline after adding one participant.
 RAW_DIGESTS = "raw_digests.json"
 
 
-def _cached_samples(out_path: Path, key: str) -> int | None:
-    """Number of samples of an up-to-date output of this key, None if it must be (re)made."""
-    import pyarrow.parquet as pq
+# The ingest cache (pipeline.cache.stage_cache("ingest")) keeps every canonical run as
+# ``<key>.parquet`` with ``<key>.json`` beside it, written last: the file's size, modification
+# time and number of samples. An entry is used only when the file is exactly as written (same
+# size and modification time), so a truncated or edited file -- also through the hard link that
+# puts it into the runs folder -- is made anew. The stage outputs are links to these files.
+def _cache_entry(cache: Path, key: str) -> tuple[Path, Path]:
+    return cache / f"{key}.parquet", cache / f"{key}.json"
 
-    from pipeline.schema import read_run_meta
 
-    if not out_path.exists():
-        return None
+def _cached_samples(cache: Path, key: str) -> int | None:
+    """Number of samples of the cache entry of ``key``, None if it is absent or not as written."""
+    data, note = _cache_entry(cache, key)
     try:
-        if read_run_meta(out_path).extra.get("ingest_key") != key:
-            return None
-        return pq.ParquetFile(out_path).metadata.num_rows
-    except Exception:  # unreadable leftovers are simply redone
+        written = json.loads(note.read_text())
+        st = data.stat()
+    except (OSError, ValueError):
         return None
+    if not isinstance(written, dict) or [written.get("size"), written.get("mtime_ns")] != [st.st_size, st.st_mtime_ns]:
+        return None
+    return int(written["n_samples"])
 
 
 @functools.lru_cache(maxsize=4)
@@ -284,19 +291,24 @@ def _road(road_cfg_json: str, frame_json: str) -> Road:
 
 
 def _ingest_task(task: tuple) -> tuple[str, Any, Any]:
-    """Ingest and write one run (in a worker); errors come back as text, never raised."""
-    raw_path, raw_digest, meta, out_path, cfg, road_cfg = task
+    """Ingest one run into the cache and link it into the runs folder (in a worker); errors
+    come back as text, never raised."""
+    from pipeline.cache import link_into_place
+    from pipeline.io import write_json
+
+    raw_path, key, meta, out_path, cache, cfg, road_cfg = task
     try:
-        key = run_key(raw_digest, meta, cfg, road_cfg)
-        cached = _cached_samples(out_path, key)
-        if cached is not None:
-            return "cached", cached, None
         df = ingest_run(raw_path, meta, cfg, _road(road_cfg.model_dump_json(), _effective_frame(cfg).model_dump_json()))
         extra = {**meta.extra, "ingest_key": key}
         derived = df.attrs.get("derived", [])
         if derived:
             extra["derived_channels"] = list(derived)
-        write_run(df, dataclasses.replace(meta, extra=extra), out_path, float32=cfg.float32)
+        data, note = _cache_entry(cache, key)
+        note.unlink(missing_ok=True)
+        write_run(df, dataclasses.replace(meta, extra=extra), data, float32=cfg.float32)
+        st = data.stat()
+        write_json({"size": st.st_size, "mtime_ns": st.st_mtime_ns, "n_samples": len(df)}, note)
+        link_into_place(data, out_path)
         return "ok", len(df), None
     except PipelineError as err:
         return "error", _where_what(err), err.hint
@@ -319,18 +331,21 @@ def ingest_manifest(
     road_cfg: Any,
     progress: bool = True,
     design: Any = None,
+    cache_dir: str | Path | None = None,
 ) -> IngestSummary:
     """Validate and convert every run of ``runs_csv``; write ``out_dir/<run_id>.parquet`` and ``index.csv``.
 
     ``runs_csv`` may be a list of manifests (e.g. the main one plus one per added
     participant), each with its participants.csv beside it; a run id occurring in two of them
     is an error for both. Runs are processed in parallel (:func:`pipeline.parallel.map_runs`:
-    ``cfg.workers`` processes, or a Dask cluster). A run whose output already holds the same
-    content key (raw bytes, metadata, parameters) is not redone. A run that fails writes
-    nothing and is listed in the summary's ``failures``; the index lists the runs of this
-    call's manifests that are ingested.
+    ``cfg.workers`` processes, or a Dask cluster). Each run is written to the ingest cache
+    (``cache_dir``, default :func:`pipeline.cache.stage_cache` ``("ingest")``) under its content
+    key (raw bytes, metadata, parameters) and hard-linked into ``out_dir``; a run whose cache
+    entry is intact is not redone. A run that fails writes nothing and is listed in the
+    summary's ``failures``; the index, written last, lists the runs of this call's manifests
+    that are ingested.
     """
-    from pipeline.cache import file_digests
+    from pipeline.cache import file_digests, link_into_place, stage_cache
     from pipeline.io import write_csv
     from pipeline.parallel import map_runs
 
@@ -360,10 +375,24 @@ def ingest_manifest(
         else:
             todo.append(run)
 
-    digests = file_digests([run.path for run in todo], out_dir / RAW_DIGESTS)
-    tasks = [(run.path, digest, run.meta, out_dir / f"{run.meta.run_id}.parquet", cfg, road_cfg)
-             for run, digest in zip(todo, digests)]
-    results = map_runs(_ingest_task, tasks, workers=cfg.workers, desc="ingest", progress=progress)
+    cache = stage_cache("ingest", cache_dir)
+    cache.mkdir(parents=True, exist_ok=True)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    digests = file_digests([run.path for run in todo], cache / RAW_DIGESTS)
+    keys = [run_key(digest, run.meta, cfg, road_cfg) for run, digest in zip(todo, digests)]
+    results: list[Any] = [None] * len(todo)
+    tasks, positions = [], []
+    for i, (run, key) in enumerate(zip(todo, keys)):
+        out_path = out_dir / f"{run.meta.run_id}.parquet"
+        cached = _cached_samples(cache, key)
+        if cached is not None:
+            link_into_place(_cache_entry(cache, key)[0], out_path)
+            results[i] = ("cached", cached, None)
+        else:
+            tasks.append((run.path, key, run.meta, out_path, cache, cfg, road_cfg))
+            positions.append(i)
+    for i, result in zip(positions, map_runs(_ingest_task, tasks, workers=cfg.workers, desc="ingest", progress=progress)):
+        results[i] = result
 
     index_rows = []
     for run, (status, value, hint) in zip(todo, results):

@@ -148,11 +148,15 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
 
 def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: Any, road_cfg: Any,
                 definition: str | None = None, conditions_out: str | Path | None = None,
-                workers: int | None = None, reuse: bool = True, frame: Any = None) -> dict[str, Path]:
+                workers: int | None = None, reuse: bool = True, frame: Any = None,
+                cache_dir: str | Path | None = None) -> dict[str, Path]:
     """Compute and write the curve table, the all-definitions conflict table and the condition table.
 
     ``conditions_out`` defaults to ``condition_metrics.csv`` beside ``out``. The condition
     table is skipped (with no file written) when the runs hold no measured day-2 haptic curve.
+    With ``reuse``, the rows of runs whose content key is unchanged are taken from the stage's
+    cache folder (``cache_dir``, default :func:`pipeline.cache.stage_cache` ``("metrics")``);
+    the outputs themselves are never read back.
     """
     from pipeline.io import write_csv, write_parquet
     from pipeline.road.geometry import road_from_config
@@ -161,13 +165,15 @@ def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: An
     files = list_runs(runs_dir)
     out = Path(out)
     conflicts_out = out.with_name("curve_conflict_definitions.parquet")
-    previous = None
-    if reuse:
-        from pipeline.cache import read_previous
+    from pipeline.cache import read_previous, stage_cache, write_rows
 
-        previous = read_previous(out, pd.read_parquet), read_previous(conflicts_out, pd.read_parquet)
+    cache = stage_cache("metrics", cache_dir)
+    kept = cache / "curve_metrics.parquet", cache / "curve_conflict_definitions.parquet"
+    previous = (read_previous(kept[0]), read_previous(kept[1])) if reuse else None
     table, conflicts = compute_metrics(files, cfg, segment_cfg, road, road_cfg.lane_width_m, road_cfg.car_width_m,
                                        definition, workers, previous=previous)
+    write_rows(table, kept[0])
+    write_rows(conflicts, kept[1])
     written = {"curve_metrics": write_parquet(table, out)}
     written["conflict_definitions"] = write_parquet(conflicts, conflicts_out)
     conditions_out = Path(conditions_out) if conditions_out else out.with_name("condition_metrics.csv")

@@ -18,8 +18,6 @@ def declare(params) -> Stage:
     return Stage(
         "objective", "hsc objective", deps=tuple(deps),
         params=("objective", "stats", "metrics", "segment", "road", "ingest", "design"), outs=outs,
-        # kept while their data are unchanged (pipeline.cache.OutputRecord)
-        persist=outs,
         code=("pipeline.objective", "pipeline.stats", "pipeline.figures"),
         description="mixed ANOVAs of the objective measures; comparison of conflict definitions; figures",
     )

@@ -283,19 +283,23 @@ def read_segments(path: str | Path) -> pd.DataFrame:
 
 
 def run_segment(runs_dir: str | Path, out: str | Path, cfg: Any, road: Road | None = None,
-                reuse: bool = True) -> pd.DataFrame:
+                reuse: bool = True, cache_dir: str | Path | None = None) -> pd.DataFrame:
     """Segment the canonical runs of ``runs_dir`` and write the per-curve table to ``out`` (CSV).
 
     The runs are those listed in ``runs_dir/index.csv`` (written by ``hsc ingest``) or, without
     an index, every ``runs_dir/*.parquet``. With ``reuse``, the rows of runs whose content key
-    is unchanged since the table in ``out`` was written are kept instead of recomputed.
+    is unchanged are taken from the stage's cache folder (``cache_dir``, default
+    :func:`pipeline.cache.stage_cache` ``("segment")``) instead of recomputed; ``out`` itself is
+    never read back.
     """
-    from pipeline.cache import read_previous
+    from pipeline.cache import read_previous, stage_cache, write_rows
     from pipeline.io import write_csv
     from pipeline.schema import list_runs
 
     files = list_runs(runs_dir)
-    previous = read_previous(out, read_segments) if reuse else None
+    kept = stage_cache("segment", cache_dir) / "segments.parquet"
+    previous = read_previous(kept) if reuse else None
     table = segment_runs(files, cfg, road, previous)
+    write_rows(table, kept)
     write_csv(table, out)
     return table

@@ -11,7 +11,7 @@ OUT = f"{PROCESSED}/segments.csv"
 def declare(params) -> Stage:
     return Stage(
         "segment", f"hsc segment --runs {RUNS} --out {OUT}",
-        deps=(RUNS,), params=("segment", "road", "ingest"), outs=(OUT,), persist=(OUT,),
+        deps=(RUNS,), params=("segment", "road", "ingest"), outs=(OUT,),
         code=("pipeline.segment", "pipeline.road", "pipeline.schema"),
         description="cut every curve into prepositioning and curve phase",
     )

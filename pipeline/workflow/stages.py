@@ -28,7 +28,7 @@ from pathlib import Path
 
 import yaml
 
-from pipeline.cache import content_key, file_digests
+from pipeline.cache import DigestRecord, content_key, file_digest
 from pipeline.errors import PipelineError
 from pipeline.io import write_json
 from pipeline.workflow.paths import CODE_STAMPS
@@ -44,7 +44,6 @@ class Stage:
     deps: tuple[str, ...]
     params: tuple[str, ...]
     outs: tuple[str, ...]
-    persist: tuple[str, ...] = ()  # outputs kept between runs (per-run caches)
     description: str = ""
     code: tuple[str, ...] = ()  # dotted package modules whose code the stage runs
     always_changed: bool = False
@@ -58,26 +57,37 @@ class Stage:
 
 
 def _module_files(module: str) -> list[Path]:
-    """The source files of a module or package of the installed ``pipeline`` (without importing it)."""
-    spec = importlib.util.find_spec(module)
-    if spec is None or spec.origin is None:
-        raise PipelineError(f"stage code module {module!r} not found in the installed package",
-                            hint="reinstall hsc-pipeline (pip install -e .) or fix the stage's declaration")
-    origin = Path(spec.origin)
-    if spec.submodule_search_locations:
-        return sorted(p for p in origin.parent.rglob("*") if p.suffix in (".py", ".j2", ".html", ".css") and "__pycache__" not in p.parts)
-    return [origin]
+    """The source files of a module or package of the installed ``pipeline``, found on disk
+    (without importing it or its parent packages: the runner's start-up path stays light)."""
+    import pipeline
+
+    parts = module.split(".")
+    if parts[0] == "pipeline":
+        base = Path(pipeline.__file__).resolve().parent.joinpath(*parts[1:])
+    else:  # another package (a plug-in stage): ask the import system where it is
+        spec = importlib.util.find_spec(module)
+        if spec is None or spec.origin is None:
+            raise PipelineError(f"stage code module {module!r} not found", hint="install it or fix the stage's declaration")
+        origin = Path(spec.origin)
+        base = origin.parent if spec.submodule_search_locations else origin.with_suffix("")
+    if base.is_dir() and (base / "__init__.py").exists():
+        return sorted(p for p in base.rglob("*") if p.suffix in (".py", ".j2", ".html", ".css") and "__pycache__" not in p.parts)
+    if base.with_suffix(".py").is_file():
+        return [base.with_suffix(".py")]
+    raise PipelineError(f"stage code module {module!r} not found in the installed package",
+                        hint="reinstall hsc-pipeline (pip install -e .) or fix the stage's declaration")
 
 
-def code_digest(modules: tuple[str, ...]) -> str:
-    """Digest of the source of ``modules`` (and the package version)."""
+def code_digest(modules: tuple[str, ...], digests: DigestRecord | None = None) -> str:
+    """Digest of the source of ``modules`` (and the package version). File digests come from
+    ``digests`` (by path, size and modification time), so an unchanged file is not re-read."""
     from pipeline import __version__
 
     h = hashlib.sha256(__version__.encode())
     for module in modules:
         for path in _module_files(module):
             h.update(f"{module}:{path.name}".encode())
-            h.update(path.read_bytes())
+            h.update((digests.digest(path) if digests is not None else file_digest(path)).encode())
     return h.hexdigest()
 
 
@@ -99,21 +109,25 @@ def stages_for(params) -> list[Stage]:
     return [_code_stage(stages), *stages]
 
 
-def write_code_stamps(params) -> list[Path]:
+def write_code_stamps(params, digests: DigestRecord | None = None) -> list[Path]:
     """Write ``.hsc/code/<stage>.json`` for every stage, rewriting only those whose content changed."""
     from pipeline import __version__
     from pipeline.io import write_text
 
+    own = digests is None
+    digests = DigestRecord(DIGESTS) if own else digests
     written = []
     for stage in stages_for(params)[1:]:
         if not stage.code:
             continue
         text = json.dumps({"stage": stage.name, "version": __version__, "modules": list(stage.code),
-                           "code": code_digest(stage.code)}, indent=1) + "\n"
+                           "code": code_digest(stage.code, digests)}, indent=1) + "\n"
         path = Path(stage.code_stamp)
         if not path.exists() or path.read_text() != text:
             write_text(text, path)
         written.append(path)
+    if own:
+        digests.save()
     return written
 
 
@@ -136,9 +150,7 @@ def dvc_yaml(params) -> str:
             entry["deps"] = deps
         if s.params:
             entry["params"] = list(s.params)
-        entry["outs"] = [
-            {o: {"cache": False, **({"persist": True} if o in s.persist else {})}} for o in s.outs
-        ]
+        entry["outs"] = [{o: {"cache": False}} for o in s.outs]
         if s.always_changed:
             entry["always_changed"] = True
         stages[s.name] = entry
@@ -148,66 +160,168 @@ def dvc_yaml(params) -> str:
 
 
 # -- hsc run ----------------------------------------------------------------------------------
-STAMPS = Path(".hsc") / "stamps.json"
+#
+# A stage is complete only when it says so: when its command succeeds, the runner writes its
+# completion record (``.hsc/complete/<stage>.json``) last, with the stage's input key and the
+# digest of every output file. The record is deleted before the stage starts, so a run killed
+# (SIGKILL, Ctrl-C, power loss) in the middle of a stage leaves no record, and the next
+# ``hsc run`` re-runs that stage instead of trusting what it had written so far. A stage is up
+# to date only when its record holds the current key and every output is as the record says:
+# a truncated, edited, removed or added output file is named and the stage re-runs.
+
+COMPLETE = Path(".hsc") / "complete"
 DIGESTS = Path(".hsc") / "digests.json"
+RECORD_VERSION = 1
 
 
-def _path_digest(path: Path) -> str:
-    """Content digest of a file or a folder (its files' names and digests)."""
-    if path.is_file():
-        return file_digests([path], DIGESTS)[0]
-    if path.is_dir():
-        files = sorted(p for p in path.rglob("*") if p.is_file() and not any(part.startswith(".") for part in p.relative_to(path).parts))
-        digests = file_digests(files, DIGESTS)
-        return content_key([(str(p.relative_to(path)), d) for p, d in zip(files, digests)])
-    return "absent"
+def record_path(stage: Stage) -> Path:
+    return COMPLETE / f"{stage.name}.json"
 
 
-def stage_key(stage: Stage, params) -> str:
+def _visible_files(folder: Path) -> list[Path]:
+    """The files of an output folder, without hidden ones (a stage's own bookkeeping, a
+    temporary file of an unfinished write)."""
+    return sorted(p for p in folder.rglob("*") if p.is_file() and not any(part.startswith(".") for part in p.relative_to(folder).parts))
+
+
+class _Digests:
+    """Digests of files and folders for one ``hsc run`` (folders listed once until a stage runs)."""
+
+    def __init__(self):
+        self.files = DigestRecord(DIGESTS)
+        self.folders: dict[str, str] = {}
+
+    def path(self, path: Path) -> str:
+        """Content digest of a file or a folder (its files' names and digests); "absent"."""
+        name = str(path)
+        if name in self.folders:
+            return self.folders[name]
+        if path.is_file():
+            digest = self.files.digest(path)
+        elif path.is_dir():
+            files = _visible_files(path)
+            digest = content_key([(str(p.relative_to(path)), self.files.digest(p)) for p in files])
+        else:
+            digest = "absent"
+        self.folders[name] = digest
+        return digest
+
+    def outputs(self, stage: Stage) -> dict[str, str]:
+        """The digest of every output file of ``stage`` (the files of an output folder one by
+        one), and "absent" for a declared output that does not exist."""
+        found: dict[str, str] = {}
+        for out in stage.outs:
+            path = Path(out)
+            if path.is_dir():
+                for f in _visible_files(path):
+                    found[f.as_posix()] = self.files.digest(f)
+            elif path.is_file():
+                found[out] = self.files.digest(path)
+            else:
+                found[out] = "absent"
+        return found
+
+    def forget(self) -> None:
+        """A stage ran: the folders it wrote must be listed anew."""
+        self.folders.clear()
+
+
+def stage_key(stage: Stage, params, digests: _Digests | None = None) -> str:
+    """The stage's input key: its command, its params sections and the content of its dependencies."""
     sections = {name: getattr(params, name).model_dump(mode="json") for name in stage.params}
     if stage.always_changed:
         return f"always {time.time_ns()}"
-    deps = {d: _path_digest(Path(d)) for d in stage.all_deps()}
+    digests = digests or _Digests()
+    deps = {d: digests.path(Path(d)) for d in stage.all_deps()}
     return content_key(stage.cmd, sections, deps)
+
+
+def read_record(stage: Stage) -> dict | None:
+    """The completion record of ``stage``, None if absent or unreadable."""
+    try:
+        record = json.loads(record_path(stage).read_text())
+    except (OSError, ValueError):
+        return None
+    return record if isinstance(record, dict) and record.get("version") == RECORD_VERSION else None
+
+
+def outputs_changed(record: dict, current: dict[str, str]) -> list[str]:
+    """One phrase per output file that is not as the stage wrote it, e.g.
+    ``data/processed/condition_metrics.csv changed since the stage wrote it``."""
+    written = record.get("outputs", {})
+    problems = []
+    for name, digest in written.items():
+        now = current.get(name)
+        if now == digest:
+            continue
+        if now is None or now == "absent":
+            problems.append(f"{name} missing since the stage wrote it")
+        elif digest == "absent":
+            problems.append(f"{name} appeared since the stage ran")
+        else:
+            problems.append(f"{name} changed since the stage wrote it")
+    problems += [f"{name} appeared since the stage ran" for name, d in current.items() if name not in written and d != "absent"]
+    return problems
+
+
+def write_record(stage: Stage, key: str, outputs: dict[str, str]) -> Path:
+    """Write the completion record of ``stage`` (atomically; the last thing the stage does)."""
+    from datetime import datetime, timezone
+
+    record = {"version": RECORD_VERSION, "stage": stage.name, "key": key,
+              "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "outputs": outputs}
+    return write_json(record, record_path(stage))
 
 
 def run_pipeline(params, params_path: str, only: list[str] | None = None, force: bool = False,
                  log=print) -> list[str]:
     """Run the stages in order (all, or ``only`` those named); returns the names that ran.
 
-    A stage is skipped when its key (dependencies' content incl. its code stamp, its params
-    sections, its command) equals the key of its last successful run and its outputs exist. A failing stage
-    stops the run and leaves every earlier output in place; its own outputs are the
-    previous ones (all writes are atomic), and its stamp is not updated.
+    A stage is skipped when its completion record holds its current key (dependencies'
+    content incl. its code stamp, its params sections, its command) and every output file
+    has the digest the record gives it. Otherwise the record is deleted, the stage runs and,
+    only if it succeeds, a new record is written. A failing stage stops the run and leaves
+    every earlier output in place; its own outputs are the previous ones (all writes are
+    atomic) and it has no record, so the next run tries it again.
     """
-    from pipeline.cli import main as hsc_main
-
-    stamps = json.loads(STAMPS.read_text()) if STAMPS.exists() else {}
+    digests = _Digests()
     ran = []
     selected = [s for s in stages_for(params) if not only or s.name in only or s.name == "code"]
-    for stage in selected:
-        if stage.name == "code":
-            write_code_stamps(params)  # cheap; a stamp is rewritten only when that stage's code changed
-            continue
-        key = stage_key(stage, params)
-        outs_exist = all(Path(o).exists() for o in stage.outs)
-        if not force and stamps.get(stage.name) == key and outs_exist:
-            log(f"[{stage.name}] up to date")
-            continue
-        log(f"[{stage.name}] {stage.cmd}")
-        t0 = time.perf_counter()
-        argv = ["--params", params_path, *shlex.split(stage.cmd)[1:]]
-        status = hsc_main(argv)
-        if status != 0:
-            _flag_report(stage.name)
-            raise PipelineError(f"stage '{stage.name}' failed (exit status {status}); earlier outputs are intact",
-                                hint="fix the error above and run `hsc run` again: finished stages are not redone")
-        stamps[stage.name] = key
-        write_json(stamps, STAMPS)
-        ran.append(stage.name)
-        log(f"[{stage.name}] done in {time.perf_counter() - t0:.1f} s")
+    try:
+        for stage in selected:
+            if stage.name == "code":
+                write_code_stamps(params, digests.files)  # a stamp is rewritten only when that stage's code changed
+                continue
+            key = stage_key(stage, params, digests)
+            record = None if force else read_record(stage)
+            if record is not None and record.get("key") == key:
+                problems = outputs_changed(record, digests.outputs(stage))
+                if not problems:
+                    log(f"[{stage.name}] up to date")
+                    continue
+                more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+                log(f"[{stage.name}] {problems[0]}{more}: re-running")
+            _run_stage(stage, params_path, log)
+            digests.forget()
+            write_record(stage, key, digests.outputs(stage))
+            ran.append(stage.name)
+    finally:
+        digests.files.save()
     return ran
 
+
+def _run_stage(stage: Stage, params_path: str, log) -> None:
+    from pipeline.cli import main as hsc_main
+
+    record_path(stage).unlink(missing_ok=True)  # not complete until it says so again
+    log(f"[{stage.name}] {stage.cmd}")
+    t0 = time.perf_counter()
+    status = hsc_main(["--params", params_path, *shlex.split(stage.cmd)[1:]])
+    if status != 0:
+        _flag_report(stage.name)
+        raise PipelineError(f"stage '{stage.name}' failed (exit status {status}); earlier outputs are intact",
+                            hint="fix the error above and run `hsc run` again: finished stages are not redone")
+    log(f"[{stage.name}] done in {time.perf_counter() - t0:.1f} s")
 
 
 def _flag_report(stage: str, report: str = "reports/index.html") -> None:

@@ -160,24 +160,29 @@ def test_stage_reuses_rows_of_unchanged_runs_only(tmp_path):
     paths = write_known_runs(tmp_path / "runs", {"1": "R3L5"}, [("R4L4", 0.5), ("R2L1", 0.92)], training=False, day1=False)
     out = tmp_path / "curve_metrics.parquet"
     args = (tmp_path / "runs", out, CFG, SEG, RoadConfig(directions=DIRECTIONS))
-    run_metrics(*args, workers=1)
+    cache = tmp_path / "cache"
+    run_metrics(*args, workers=1, cache_dir=cache)
     first = pd.read_parquet(out)
-    planted = first.assign(sdlp_m=-1.0)
-    planted.to_parquet(out)
-    run_metrics(*args, workers=1)
+    first.assign(sdlp_m=-2.0).to_parquet(out)  # an edited output is never read back
+    run_metrics(*args, workers=1, cache_dir=cache)
+    pd.testing.assert_frame_equal(pd.read_parquet(out), first)
+    kept = cache / "curve_metrics.parquet"  # the rows kept for the next call
+    planted = pd.read_parquet(kept).assign(sdlp_m=-1.0)
+    planted.to_parquet(kept)
+    run_metrics(*args, workers=1, cache_dir=cache)
     assert (pd.read_parquet(out)["sdlp_m"] == -1.0).all()  # nothing changed: every row reused
 
     from pipeline.schema import read_run, write_run
 
     df, meta = read_run(paths[1])
     write_run(df.assign(lateral=df["lateral"] * 2), meta, paths[1])  # the second run changes
-    planted.to_parquet(out)
-    run_metrics(*args, workers=1)
+    planted.to_parquet(kept)
+    run_metrics(*args, workers=1, cache_dir=cache)
     again = pd.read_parquet(out)
     changed = again["run_id"] == meta.run_id
     assert (again.loc[~changed, "sdlp_m"] == -1.0).all()
     np.testing.assert_allclose(again.loc[changed, "sdlp_m"].to_numpy(),
                                2 * first.loc[first["run_id"] == meta.run_id, "sdlp_m"].to_numpy(), rtol=1e-5)
     assert list(again["run_id"].drop_duplicates()) == list(first["run_id"].drop_duplicates())  # order kept
-    run_metrics(*args, workers=1, reuse=False)
+    run_metrics(*args, workers=1, reuse=False, cache_dir=cache)
     assert (pd.read_parquet(out)["sdlp_m"] > 0).all()

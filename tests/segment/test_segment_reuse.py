@@ -24,19 +24,24 @@ def _runs(tmp_path):
 def test_unchanged_runs_reuse_their_rows_and_the_table_equals_a_fresh_one(tmp_path):
     paths = _runs(tmp_path)
     out = tmp_path / "segments.csv"
-    run_segment(tmp_path / "runs", out, Config(), reuse=False)
+    cache = tmp_path / "cache"
+    run_segment(tmp_path / "runs", out, Config(), reuse=False, cache_dir=cache)
     fresh = out.read_bytes()
-    # a marker planted in the written table survives for unchanged runs: they were reused
-    planted = pd.read_csv(out, dtype={"participant": str, "run_id": str, "run_key": str})
-    planted["t_start"] = -1.0
-    planted.to_csv(out, index=False)
-    run_segment(tmp_path / "runs", out, Config())
+    # the stage never trusts its own output: an edited output is not reused
+    pd.read_csv(out).assign(t_start=-2.0).to_csv(out, index=False)
+    run_segment(tmp_path / "runs", out, Config(), cache_dir=cache)
+    assert out.read_bytes() == fresh
+    # a marker planted in the kept rows (the cache folder) survives for unchanged runs: they were reused
+    kept = cache / "segments.parquet"
+    planted = pd.read_parquet(kept).assign(t_start=-1.0)
+    planted.to_parquet(kept, index=False)
+    run_segment(tmp_path / "runs", out, Config(), cache_dir=cache)
     assert (pd.read_csv(out)["t_start"] == -1.0).all()
 
     # one run changes (time axis shifted by 1 s): only its rows are recomputed, in run order
     df, meta = read_run(paths[1])
     write_run(df.assign(t=df["t"] + 1.0), meta, paths[1])
-    run_segment(tmp_path / "runs", out, Config())
+    run_segment(tmp_path / "runs", out, Config(), cache_dir=cache)
     again = pd.read_csv(out, dtype={"run_id": str})
     changed = again["run_id"] == meta.run_id
     assert (again.loc[~changed, "t_start"] == -1.0).all()
@@ -45,12 +50,16 @@ def test_unchanged_runs_reuse_their_rows_and_the_table_equals_a_fresh_one(tmp_pa
     assert list(again["run_id"].drop_duplicates()) == list(first["run_id"].drop_duplicates())
 
     # reuse of a correct previous table gives the bytes of a fresh computation
-    run_segment(tmp_path / "runs", out, Config(), reuse=False)
+    run_segment(tmp_path / "runs", out, Config(), reuse=False, cache_dir=cache)
     fresh = out.read_bytes()
-    run_segment(tmp_path / "runs", out, Config())
+    run_segment(tmp_path / "runs", out, Config(), cache_dir=cache)
+    assert out.read_bytes() == fresh
+    # truncated kept rows are not an error: everything is recomputed
+    kept.write_bytes(kept.read_bytes()[:100])
+    run_segment(tmp_path / "runs", out, Config(), cache_dir=cache)
     assert out.read_bytes() == fresh
     # a parameter change invalidates every row
-    run_segment(tmp_path / "runs", out, Config(prepositioning_s=3.0))
+    run_segment(tmp_path / "runs", out, Config(prepositioning_s=3.0), cache_dir=cache)
     table = pd.read_csv(out)
     np.testing.assert_allclose(table["t_start"] - table["t_prep_start"], 3.0)
 
@@ -69,13 +78,19 @@ def test_figures_redrawn_only_when_their_data_change(tmp_path):
     data = pd.DataFrame({"v": [1.0, 2.0, 3.0]})
     jobs = [FigureJob("a", _figure, (data, "a")), FigureJob("b", _figure, (data, "b"))]
     render_figures(jobs, tmp_path, "test", workers=1)
+    import os
+
     stamp = {p.name: p.read_bytes() for p in tmp_path.glob("*.png")}
-    (tmp_path / "a.png").write_bytes(b"kept")  # a marker: survives only if "a" is not redrawn
+    inode = os.stat(tmp_path / "a.png").st_ino  # a redrawn figure is a new file (atomic write)
     changed = pd.DataFrame({"v": [1.0, 2.0, 4.0]})
     written = render_figures([FigureJob("a", _figure, (data, "a")), FigureJob("b", _figure, (changed, "b"))],
                              tmp_path, "test", workers=1)
-    assert (tmp_path / "a.png").read_bytes() == b"kept"
+    assert os.stat(tmp_path / "a.png").st_ino == inode  # same data: kept
     assert (tmp_path / "b.png").read_bytes() != stamp["b.png"]  # other data: drawn anew
+    # an edited (or truncated) figure is not trusted: drawn anew although its data are unchanged
+    (tmp_path / "a.png").write_bytes(b"edited")
+    render_figures([FigureJob("a", _figure, (data, "a")), FigureJob("b", _figure, (changed, "b"))], tmp_path, "test", workers=1)
+    assert (tmp_path / "a.png").read_bytes() == stamp["a.png"]
     assert sorted(p.name for p in written) == ["a.png", "b.png"]  # PNG only by default
     # a figure no longer produced is removed; force redraws the kept one
     render_figures([FigureJob("a", _figure, (data, "a"))], tmp_path, "test", force=True, workers=1)
