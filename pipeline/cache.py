@@ -155,31 +155,35 @@ def run_keys(files: list[Path], *parts: Any) -> list[str]:
 
 
 def read_previous(path: str | Path, reader=None) -> Any:
-    """``reader(path)`` (default: ``pandas.read_parquet``) if ``path`` exists and holds a
-    ``run_key`` column, else None (the kept rows are missing, unreadable -- a truncated file --
-    or from before keys: everything is recomputed). ``path`` is a file of the stage's cache
-    folder (:func:`write_rows`), never the stage's own output."""
+    """``reader(path)`` (default: the pickled DataFrame :func:`write_rows` keeps) if ``path``
+    exists and holds a ``run_key`` column, else None (the kept rows are missing, unreadable --
+    a truncated file -- or from before keys: everything is recomputed). ``path`` is a file of
+    the stage's cache folder, never the stage's own output."""
     path = Path(path)
     if not path.exists():
         return None
     if reader is None:
         import pandas as pd
 
-        reader = pd.read_parquet
+        reader = pd.read_pickle
     try:
         frame = reader(path)
-    except Exception:  # pyarrow's ArrowInvalid, a parser error, a half file: nothing is reused
+    except Exception:  # a truncated or foreign file, another pandas: nothing is reused
         return None
-    return frame if RUN_KEY in frame.columns else None
+    return frame if RUN_KEY in getattr(frame, "columns", ()) else None
 
 
 def write_rows(frame: Any, path: str | Path) -> Path:
-    """Keep a per-run table (with its ``run_key`` column) in the cache folder for the next call
-    (Parquet, atomic); read back by :func:`read_previous`."""
-    from pipeline.io import write_parquet
+    """Keep a per-run table (with its ``run_key`` column) in the cache folder for the next call,
+    atomically; read back by :func:`read_previous`. Pickled, so that every column comes back
+    with the dtype it was computed with (a Parquet round trip turns object text columns into
+    pandas' string dtype, and the stage's output would then differ in bytes from a fresh one).
+    The cache folder is the project's own, never shared (it is not under version control)."""
+    from pipeline.io import atomic_path
 
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    return write_parquet(frame, path)
+    with atomic_path(path) as tmp:
+        frame.to_pickle(tmp, compression=None)
+    return Path(path)
 
 
 def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables: int = 1, workers: int = 0,

@@ -108,7 +108,7 @@ def run_classify(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: A
     from pipeline.schema import list_runs
 
     files = list_runs(runs_dir)
-    kept = stage_cache("classify", cache_dir) / "curves.parquet"
+    kept = stage_cache("classify", cache_dir) / "curves.pkl"
     previous = read_previous(kept) if reuse else None
     curves = classify_runs(files, cfg, segment_cfg, road, road_cfg, previous)
     write_rows(curves, kept)

@@ -9,7 +9,7 @@ from pipeline.cli import add_runs_option, runs_folder
 DEFAULT_CURVES = "data/processed/curves.csv"
 DEFAULT_OUT_DIR = "data/processed/hcr"
 DEFAULT_FIGURES = "reports/figures"
-DEFAULT_PROFILES_CACHE = "data/cache/hcr/day1_profiles.parquet"
+DEFAULT_PROFILES_CACHE = "data/cache/hcr/day1_profiles.pkl"
 
 
 def register(subparsers) -> None:
@@ -27,7 +27,7 @@ def register(subparsers) -> None:
     p.add_argument("--figures-dir", default=DEFAULT_FIGURES, help=f"where the figure goes (default: {DEFAULT_FIGURES})")
     p.add_argument("--no-figures", action="store_true", help="write the references only")
     p.add_argument("--profiles-cache", default=None,
-                   help="day-1 curve profiles per run with their content key (Parquet, default: "
+                   help="day-1 curve profiles per run with their content key (pickled rows, default: "
                    f"{DEFAULT_PROFILES_CACHE}, or under $HSC_CACHE_DIR); the profiles of unchanged runs are taken from it")
     p.add_argument("--recompute", action="store_true", help="recompute every day-1 profile (ignore --profiles-cache's content)")
     p.set_defaults(handler=handle)

@@ -171,7 +171,7 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
             reuse: bool = True, classify_cfg: Any = None, sim_cfg: Any = None) -> dict[str, Any]:
     """Build and write every HCR: ``<out_dir>/<name>.parquet``, ``profiles.csv``, ``index.csv``.
 
-    ``profiles_cache`` (Parquet; default ``day1_profiles.parquet`` of the stage's cache folder,
+    ``profiles_cache`` (pickled rows, :func:`pipeline.cache.write_rows`; default ``day1_profiles.pkl`` of the stage's cache folder,
     :func:`pipeline.cache.stage_cache` ``("hcr")``): the day-1 curve profiles of every run with
     its content key; read (with ``reuse``) to reuse the profiles of unchanged runs, and rewritten.
     ``classify_cfg`` (the classify section; default its defaults) classifies the earlier
@@ -193,7 +193,7 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     files = list_runs(runs_dir)
     grid = profile_grid(cfg.grid_step_m, road_cfg.speed_mps, segment_cfg.prepositioning_s, segment_cfg.curve_s)
     if profiles_cache is None:
-        profiles_cache = stage_cache("hcr") / "day1_profiles.parquet"
+        profiles_cache = stage_cache("hcr") / "day1_profiles.pkl"
     previous = read_previous(profiles_cache) if reuse else None
     profiles, rows = day1_profiles(files, curves, grid, segment_cfg, road, previous)
     write_rows(rows, profiles_cache)

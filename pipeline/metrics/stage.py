@@ -168,7 +168,7 @@ def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: An
     from pipeline.cache import read_previous, stage_cache, write_rows
 
     cache = stage_cache("metrics", cache_dir)
-    kept = cache / "curve_metrics.parquet", cache / "curve_conflict_definitions.parquet"
+    kept = cache / "curve_metrics.pkl", cache / "curve_conflict_definitions.pkl"
     previous = (read_previous(kept[0]), read_previous(kept[1])) if reuse else None
     table, conflicts = compute_metrics(files, cfg, segment_cfg, road, road_cfg.lane_width_m, road_cfg.car_width_m,
                                        definition, workers, previous=previous)

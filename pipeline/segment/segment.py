@@ -297,7 +297,7 @@ def run_segment(runs_dir: str | Path, out: str | Path, cfg: Any, road: Road | No
     from pipeline.schema import list_runs
 
     files = list_runs(runs_dir)
-    kept = stage_cache("segment", cache_dir) / "segments.parquet"
+    kept = stage_cache("segment", cache_dir) / "segments.pkl"
     previous = read_previous(kept) if reuse else None
     table = segment_runs(files, cfg, road, previous)
     write_rows(table, kept)

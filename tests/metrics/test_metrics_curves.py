@@ -166,9 +166,9 @@ def test_stage_reuses_rows_of_unchanged_runs_only(tmp_path):
     first.assign(sdlp_m=-2.0).to_parquet(out)  # an edited output is never read back
     run_metrics(*args, workers=1, cache_dir=cache)
     pd.testing.assert_frame_equal(pd.read_parquet(out), first)
-    kept = cache / "curve_metrics.parquet"  # the rows kept for the next call
-    planted = pd.read_parquet(kept).assign(sdlp_m=-1.0)
-    planted.to_parquet(kept)
+    kept = cache / "curve_metrics.pkl"  # the rows kept for the next call
+    planted = pd.read_pickle(kept).assign(sdlp_m=-1.0)
+    planted.to_pickle(kept)
     run_metrics(*args, workers=1, cache_dir=cache)
     assert (pd.read_parquet(out)["sdlp_m"] == -1.0).all()  # nothing changed: every row reused
 
@@ -176,7 +176,7 @@ def test_stage_reuses_rows_of_unchanged_runs_only(tmp_path):
 
     df, meta = read_run(paths[1])
     write_run(df.assign(lateral=df["lateral"] * 2), meta, paths[1])  # the second run changes
-    planted.to_parquet(kept)
+    planted.to_pickle(kept)
     run_metrics(*args, workers=1, cache_dir=cache)
     again = pd.read_parquet(out)
     changed = again["run_id"] == meta.run_id

@@ -32,9 +32,9 @@ def test_unchanged_runs_reuse_their_rows_and_the_table_equals_a_fresh_one(tmp_pa
     run_segment(tmp_path / "runs", out, Config(), cache_dir=cache)
     assert out.read_bytes() == fresh
     # a marker planted in the kept rows (the cache folder) survives for unchanged runs: they were reused
-    kept = cache / "segments.parquet"
-    planted = pd.read_parquet(kept).assign(t_start=-1.0)
-    planted.to_parquet(kept, index=False)
+    kept = cache / "segments.pkl"
+    planted = pd.read_pickle(kept).assign(t_start=-1.0)
+    planted.to_pickle(kept)
     run_segment(tmp_path / "runs", out, Config(), cache_dir=cache)
     assert (pd.read_csv(out)["t_start"] == -1.0).all()
 

@@ -183,6 +183,7 @@ def test_hsc_stopped_during_ingest(ingest_project, reap, command, signame, statu
     out = ingest_project / "data/processed/runs"
     shutil.rmtree(ingest_project / "data/processed", ignore_errors=True)
     shutil.rmtree(ingest_project / ".hsc", ignore_errors=True)
+    shutil.rmtree(ingest_project / "data/cache", ignore_errors=True)  # else the runs are linked from the cache, with no pool
     proc = subprocess.Popen([sys.executable, "-m", "pipeline.cli", *command], cwd=ingest_project, env=ENV,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     parent = psutil.Process(proc.pid)

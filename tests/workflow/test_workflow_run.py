@@ -53,3 +53,27 @@ def test_failing_stage_keeps_earlier_outputs_and_its_previous_output(toy_graph):
     # and it is not marked done: the next run tries it again
     with pytest.raises(PipelineError):
         run_pipeline(params, "params.yaml", log=lambda *_: None)
+
+
+def test_completion_record_holds_the_key_and_every_outputs_digest(toy_graph):
+    import json
+
+    from pipeline.cache import file_digest
+
+    root, q = toy_graph
+    params = parse_params({})
+    lines: list[str] = []
+    run_pipeline(params, "params.yaml", log=lines.append)
+    record = json.loads((root / ".hsc/complete/plan.json").read_text())
+    assert record["stage"] == "plan" and len(record["key"]) == 32
+    assert record["outputs"] == {"plan.csv": file_digest(root / "plan.csv")}
+    # an edited output is named and its stage re-run (the same content again: the next stage is up to date)
+    plan = (root / "plan.csv").read_bytes()
+    (root / "plan.csv").write_bytes(plan[: len(plan) // 2])
+    lines.clear()
+    assert run_pipeline(params, "params.yaml", log=lines.append) == ["plan"]
+    assert "[plan] plan.csv changed since the stage wrote it: re-running" in lines
+    assert (root / "plan.csv").read_bytes() == plan
+    # a missing record (a stage killed before it finished) re-runs that stage only
+    (root / ".hsc/complete/subjective.json").unlink()
+    assert run_pipeline(params, "params.yaml", log=lambda *_: None) == ["subjective"]
