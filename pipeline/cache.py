@@ -65,9 +65,9 @@ class DigestRecord:
             self.known = {}
         self.changed = False
 
-    def digest(self, path: str | Path) -> str:
-        path = Path(path)
-        st = path.stat()
+    def digest(self, path: str | Path, st: os.stat_result | None = None) -> str:
+        """The digest of ``path`` (``st``: its ``os.stat``, when the caller has it already)."""
+        st = os.stat(path) if st is None else st
         name = os.path.abspath(path)
         entry = self.known.get(name)
         if entry and entry[0] == st.st_size and entry[1] == st.st_mtime_ns:

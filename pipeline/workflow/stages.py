@@ -21,6 +21,7 @@ import hashlib
 import importlib
 import importlib.util
 import json
+import os
 import shlex
 import time
 from dataclasses import dataclass
@@ -178,10 +179,20 @@ def record_path(stage: Stage) -> Path:
     return COMPLETE / f"{stage.name}.json"
 
 
-def _visible_files(folder: Path) -> list[Path]:
-    """The files of an output folder, without hidden ones (a stage's own bookkeeping, a
-    temporary file of an unfinished write)."""
-    return sorted(p for p in folder.rglob("*") if p.is_file() and not any(part.startswith(".") for part in p.relative_to(folder).parts))
+def _visible_files(folder: str) -> list[tuple[str, os.stat_result]]:
+    """The files of an output folder (paths under ``folder``, sorted, with their stat), without
+    hidden ones (a stage's own bookkeeping, a temporary file of an unfinished write).
+    ``os.scandir`` and plain strings: a no-op run lists every run file of the project."""
+    found = []
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            if entry.name.startswith("."):
+                continue
+            if entry.is_dir():
+                found += _visible_files(entry.path)
+            elif entry.is_file():
+                found.append((entry.path, entry.stat()))
+    return sorted(found)
 
 
 class _Digests:
@@ -190,17 +201,23 @@ class _Digests:
     def __init__(self):
         self.files = DigestRecord(DIGESTS)
         self.folders: dict[str, str] = {}
+        self.listed: dict[str, list[tuple[str, os.stat_result]]] = {}
+
+    def _list(self, folder: str) -> list[tuple[str, os.stat_result]]:
+        if folder not in self.listed:
+            self.listed[folder] = _visible_files(folder)
+        return self.listed[folder]
 
     def path(self, path: Path) -> str:
         """Content digest of a file or a folder (its files' names and digests); "absent"."""
         name = str(path)
         if name in self.folders:
             return self.folders[name]
-        if path.is_file():
-            digest = self.files.digest(path)
-        elif path.is_dir():
-            files = _visible_files(path)
-            digest = content_key([(str(p.relative_to(path)), self.files.digest(p)) for p in files])
+        if os.path.isfile(name):
+            digest = self.files.digest(name)
+        elif os.path.isdir(name):
+            cut = len(name.rstrip("/")) + 1
+            digest = content_key([(f[cut:], self.files.digest(f, st)) for f, st in self._list(name)])
         else:
             digest = "absent"
         self.folders[name] = digest
@@ -211,12 +228,11 @@ class _Digests:
         one), and "absent" for a declared output that does not exist."""
         found: dict[str, str] = {}
         for out in stage.outs:
-            path = Path(out)
-            if path.is_dir():
-                for f in _visible_files(path):
-                    found[f.as_posix()] = self.files.digest(f)
-            elif path.is_file():
-                found[out] = self.files.digest(path)
+            if os.path.isdir(out):
+                for f, st in self._list(out):
+                    found[f] = self.files.digest(f, st)
+            elif os.path.isfile(out):
+                found[out] = self.files.digest(out)
             else:
                 found[out] = "absent"
         return found
@@ -224,6 +240,7 @@ class _Digests:
     def forget(self) -> None:
         """A stage ran: the folders it wrote must be listed anew."""
         self.folders.clear()
+        self.listed.clear()
 
 
 def stage_key(stage: Stage, params, digests: _Digests | None = None) -> str:

@@ -26,6 +26,7 @@ pytestmark = [pytest.mark.slow, pytest.mark.skipif(DVC is None, reason="dvc not 
 
 def _run(cmd, cwd, timeout=900, env=None):
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "HSC_PROGRESS": "0", **(env or {})}
+    env.pop("HSC_CACHE_DIR", None)  # the project's own data/cache, shared by the module's tests as by a user's runs
     bindir = str(Path(sys.executable).parent)
     env["PATH"] = bindir + os.pathsep + env.get("PATH", "")
     proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
