@@ -376,8 +376,7 @@ def ingest_manifest(
             todo.append(run)
 
     cache = stage_cache("ingest", cache_dir)
-    cache.mkdir(parents=True, exist_ok=True)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    cache.mkdir(parents=True, exist_ok=True)  # out_dir is made by its first write (a failure then names the file)
     digests = file_digests([run.path for run in todo], cache / RAW_DIGESTS)
     keys = [run_key(digest, run.meta, cfg, road_cfg) for run, digest in zip(todo, digests)]
     results: list[Any] = [None] * len(todo)

@@ -35,11 +35,13 @@ def test_simulate_writes_two_synthetic_pngs_and_keeps_them(tmp_path, capsys):
     files = sorted(p.name for p in folder.iterdir() if not p.name.startswith("."))
     assert files == sorted(f"{stem}.png" for stem in FIGURE_STEMS.values())
     assert all("synthetic" in f for f in files)
+    import os
+
     before = {f: (folder / f).read_bytes() for f in files}
-    (folder / files[0]).write_bytes(b"kept")  # survives only when not redrawn
+    inode = os.stat(folder / files[0]).st_ino  # a redrawn figure is a new file (atomic write)
     run_simulation_grid(Config(), tmp_path, progress=False)
-    assert (folder / files[0]).read_bytes() == b"kept"
+    assert os.stat(folder / files[0]).st_ino == inode
     assert "0 figure(s) drawn, 2 unchanged" in capsys.readouterr().err
     # another parameter: both figures drawn anew
     run_simulation_grid(Config(weber_fraction=0.2), tmp_path, progress=False)
-    assert (folder / files[0]).read_bytes() != b"kept" and (folder / files[1]).read_bytes() != before[files[1]]
+    assert os.stat(folder / files[0]).st_ino != inode and (folder / files[1]).read_bytes() != before[files[1]]
