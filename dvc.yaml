@@ -58,7 +58,6 @@ stages:
     outs:
     - data/processed/runs:
         cache: false
-        persist: true
   segment:
     desc: cut every curve into prepositioning and curve phase
     cmd: hsc segment --runs data/processed/runs --out data/processed/segments.csv
@@ -72,7 +71,6 @@ stages:
     outs:
     - data/processed/segments.csv:
         cache: false
-        persist: true
   classify:
     desc: 7-class trajectory classification, dominant class and consistency, haptic-session reclassification
     cmd: hsc classify --runs data/processed/runs --out data/processed/curves.csv --figures-dir reports/figures/classify
@@ -90,7 +88,6 @@ stages:
     outs:
     - data/processed/curves.csv:
         cache: false
-        persist: true
     - data/processed/driver_classes.csv:
         cache: false
     - data/processed/driver_labels.csv:
@@ -107,11 +104,10 @@ stages:
         cache: false
     - reports/figures/classify:
         cache: false
-        persist: true
   hcr:
     desc: class-average, personalised and centreline reference trajectories; their minimum TLC and maximum lateral acceleration
     cmd: hsc hcr --curves data/processed/curves.csv --runs data/processed/runs --out-dir data/processed/hcr --figures-dir
-      reports/figures/hcr --profiles-cache data/processed/hcr_day1_profiles.parquet --optimality reports/tables/hcr_optimality.csv
+      reports/figures/hcr --optimality reports/tables/hcr_optimality.csv
     deps:
     - .hsc/code/hcr.json
     - data/processed/runs
@@ -130,13 +126,8 @@ stages:
     outs:
     - data/processed/hcr:
         cache: false
-        persist: true
     - reports/figures/hcr:
         cache: false
-        persist: true
-    - data/processed/hcr_day1_profiles.parquet:
-        cache: false
-        persist: true
     - reports/tables/hcr_optimality.csv:
         cache: false
   metrics:
@@ -154,10 +145,8 @@ stages:
     outs:
     - data/processed/curve_metrics.parquet:
         cache: false
-        persist: true
     - data/processed/curve_conflict_definitions.parquet:
         cache: false
-        persist: true
     - data/processed/condition_metrics.csv:
         cache: false
   objective:
@@ -181,34 +170,24 @@ stages:
     outs:
     - reports/tables/objective_anova.csv:
         cache: false
-        persist: true
     - reports/tables/objective_normality.csv:
         cache: false
-        persist: true
     - reports/tables/objective_anova_thesis.csv:
         cache: false
-        persist: true
     - reports/tables/objective_anova_thesis.md:
         cache: false
-        persist: true
     - reports/tables/conflict_definitions.csv:
         cache: false
-        persist: true
     - reports/tables/objective_pairwise.csv:
         cache: false
-        persist: true
     - reports/tables/objective_emmeans.csv:
         cache: false
-        persist: true
     - reports/tables/objective_descriptives.csv:
         cache: false
-        persist: true
     - reports/tables/objective_ff_change.csv:
         cache: false
-        persist: true
     - reports/figures/objective:
         cache: false
-        persist: true
   subjective:
     desc: 'CARS and Van der Laan: Kruskal-Wallis (Holm over the table), Friedman, pairwise Wilcoxon, Dunn, reliability, figures'
     cmd: hsc subjective --data data/raw/questionnaires.csv --out-dir reports
@@ -271,10 +250,6 @@ stages:
         cache: false
     - reports/figures/sensitivity:
         cache: false
-        persist: true
-    - data/processed/sensitivity:
-        cache: false
-        persist: true
   report:
     desc: self-contained HTML report
     cmd: hsc report --out reports/index.html

@@ -10,7 +10,7 @@ recomputed (:func:`plan`): a classification option needs no metrics, a metrics o
 classification, ``classify.dominant_tie`` only the driver summaries, ``metrics.day2_runs`` and
 ``metrics.aggregate`` only the aggregation of the default curve table. The per-run tables are
 reused by content key (:mod:`pipeline.cache`): the default's from the classify and metrics
-stages' outputs, each reading's from its own cache in ``data/processed/sensitivity/``, so a
+stages' outputs, each reading's from its own cache in ``data/cache/sensitivity/``, so a
 re-run after adding a participant computes only that participant's runs.
 """
 
@@ -179,7 +179,9 @@ def sensitivity_table(runs_dir: str | Path, params: Any, processed: str | Path =
     class quantities, a metrics reading the condition quantities, a segmentation reading both.
     """
     log = log or (lambda text: print(text, file=sys.stderr))
-    cache_dir = Path(cache_dir) if cache_dir is not None else Path(processed) / "sensitivity"
+    from pipeline.cache import stage_cache
+
+    cache_dir = stage_cache("sensitivity", cache_dir)
     analysis = Analysis(runs_dir, params, processed, cache_dir, workers, reuse)
     readings = [Reading.parse(t) for t in params.sensitivity.readings]
     base = default_setting(params)

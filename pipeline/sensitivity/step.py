@@ -7,7 +7,6 @@ from pipeline.workflow.stages import Stage
 
 OUT = f"{TABLES}/sensitivity.csv"
 FIGURES_DIR = f"{FIGURES}/sensitivity"
-CACHE_DIR = f"{PROCESSED}/sensitivity"
 
 
 def declare(params) -> Stage | None:
@@ -20,7 +19,7 @@ def declare(params) -> Stage | None:
     return Stage(
         "sensitivity", f"hsc sensitivity --runs {RUNS} --out {OUT} --figures-dir {FIGURES_DIR}", deps=tuple(deps),
         params=("sensitivity", "classify", "segment", "metrics", "road", "ingest", "design", "stats", "figures"),
-        outs=(OUT, FIGURES_DIR, CACHE_DIR), persist=(FIGURES_DIR, CACHE_DIR),
+        outs=(OUT, FIGURES_DIR),
         code=("pipeline.sensitivity", "pipeline.classify", "pipeline.metrics", "pipeline.segment", "pipeline.objective",
               "pipeline.stats", "pipeline.figures", "pipeline.schema"),
         description="headline quantities recomputed under each alternative analysis reading, one at a time",
