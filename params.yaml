@@ -203,12 +203,12 @@ objective:
   figure_participant: null
   # driver labels (driver_labels.csv) compared in the conflict sub-group figure
   subgroups: [R2L1, R2L2]
-  # pairwise comparisons after each ANOVA (objective_pairwise.csv, objective_emmeans.csv): SPEC 'A' (levels of A averaged over the other factors) or 'A|B' (at each level of B), A and B within factors of design.within or group; specs naming group are left out with one group
+  # pairwise comparisons after each ANOVA (objective_pairwise.csv, objective_emmeans.csv): SPEC 'A' (levels of A averaged over the other factors) or 'A|B' (at each level of B), A and B within factors of design.within or group; specs naming group are left out with one group; null = the first within factor overall, at each level of every other within factor and at each group (thesis design: [hcr, hcr|ff, hcr|group])
   # (the demo adds `ff`: H.V compares the FF levels averaged over the HCRs)
   pairwise: [hcr, ff, hcr|ff, hcr|group]
   # p-value adjustment of the pairwise comparisons; each spec and each level of its B factor is one family (as emmeans)
   padjust: holm
-  # specs of objective.pairwise whose significant comparisons are marked in the interaction figures ([] = no marks)
+  # specs of objective.pairwise whose significant comparisons are marked in the interaction figures ([] = no marks; null = the first within factor, e.g. [hcr])
   figure_pairwise: [hcr]
 
 # Analysis of the CARS and Van der Laan questionnaires (METHOD.md section 8).

@@ -154,8 +154,9 @@ def _check_across_sections(params: Params, source: str) -> None:
     from pipeline.objective.posthoc import effective_specs
 
     # the pairwise comparisons name the design's factors: a typo fails at load, not after the ANOVAs
-    effective_specs(list(params.objective.pairwise), params.design)
-    effective_specs(list(params.objective.figure_pairwise), params.design)
+    for specs in (params.objective.pairwise, params.objective.figure_pairwise):
+        if specs is not None:
+            effective_specs(list(specs), params.design)
     v_vehicle, v_road = params.sim.vehicle.V, params.road.speed_mps
     if abs(v_vehicle - v_road) > 1e-9:
         raise PipelineError(

@@ -45,12 +45,12 @@ def handle(args, params) -> int:
     n = len(params.objective.measures) * 4
     print(f"hsc objective: {n} ANOVAs and their pairwise comparisons -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
     if not args.no_figures:
-        from pipeline.objective.posthoc import figure_pairwise
+        from pipeline.objective.posthoc import figure_pairwise, figure_specs
 
         pairwise = pd.read_csv(written["pairwise"]) if "pairwise" in written else None
         figs = run_figures(conditions, params.objective, args.figures, runs_dir=args.runs, labels_path=args.labels,
                            metrics_cfg=params.metrics, segment_cfg=params.segment, road=road_from_config(params.road, params.ingest.frame),
                            force=args.recompute, design=params.design, figures_cfg=params.figures,
-                           pairwise=figure_pairwise(pairwise, list(params.objective.figure_pairwise)))
+                           pairwise=figure_pairwise(pairwise, figure_specs(params.objective, params.design)))
         print(f"hsc objective: {len(figs) // 2} figures -> {args.figures}", file=sys.stderr)
     return 0

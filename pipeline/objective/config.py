@@ -15,9 +15,9 @@ class Config(StageConfig):
     )
     figure_participant: str | None = Field(None, description="participant of the per-driver time-series and trajectory figures; null = the first participant of the data")
     subgroups: list[str] = Field(default_factory=lambda: ["R2L1", "R2L2"], description="driver labels (driver_labels.csv) compared in the conflict sub-group figure")
-    pairwise: list[str] = Field(
-        default_factory=lambda: ["hcr", "hcr|ff", "hcr|group"],
-        description="pairwise comparisons after each ANOVA (objective_pairwise.csv, objective_emmeans.csv): SPEC 'A' (levels of A averaged over the other factors) or 'A|B' (at each level of B), A and B within factors of design.within or group; specs naming group are left out with one group",
+    pairwise: list[str] | None = Field(
+        None,
+        description="pairwise comparisons after each ANOVA (objective_pairwise.csv, objective_emmeans.csv): SPEC 'A' (levels of A averaged over the other factors) or 'A|B' (at each level of B), A and B within factors of design.within or group; specs naming group are left out with one group; null = the first within factor overall, at each level of every other within factor and at each group (thesis design: [hcr, hcr|ff, hcr|group])",
     )
     padjust: Literal["holm", "bonferroni", "none"] = Field("holm", description="p-value adjustment of the pairwise comparisons; each spec and each level of its B factor is one family (as emmeans)")
-    figure_pairwise: list[str] = Field(default_factory=lambda: ["hcr"], description="specs of objective.pairwise whose significant comparisons are marked in the interaction figures ([] = no marks)")
+    figure_pairwise: list[str] | None = Field(None, description="specs of objective.pairwise whose significant comparisons are marked in the interaction figures ([] = no marks; null = the first within factor, e.g. [hcr])")

@@ -36,6 +36,28 @@ def _design(design: Any):
     return design
 
 
+def default_specs(design: Any) -> list[str]:
+    """``objective.pairwise: null``: the first within factor overall, at each other within factor and at each group.
+
+    >>> from pipeline.experiment import DesignConfig
+    >>> default_specs(DesignConfig())
+    ['hcr', 'hcr|ff', 'hcr|group']
+    """
+    first, *others = list(_design(design).within)
+    return [first, *(f"{first}|{f}" for f in others), f"{first}|{BETWEEN}"]
+
+
+def pairwise_specs(cfg: Any, design: Any) -> list[str]:
+    """The SPECs the stage computes: ``objective.pairwise`` (or :func:`default_specs`), checked by :func:`effective_specs`."""
+    return effective_specs(default_specs(design) if cfg.pairwise is None else list(cfg.pairwise), design)
+
+
+def figure_specs(cfg: Any, design: Any) -> list[str]:
+    """The SPECs marked in the figures: ``objective.figure_pairwise`` (null: the first within factor)."""
+    specs = [list(_design(design).within)[0]] if cfg.figure_pairwise is None else list(cfg.figure_pairwise)
+    return effective_specs(specs, design)
+
+
 def effective_specs(specs: list[str], design: Any) -> list[str]:
     """The SPECs of ``objective.pairwise`` that apply to ``design``; an unknown factor is an error.
 

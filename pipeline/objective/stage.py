@@ -73,11 +73,11 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
 
     anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source,
                                         design=design)
-    from pipeline.objective.posthoc import ff_change, objective_descriptives, objective_posthoc
+    from pipeline.objective.posthoc import ff_change, objective_descriptives, objective_posthoc, pairwise_specs
 
     thesis = thesis_table(anova)
     measures = list(cfg.measures)
-    pairwise, emmeans = objective_posthoc(conditions, measures, list(cfg.pairwise), cfg.padjust, design)
+    pairwise, emmeans = objective_posthoc(conditions, measures, pairwise_specs(cfg, design), cfg.padjust, design)
     descriptives = objective_descriptives(conditions, measures, design)
     change = ff_change(conditions, measures, design) if design is None or "ff" in design.within else None
     synthetic = _is_synthetic(conditions)

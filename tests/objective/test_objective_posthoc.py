@@ -173,3 +173,14 @@ def test_the_figure_gets_panel_specs_it_can_match(written):
     marks = pairwise_rows(figure_pairwise(tables["pairwise"], ["hcr"]), "conflict_time_pct")
     assert len(marks) == 4 * 6  # the 6 hcr pairs of each direction x phase
     assert all({"conflict_time_pct", "hcr"} <= _spec_words(s) for s in marks["spec"])
+
+
+def test_default_specs_follow_the_design():
+    from pipeline.config import parse_params
+    from pipeline.objective.posthoc import default_specs, pairwise_specs
+
+    design = {"groups": ["a", "b"], "within": {"assist": ["low", "high"], "gain": [1, 2]}, "training": []}
+    params = parse_params({"design": design})  # no hcr in the design: the null default must still load
+    assert default_specs(params.design) == ["assist", "assist|gain", "assist|group"]
+    assert pairwise_specs(params.objective, params.design) == ["assist", "assist|gain", "assist|group"]
+    assert pairwise_specs(Config(), DesignConfig()) == ["hcr", "hcr|ff", "hcr|group"]
