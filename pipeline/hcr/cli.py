@@ -43,7 +43,8 @@ def handle(args, params) -> int:
     runs_dir = runs_folder(args, params)
     result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road, params.ingest.frame),
                      params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute,
-                     optimality_out=args.optimality, tlc_cap_s=params.metrics.tlc_cap_s)
+                     optimality_out=args.optimality, tlc_cap_s=params.metrics.tlc_cap_s,
+                     hcr_levels=list(params.design.within.get("hcr", [])) or None)
     index = result["index"]
     ok = index[index["status"] == "ok"]
     print(f"hsc hcr: {len(ok)} reference trajectories -> {args.out_dir}", file=sys.stderr)

@@ -169,7 +169,8 @@ def earlier_day1_source(folder: str | Path, grid: np.ndarray, segment_cfg: Any, 
 def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, cfg: Any, segment_cfg: Any,
             road: Any, road_cfg: Any, vehicle: Any, profiles_cache: str | Path | None = None,
             reuse: bool = True, classify_cfg: Any = None, sim_cfg: Any = None,
-            optimality_out: str | Path | None = None, tlc_cap_s: float = 20.0) -> dict[str, Any]:
+            optimality_out: str | Path | None = None, tlc_cap_s: float = 20.0,
+            hcr_levels: list | None = None) -> dict[str, Any]:
     """Build and write every HCR: ``<out_dir>/<name>.parquet``, ``profiles.csv``, ``index.csv``.
 
     ``profiles_cache`` (Parquet): the day-1 curve profiles of every run with its content key;
@@ -178,7 +179,8 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     day-1 runs of ``hcr.class_average_source: PATH``; ``sim_cfg`` (the sim section; default
     its defaults with ``vehicle``) drives the ``hcr.centreline: driver_model`` centreline.
     ``optimality_out``: where to write the minimum TLC and maximum lateral acceleration of
-    every reference (:func:`optimality_table`; TLC capped at ``tlc_cap_s``, metrics.tlc_cap_s).
+    every reference (:func:`optimality_table`; TLC capped at ``tlc_cap_s``, metrics.tlc_cap_s;
+    ``hcr_levels``: design.within['hcr']).
     """
     from pipeline.cache import OutputRecord, content_key, read_previous, value_key
     from pipeline.classify.run import read_curves
@@ -224,7 +226,7 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
         ref = road_reference(by_dir["left"], by_dir["right"], road, cfg, vehicle=vehicle, speed_mps=road_cfg.speed_mps)
         record.made(name, key, [write_parquet(ref, target)])
     record.close()
-    optimality = optimality_table(built, index, out_dir, road, road_cfg, cap_s=tlc_cap_s)
+    optimality = optimality_table(built, index, out_dir, road, road_cfg, cap_s=tlc_cap_s, hcr_levels=hcr_levels)
     long = profiles_long(built)
     long["synthetic"] = bool(profiles.curves["synthetic"].any())
     write_csv(long, out_dir / "profiles.csv")
@@ -235,18 +237,23 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
 
 
 def optimality_table(built: dict[str, dict[str, Profile]], index: pd.DataFrame, out_dir: Path, road: Any, road_cfg: Any,
-                     cap_s: float = 20.0) -> pd.DataFrame:
+                     cap_s: float = 20.0, hcr_levels: list | None = None) -> pd.DataFrame:
     """Minimum TLC and maximum lateral acceleration per built reference and direction (hcr_optimality.csv).
 
     One row per reference file of ``out_dir`` and direction (:mod:`pipeline.hcr.optimality`):
     ``hcr`` as the index names it (the class pair, ``Personalised`` or ``centreline``),
     ``participant`` (personalised ones), ``reference`` (the file's stem), ``direction``,
-    ``min_tlc_s``, ``max_lat_acc_mps2``.
+    ``min_tlc_s``, ``max_lat_acc_mps2``. The personalised references are left out when
+    ``hcr_levels`` (the design's HCRs) has no ``Personalised`` level: the design drives none.
     """
+    from pipeline.experiment import same_level
     from pipeline.hcr.optimality import OPTIMALITY_COLUMNS, reference_optimality
 
     rows = []
-    for r in index[index["file"].astype(str) != ""].itertuples():
+    listed = index[index["file"].astype(str) != ""]
+    if hcr_levels is not None and not any(same_level(level, "Personalised") for level in hcr_levels):
+        listed = listed[listed["kind"] != "personalised"]
+    for r in listed.itertuples():
         name = Path(r.file).stem
         extents = {d: (float(p.station_rel_m[0]), float(p.station_rel_m[-1])) for d, p in built[name].items()}
         ref = pd.read_parquet(out_dir / r.file, columns=["station", "lateral", "path_curvature"])
