@@ -249,3 +249,19 @@ stages:
     outs:
     - reports/index.html:
         cache: false
+    metrics:
+    - reports/metrics.json:
+        cache: false
+    plots:
+    - reports/plots/conflict_time_by_condition.csv:
+        cache: false
+        x: conflict_time_pct
+        y: condition
+        template: bar_horizontal
+        title: Conflict time per group x HCR x ff (mean of the condition table)
+    - reports/plots/simulation_grid.csv:
+        cache: false
+        x: conflict_time_pct
+        y: scenario
+        template: bar_horizontal
+        title: 'Simulation grid: conflict time per scenario'

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pipeline.report.metrics import CONDITION_PLOT, METRICS_FILE, SIMULATION_PLOT
 from pipeline.workflow.stages import Stage
 from pipeline.workflow.paths import FIGURES, PROCESSED, REPORTS, RUNS, TABLES
 
@@ -11,9 +12,16 @@ def declare(params) -> Stage:
     deps = [TABLES, FIGURES, f"{RUNS}/index.csv"]
     if params.design.sessions.manual is not None:
         deps += [f"{PROCESSED}/driver_labels.csv", f"{PROCESSED}/driver_classes.csv"]
+    # headline numbers and main curves (bar_horizontal: x is the value, y the category) for `dvc metrics diff` / `dvc plots diff` (pipeline.report.metrics)
+    plots = [(CONDITION_PLOT, {"x": "conflict_time_pct", "y": "condition", "template": "bar_horizontal",
+                               "title": "Conflict time per group x HCR x ff (mean of the condition table)"})]
+    if params.sim.enabled:
+        plots.append((SIMULATION_PLOT, {"x": "conflict_time_pct", "y": "scenario", "template": "bar_horizontal",
+                                        "title": "Simulation grid: conflict time per scenario"}))
     return Stage(
         "report", f"hsc report --out {REPORTS}/index.html", deps=tuple(deps),
         params=tuple(params.section_names()), outs=(f"{REPORTS}/index.html",),
         code=("pipeline.report",),
+        metrics=(METRICS_FILE,), plots=tuple(plots),
         description="self-contained HTML report",
     )

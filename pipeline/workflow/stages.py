@@ -48,6 +48,10 @@ class Stage:
     description: str = ""
     code: tuple[str, ...] = ()  # dotted package modules whose code the stage runs
     always_changed: bool = False
+    # DVC metrics / plots files the stage writes (not cached; `dvc metrics diff`, `dvc plots diff`);
+    # plots: (path, {x:, y:, template:, title:...}) pairs
+    metrics: tuple[str, ...] = ()
+    plots: tuple[tuple[str, dict], ...] = ()
 
     @property
     def code_stamp(self) -> str:
@@ -139,6 +143,10 @@ def dvc_yaml(params) -> str:
         entry["outs"] = [
             {o: {"cache": False, **({"persist": True} if o in s.persist else {})}} for o in s.outs
         ]
+        if s.metrics:
+            entry["metrics"] = [{m: {"cache": False}} for m in s.metrics]
+        if s.plots:
+            entry["plots"] = [{path: {"cache": False, **props}} for path, props in s.plots]
         if s.always_changed:
             entry["always_changed"] = True
         stages[s.name] = entry

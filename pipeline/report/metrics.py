@@ -1,0 +1,144 @@
+"""The headline numbers as DVC metrics and the main curves as DVC plots, written by ``hsc report``.
+
+``reports/metrics.json`` (a DVC ``metrics:`` output, so ``dvc metrics show`` / ``dvc metrics
+diff`` and ``dvc exp show`` list it) holds
+
+* ``anova.<measure>.<direction>.<phase>.<effect>.{F, p}``: every main effect (no ``:`` in its
+  name) of ``reports/tables/objective_anova.csv``; ``p`` is the p-value the report applies
+  (the sphericity-corrected one where ``correction`` is ``gg`` or ``hf``,
+  :func:`pipeline.report.hypotheses.applied_anova`);
+* ``ff_change_pct.<measure>.<group | all>``: the change of the measure from the first to the
+  last feed-forward level of ``design.within.ff``, in per cent of the first,
+  ``100 (mean at last ff - mean at first ff) / mean at first ff``, the means taken over every
+  row of ``data/processed/condition_metrics.csv`` at that level (all HCRs, directions,
+  phases, participants; per group and for all groups together);
+* ``hypotheses.<id>.{verdict, supported}``: each declared hypothesis's verdict
+  (:func:`pipeline.report.hypotheses.evaluate_hypotheses`) and 1 / 0 for supported / not
+  (None when not evaluated), so that ``dvc metrics diff`` shows a flipped verdict.
+
+``reports/plots/`` (DVC ``plots:`` outputs, ``dvc plots show`` / ``dvc plots diff``) holds
+``conflict_time_by_condition.csv`` (mean conflict time per group x HCR x ff, plus ``all``) and
+``simulation_grid.csv`` (the simulation grid's conflict time per scenario).
+
+Example: ``dvc exp run -S metrics.aggregate=mean`` then ``dvc metrics diff`` shows how every
+F, p and FF change moves when conditions are averaged by their mean instead of their median.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pandas is imported where used: the stage declaration (pipeline.report.step) imports this module
+    import pandas as pd
+
+METRICS_FILE = "reports/metrics.json"
+PLOTS_DIR = "reports/plots"
+CONDITION_PLOT = f"{PLOTS_DIR}/conflict_time_by_condition.csv"
+SIMULATION_PLOT = f"{PLOTS_DIR}/simulation_grid.csv"
+#: measures whose FF change is a headline number
+FF_CHANGE_MEASURES = ("conflict_time_pct",)
+FF_FACTOR = "ff"
+
+
+def _number(v) -> float | None:
+    """A JSON-able float (NaN -> None: JSON has no NaN, and DVC shows None as '-')."""
+    v = float(v)
+    return None if math.isnan(v) else v
+
+
+def anova_main_effects(table: pd.DataFrame) -> dict:
+    """``{measure: {direction: {phase: {effect: {F, p}}}}}`` of the main effects of an ANOVA table."""
+    from pipeline.report.hypotheses import applied_anova
+
+    out: dict = {}
+    for row in table[~table["effect"].astype(str).str.contains(":")].to_dict("records"):
+        _, _, p = applied_anova(row)
+        keys = [str(row["measure"])] + [str(row[k]) for k in ("direction", "phase") if k in row and isinstance(row[k], str)]
+        node = out
+        for k in keys:
+            node = node.setdefault(k, {})
+        node[str(row["effect"])] = {"F": _number(row["F"]), "p": _number(p)}
+    return out
+
+
+def ff_change(conditions: pd.DataFrame, levels: list, measures=FF_CHANGE_MEASURES) -> dict:
+    """``{measure: {group: pct, "all": pct}}``: 100 (mean at last ff - mean at first ff) / mean at first ff."""
+    from pipeline.experiment import same_level
+
+    first, last = levels[0], levels[-1]
+    at_first = conditions[FF_FACTOR].map(lambda v: same_level(v, first))
+    at_last = conditions[FF_FACTOR].map(lambda v: same_level(v, last))
+    out = {}
+    for measure in measures:
+        if measure not in conditions:
+            continue
+        parts = [("all", slice(None))]
+        if "group" in conditions:
+            parts += [(str(g), conditions["group"] == g) for g in sorted(conditions["group"].dropna().unique(), key=str)]
+        per = {}
+        for name, sel in parts:
+            rows = conditions[sel] if not isinstance(sel, slice) else conditions
+            a = rows.loc[at_first[rows.index], measure].mean()
+            b = rows.loc[at_last[rows.index], measure].mean()
+            per[name] = _number(100 * (b - a) / a) if a else None
+        out[measure] = per
+    return out
+
+
+def condition_curve(conditions: pd.DataFrame, measure: str = "conflict_time_pct") -> pd.DataFrame:
+    """Mean ``measure`` per group x HCR x ff (and over all groups, ``group = all``), one row each."""
+    import pandas as pd
+
+    keys = [k for k in ("hcr", FF_FACTOR) if k in conditions]
+    parts = [conditions.groupby(keys, sort=True)[measure].mean().reset_index().assign(group="all")]
+    if "group" in conditions:
+        parts.append(conditions.groupby(["group", *keys], sort=True)[measure].mean().reset_index())
+    table = pd.concat(parts, ignore_index=True)[["group", *keys, measure]]
+    table.insert(0, "condition", table[["group", *keys]].astype(str).agg(" ".join, axis=1))
+    return table
+
+
+def simulation_curve(grid: pd.DataFrame) -> pd.DataFrame:
+    """The simulation grid with a ``scenario`` label (driver / HCR / K_LoHS) for the plot's axis."""
+    out = grid.copy()
+    out.insert(0, "scenario", out["driver"].astype(str) + " / " + out["hcr"].astype(str) + " / K " + out["k_lohs"].astype(str))
+    return out
+
+
+def write_metrics_and_plots(root: Path, params) -> list[Path]:
+    """Write ``reports/metrics.json`` and ``reports/plots/*.csv`` of the project at ``root``.
+
+    Every part whose table is missing (no ANOVA, no simulation, no ff factor) is left out;
+    the metrics file and the condition plot are always written (DVC expects them).
+    """
+    import pandas as pd
+
+    from pipeline.io import write_csv, write_json
+    from pipeline.report.hypotheses import evaluate_hypotheses
+
+    root = Path(root)
+    metrics: dict = {}
+    anova = root / "reports/tables/objective_anova.csv"
+    if anova.exists():
+        metrics["anova"] = anova_main_effects(pd.read_csv(anova))
+    conditions_path = root / "data/processed/condition_metrics.csv"
+    conditions = pd.read_csv(conditions_path, dtype={"participant": str}) if conditions_path.exists() else None
+    levels = list(params.design.within.get(FF_FACTOR, [])) if params.design.within else []
+    if conditions is not None and FF_FACTOR in conditions and len(levels) >= 2:
+        metrics["ff_change_pct"] = ff_change(conditions, levels)
+    verdicts = evaluate_hypotheses(params.report.hypotheses, root, params.design)
+    if verdicts:
+        metrics["hypotheses"] = {h.id: {"verdict": h.verdict,
+                                        "supported": {"supported": 1, "not supported": 0}.get(h.verdict)}
+                                 for h in verdicts}
+    written = [write_json(metrics, root / METRICS_FILE)]
+    measure = FF_CHANGE_MEASURES[0]
+    curve = (condition_curve(conditions, measure) if conditions is not None and measure in conditions
+             else pd.DataFrame(columns=["condition", "group", "hcr", FF_FACTOR, measure]))
+    written.append(write_csv(curve, root / CONDITION_PLOT))
+    grid = root / "reports/tables/simulation_conflicts.csv"
+    if grid.exists():
+        written.append(write_csv(simulation_curve(pd.read_csv(grid)), root / SIMULATION_PLOT))
+    return written
