@@ -152,10 +152,16 @@ def read_run(path: str | Path, columns: list[str] | None = None) -> tuple[pd.Dat
         table = pq.read_table(path, columns=columns)
     except (OSError, pa.ArrowInvalid) as err:
         raise PipelineError(f"cannot read canonical run: {err}", file=path, hint="re-run `hsc ingest`") from None
-    meta_raw = (pq.read_schema(path).metadata or {}).get(META_KEY)
+    # the metadata is in the table's schema already (no second open of the file for it, even
+    # when only some columns were read); the columns go to float64 numpy arrays straight, without
+    # pandas' Arrow conversion and a second float64 copy
+    meta_raw = (table.schema.metadata or {}).get(META_KEY)
     if meta_raw is None:
         raise PipelineError("no run metadata (not written by hsc ingest)", file=path, hint="re-run `hsc ingest`")
-    df = table.to_pandas().astype("float64")
+    import numpy as np
+
+    df = pd.DataFrame({name: np.asarray(table.column(i).to_numpy(), dtype=np.float64)
+                       for i, name in enumerate(table.column_names)}, copy=False)
     return df, RunMeta.from_json(meta_raw)
 
 

@@ -90,6 +90,44 @@ def test_tables_hold_the_values_of_their_inputs(project):
     assert len(labels) == 12
 
 
+def test_dvc_metrics_show_the_tables_headline_numbers(project):
+    """`dvc metrics show` reads reports/metrics.json: main effects' F and p of objective_anova.csv (the applied,
+    corrected p), the FF change of conflict time recomputed here from condition_metrics.csv, the verdicts;
+    `dvc plots show` finds both plots."""
+    import json
+
+    from pipeline.config import load_params
+    from pipeline.report.hypotheses import evaluate_hypotheses
+
+    proj, _ = project
+    shown = json.loads(subprocess.run(["dvc", "metrics", "show", "--json"], cwd=proj, capture_output=True, text=True,
+                                      check=True).stdout)
+    metrics = shown[""]["data"]["reports/metrics.json"]["data"]
+    table = pd.read_csv(proj / "reports/tables/objective_anova.csv")
+    main = table[~table.effect.str.contains(":")]
+    assert len(main) > 0
+    for row in main.itertuples():
+        got = metrics["anova"][row.measure][row.direction][row.phase][row.effect]
+        p = {"gg": row.p_gg, "hf": row.p_hf}.get(row.correction, row.p)
+        assert (got["F"] is None and np.isnan(row.F)) or got["F"] == pytest.approx(row.F, rel=1e-12)
+        assert (got["p"] is None and np.isnan(p)) or got["p"] == pytest.approx(p, rel=1e-12)
+    cond = pd.read_csv(proj / "data/processed/condition_metrics.csv", dtype={"participant": str})
+    lo, hi = sorted(cond.ff.unique())[0], sorted(cond.ff.unique())[-1]  # the demo's ff levels are ascending
+    for name, rows in [("all", cond), *cond.groupby("group")]:
+        means = rows.groupby("ff").conflict_time_pct.mean()
+        want = 100 * (means[hi] - means[lo]) / means[lo]
+        assert metrics["ff_change_pct"]["conflict_time_pct"][name] == pytest.approx(want, rel=1e-12), name
+    params = load_params(proj / "params.yaml")
+    verdicts = {h.id: h.verdict for h in evaluate_hypotheses(params.report.hypotheses, proj, params.design)}
+    assert {k: v["verdict"] for k, v in metrics["hypotheses"].items()} == verdicts
+    plots = json.loads(subprocess.run(["dvc", "plots", "show", "--json"], cwd=proj, capture_output=True, text=True,
+                                      check=True).stdout)
+    assert {"reports/plots/conflict_time_by_condition.csv", "reports/plots/simulation_grid.csv"} <= set(plots["data"])
+    curve = pd.read_csv(proj / "reports/plots/conflict_time_by_condition.csv")
+    cell = curve[(curve.group == "all") & (curve.hcr == "R3L5") & (curve.ff == hi)].conflict_time_pct.item()
+    assert cell == pytest.approx(cond[(cond.hcr == "R3L5") & (cond.ff == hi)].conflict_time_pct.mean(), rel=1e-12)
+
+
 def test_second_repro_does_nothing(project):
     """Only the always-run `code` stage runs (it re-records unchanged code stamps); nothing depends on it anew."""
     import re
