@@ -6,10 +6,12 @@ functions) checks that the default reading reproduces the stages' tables and tha
 values equal a direct run of those stages with that option set.
 """
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
 import pytest
 import yaml
 
@@ -173,6 +175,8 @@ def experiment(tmp_path_factory):
     raw["metrics"]["workers"] = 2
     params = parse_params(raw)
     root = tmp_path_factory.mktemp("sensitivity")
+    # the experiment's own cache folder, shared by the tests that reuse its runs (not a per-test one)
+    os.environ["HSC_CACHE_DIR"] = str(root / "cache")
     generate_experiment(params, root / "raw", workers=2)
     processed = root / "processed"
     summary = ingest_manifest(root / "raw/runs.csv", root / "raw/participants.csv", processed / "runs", params.ingest,
@@ -275,17 +279,18 @@ def test_day2_runs_reading_aggregates_the_last_trial(experiment):
         assert _q(rows, "condition_mean", subset) == pytest.approx(value, rel=1e-12)
 
 
-def test_a_second_run_reuses_every_run_and_gives_the_same_table(experiment, capfd):
+def test_a_second_run_reuses_every_run_and_gives_the_same_table(experiment, capfd, monkeypatch):
     from pipeline.sensitivity.stage import sensitivity_table
 
-    params, _, processed, table = experiment
+    params, root, processed, table = experiment
+    monkeypatch.setenv("HSC_CACHE_DIR", str(root / "cache"))
     capfd.readouterr()
     again = sensitivity_table(processed / "runs", params, processed)
     err = capfd.readouterr().err
     n_runs = len(list((processed / "runs").glob("*.parquet")))
     assert err.count(f"0 run(s) computed, {n_runs} up to date") == 3  # default + the two metrics-run readings
     pd.testing.assert_frame_equal(again, table)
-    cached = sorted(p.name for p in (processed / "sensitivity").iterdir())
+    cached = sorted(p.name for p in (root / "cache/sensitivity").iterdir())
     assert "classify_dominant_tie_unresolved_curves.parquet" not in cached  # no per-run work for a tie rule
 
 
