@@ -7,9 +7,13 @@ them), in this order and interleaved so that machine load affects all alike:
 * `python -c pass` (the floor);
 * `hsc --version` (`python -m pipeline.cli --version`: the CLI's imports);
 * `hsc run` with nothing to do (`python -m pipeline.cli run`; target <= 0.5 s, issue 15): it
-  loads params.yaml, refreshes the code stamps, computes every stage's key from the digests of
-  its dependencies (by size and modification time, :class:`pipeline.cache.DigestRecord`) and
-  checks every output against the stage's completion record.
+  reads the run plan kept in .hsc/runplan.json (pipeline/workflow/fastpath.py: no params.yaml
+  validation while params.yaml and the code are unchanged), checks the code stamps, computes
+  every stage's key from the digests of its dependencies (by size and modification time,
+  :class:`pipeline.cache.DigestRecord`) and checks every output against the stage's
+  completion record;
+* the same with `HSC_RUN_PLAN=0` (the baseline: params.yaml loaded and validated, the stage
+  graph assembled from the declarations).
 
 The run must end with "nothing to do", else the numbers would time real work (the script stops).
 
@@ -50,10 +54,12 @@ def main() -> None:
         "python -c pass": [sys.executable, "-c", "pass"],
         "hsc --version": [sys.executable, "-m", "pipeline.cli", "--version"],
         "hsc run (no-op)": [sys.executable, "-m", "pipeline.cli", "run"],
+        "hsc run, no plan": ["env", "HSC_RUN_PLAN=0", sys.executable, "-m", "pipeline.cli", "run"],
     }
-    _, out = _time(commands["hsc run (no-op)"], project, env)  # warm the OS caches and check it is a no-op
-    if "nothing to do" not in out:
-        sys.exit(f"`hsc run` in {project} had work to do; run it once first:\n{out}")
+    for name in ["hsc run, no plan", "hsc run (no-op)"]:  # warm the OS caches, keep the plan, check it is a no-op
+        _, out = _time(commands[name], project, env)
+        if "nothing to do" not in out:
+            sys.exit(f"`hsc run` in {project} had work to do; run it once first:\n{out}")
     times: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(args.repeat):
         for name, cmd in commands.items():

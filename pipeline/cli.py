@@ -81,9 +81,11 @@ def main(argv: list[str] | None = None) -> int:
     undo = install_stop_handlers() if outermost else (lambda: None)
     RUNNING_COMMANDS.append(args.command)
     try:
-        from pipeline.config import load_params
+        params = None
+        if getattr(args, "needs_params", True):  # not imported otherwise: pydantic costs ~0.2 s (a no-op `hsc run`)
+            from pipeline.config import load_params
 
-        params = load_params(args.params) if getattr(args, "needs_params", True) else None
+            params = load_params(args.params)
         result = args.handler(args, params)
     except PipelineError as err:
         print(f"hsc {args.command}: error: {err}", file=sys.stderr)

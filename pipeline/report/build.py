@@ -289,7 +289,29 @@ LINK_ONLY = {"objective_anova_thesis"}
 # -- figures ---------------------------------------------------------------------------------------
 def screen_image(path: Path, max_width: int) -> tuple[str, int, int]:
     """A data URI of the figure downscaled to ``max_width`` px (Lanczos), as the smaller of a
-    64-colour PNG and a quality-75 JPEG; returns (uri, width, height)."""
+    64-colour PNG and a quality-75 JPEG; returns (uri, width, height).
+
+    Kept in the report's cache folder (``data/cache/report/screen/``) by the figure's content
+    digest and the width: a figure that did not change is not decoded and re-encoded again
+    (about 0.2 s a figure), which is most of a re-built report's time."""
+    import json
+
+    from pipeline.cache import file_digest, stage_cache
+    from pipeline.io import write_text
+
+    kept = stage_cache("report") / "screen" / f"{file_digest(path)}_{max_width}.json"
+    try:
+        uri, width, height = json.loads(kept.read_text())
+        return str(uri), int(width), int(height)
+    except (OSError, ValueError, TypeError):
+        pass  # not kept yet, or a damaged file: made anew
+    made = _screen_image(path, max_width)
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    write_text(json.dumps(list(made)), kept)
+    return made
+
+
+def _screen_image(path: Path, max_width: int) -> tuple[str, int, int]:
     from PIL import Image
 
     with Image.open(path) as im:
