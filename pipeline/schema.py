@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -166,8 +167,30 @@ def read_run(path: str | Path, columns: list[str] | None = None) -> tuple[pd.Dat
     return df, RunMeta.from_json(meta_raw)
 
 
+#: read_run_meta's answers in this process, by (path, size, modification time, inode): the
+#: per-run stages of one ``hsc run`` each key every run by its metadata (thousands of reads)
+_META_SEEN: dict[tuple, RunMeta] = {}
+
+
 def read_run_meta(path: str | Path) -> RunMeta:
-    """Only the metadata of a canonical run (cheap: reads the footer)."""
+    """Only the metadata of a canonical run (cheap: reads the footer; a file unchanged since
+    this process last read it is not read again -- runs are replaced, never edited in place)."""
+    try:
+        st = os.stat(path)
+        seen = (os.path.abspath(path), st.st_size, st.st_mtime_ns, st.st_ino)
+    except OSError:
+        seen = None
+    if seen is not None and seen in _META_SEEN:
+        return _META_SEEN[seen]
+    meta = _read_run_meta(path)
+    if seen is not None:
+        if len(_META_SEEN) > 100_000:
+            _META_SEEN.clear()
+        _META_SEEN[seen] = meta
+    return meta
+
+
+def _read_run_meta(path: str | Path) -> RunMeta:
     try:
         meta_raw = (pq.read_schema(path).metadata or {}).get(META_KEY)
     except (OSError, pa.ArrowInvalid) as err:  # a truncated or foreign file: one line, not a traceback

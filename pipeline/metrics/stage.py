@@ -71,25 +71,54 @@ def baseline_entropy_alphas(files: list[Path], cfg: Any) -> dict[str, float]:
     alpha = the ``entropy_alpha_percentile`` of |prediction error| pooled over the
     participant's measured runs without controller (no ``hcr``, not training), each whole run
     resampled from its first sample (:func:`pipeline.metrics.driving.steering_prediction_errors`).
+    A participant's alpha is kept in the metrics cache folder (``entropy_alphas.json``) by the
+    content keys of their runs, the two parameters and the code: adding a participant, or a
+    sensitivity reading that leaves them alone, does not read every manual run again.
     """
+    import json
+
     import numpy as np
 
+    from pipeline.cache import code_key, content_key, run_source_key, stage_cache
+    from pipeline.io import write_json
     from pipeline.metrics.curves import sample_rate_hz
     from pipeline.metrics.driving import entropy_alpha, steering_prediction_errors
     from pipeline.schema import read_run, read_run_meta
 
-    errors: dict[str, list] = {}
+    by_participant: dict[str, list[Path]] = {}
     for path in files:
         meta = read_run_meta(path)
         if meta.hcr is not None or meta.training:
             continue
-        df, _ = read_run(path, columns=["t", "steer"])
-        if len(df) < 2:
+        by_participant.setdefault(str(meta.participant), []).append(path)
+    kept_file = stage_cache("metrics") / "entropy_alphas.json"
+    try:
+        kept = json.loads(kept_file.read_text())
+        kept = kept if isinstance(kept, dict) else {}
+    except (OSError, ValueError):
+        kept = {}
+    alphas: dict[str, float] = {}
+    new = 0
+    for participant, paths in by_participant.items():
+        key = content_key("entropy alpha", code_key(), [run_source_key(f) for f in paths],
+                          cfg.entropy_interval_s, cfg.entropy_alpha_percentile)
+        if isinstance(kept.get(key), float):
+            alphas[participant] = kept[key]
             continue
-        steer_deg = np.degrees(df["steer"].to_numpy(dtype=float))
-        errors.setdefault(str(meta.participant), []).append(
-            steering_prediction_errors(steer_deg, sample_rate_hz(df["t"].to_numpy()), cfg.entropy_interval_s))
-    return {p: entropy_alpha(np.concatenate(e), cfg.entropy_alpha_percentile) for p, e in errors.items()}
+        errors = []
+        for path in paths:
+            df, _ = read_run(path, columns=["t", "steer"])
+            if len(df) < 2:
+                continue
+            steer_deg = np.degrees(df["steer"].to_numpy(dtype=float))
+            errors.append(steering_prediction_errors(steer_deg, sample_rate_hz(df["t"].to_numpy()), cfg.entropy_interval_s))
+        if errors:
+            alphas[participant] = kept[key] = float(entropy_alpha(np.concatenate(errors), cfg.entropy_alpha_percentile))
+            new += 1
+    if new:
+        kept_file.parent.mkdir(parents=True, exist_ok=True)
+        write_json(kept, kept_file)
+    return alphas
 
 
 def _metrics_task(job: tuple) -> tuple[pd.DataFrame, pd.DataFrame]:
