@@ -138,32 +138,59 @@ def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default
     )
 
 
-def check_against_design(meta: RunMeta, design) -> RunMeta:
-    """``meta`` with its levels spelt as ``design`` declares them; a day, group or level it does not declare raises.
+def _blank(value) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value)) or (isinstance(value, str) and not value.strip())
 
-    ``day`` must be one of ``design.sessions``; a manual-session run has no condition, a
-    measured haptic-session run has one (a training run may be a manual warm-up); a measured
-    run's levels must be declared in ``design.within`` (compared numerically where both parse as
-    numbers); the group of a participant with haptic-session runs must be one of ``design.groups``.
+
+def check_condition(day, levels: dict, training: bool, design) -> tuple[int, dict]:
+    """The run's session ``day`` and its within-factor ``levels`` as ``design`` declares them.
+
+    ``day`` must be one of ``design.sessions``; a manual-session run has no condition; a
+    measured haptic-session run has a declared level of every within factor (compared
+    numerically where both parse as numbers); a training run may be a manual warm-up, and its
+    levels may lie outside the design. Raises :class:`PipelineError` naming the column. One
+    rule for the ingest (:func:`check_against_design`) and ``hsc add-participant``.
     """
+    from pipeline.experiment import level_text, same_level
+
+    sessions = design.sessions
+    days = {d: name for name, d in (("manual", sessions.manual), ("haptic", sessions.haptic)) if d is not None}
+    day_value = next((d for d in days if same_level(d, day)), None)
+    if day_value is None:
+        raise PipelineError(f"day {str(day)!r} is not a session of the design (declared: "
+                            + ", ".join(f"{name} = day {d}" for d, name in days.items()) + ")",
+                            column="day", hint="use the day values of params.yaml design.sessions")
+    given = {factor: value for factor, value in levels.items() if not _blank(value)}
+    if days[day_value] == "manual":
+        if given:
+            factor, value = next(iter(given.items()))
+            raise PipelineError(f"{factor} {level_text(value)!r} on the manual session (day {day_value}): manual runs have no {factor}",
+                                column=factor, hint=f"clear {factor} or set day to the haptic session ({sessions.haptic})")
+        return day_value, {}
+    if not given and training:
+        return day_value, {}
+    declared = {}
+    for factor in design.within:
+        value = levels.get(factor)
+        level = None if _blank(value) else design.level(factor, value)
+        if level is None and not (training and not _blank(value)):
+            raise PipelineError(f"{factor} {'' if _blank(value) else level_text(value)!r} is not a level of {factor} "
+                                f"(declared: {', '.join(level_text(v) for v in design.within[factor])})", column=factor,
+                                hint=f"write one of the levels of params.yaml design.within.{factor}")
+        declared[factor] = value if level is None else level
+    return day_value, declared
+
+
+def check_against_design(meta: RunMeta, design) -> RunMeta:
+    """``meta`` with its levels spelt as ``design`` declares them (:func:`check_condition`); the group of a
+    participant with haptic-session runs must be one of ``design.groups``."""
     other = [f for f in design.within if f not in ("hcr", "ff")]
     if other:
         raise PipelineError(f"within factor(s) {other} of design.within: the simulator-log stages know the haptic "
                             "condition as hcr (reference trajectory) and ff (feedforward gain)", column=other[0],
                             hint="name the log factors hcr and ff (any levels); other factor names work for the "
                                  "questionnaires and `hsc anova`, not yet for logs")
-    sessions = design.sessions
-    days = {d: name for name, d in (("manual", sessions.manual), ("haptic", sessions.haptic)) if d is not None}
-    if meta.day not in days:
-        raise PipelineError(f"day {meta.day} is not a session of the design (design.sessions: "
-                            + ", ".join(f"{name} = day {d}" for d, name in days.items()) + ")",
-                            column="day", hint="fix the day, or declare the session in params.yaml design.sessions")
-    if days[meta.day] == "manual" and meta.haptic:
-        raise PipelineError(f"day {meta.day} is the manual session: hcr and ff must be empty", column="hcr",
-                            hint=f"clear hcr/ff, or set day to the haptic session ({sessions.haptic})")
-    if days[meta.day] == "haptic" and not meta.haptic and not meta.training:
-        raise PipelineError(f"day {meta.day} is the haptic session: the run needs its condition (hcr and ff)", column="hcr",
-                            hint="give the run's hcr and ff levels")
+    _, levels = check_condition(meta.day, {"hcr": meta.hcr, "ff": meta.ff}, meta.training, design)
     group = design.group(meta.group) if meta.group is not None else None
     # the design's groups are those of the haptic session's analyses; a driver of the manual
     # session only (e.g. one not invited back) need not belong to one
@@ -172,17 +199,10 @@ def check_against_design(meta: RunMeta, design) -> RunMeta:
                             f"(design.groups: {', '.join(design.groups)})", column="group",
                             hint="fix the group in participants.csv (a typo makes a new ANOVA group) or declare it in design.groups")
     values = {"group": group} if group is not None else {}
-    if meta.haptic:
-        for factor, value in (("hcr", meta.hcr), ("ff", meta.ff)):
-            if factor not in design.within:
-                continue
-            level = design.level(factor, value)
-            if level is None and not meta.training:
-                raise PipelineError(f"{factor} {value!r} is not a level of the design (design.within.{factor}: "
-                                    f"{', '.join(map(str, design.within[factor]))})", column=factor,
-                                    hint="fix the level (levels compare numerically where both are numbers) or declare it in params.yaml")
-            if level is not None:
-                values[factor] = str(level) if factor == "hcr" else float(level)
+    if "hcr" in levels:
+        values["hcr"] = str(levels["hcr"])
+    if "ff" in levels:
+        values["ff"] = float(levels["ff"])
     return dataclasses.replace(meta, **values)
 
 

@@ -94,31 +94,20 @@ def _relative_log(name: str, logs: Path, runs_file: Path, row: int) -> str:
 
 
 def _check_levels(runs: pd.DataFrame, design, runs_file: Path) -> pd.DataFrame:
-    """Days and within-factor levels of every row checked against the design; levels as declared."""
-    from pipeline.experiment import level_text, same_level
+    """Days and within-factor levels of every row checked against the design (the ingest's rule,
+    :func:`pipeline.ingest.manifest.check_condition`); levels written as declared."""
+    from pipeline.experiment import level_text
+    from pipeline.ingest.manifest import check_condition
 
-    sessions = design.sessions
-    days = {d: name for name, d in (("manual", sessions.manual), ("haptic", sessions.haptic)) if d is not None}
     out = runs.copy()
     for i, rec in enumerate(runs.to_dict("records"), start=1):  # one iteration per run
-        session = next((name for d, name in days.items() if same_level(d, rec["day"])), None)
-        if session is None:
-            raise PipelineError(f"day {rec['day']!r} is not a session of the design (declared: "
-                                + ", ".join(f"{name} = day {d}" for d, name in days.items()) + ")",
-                                file=runs_file, row=i, column="day", hint="use the day values of params.yaml design.sessions")
-        out.at[i - 1, "day"] = str(next(d for d in days if days[d] == session))
-        for factor in design.factors:
-            value = rec[factor]
-            if session == "manual":
-                if value:
-                    raise PipelineError(f"{factor} {value!r} on the manual session (day {rec['day']}): manual runs have no {factor}",
-                                        file=runs_file, row=i, column=factor, hint=f"clear {factor} or set day to the haptic session")
-                continue
-            level = design.level(factor, value) if value else None
-            if level is None:
-                raise PipelineError(f"{factor} {value!r} is not a level of {factor} (declared: {_declared(design.within[factor])})",
-                                    file=runs_file, row=i, column=factor,
-                                    hint=f"write one of the levels of params.yaml design.within.{factor}")
+        training = str(rec.get("training", "")).strip().lower() in ("1", "true", "yes", "y")
+        try:
+            day, levels = check_condition(rec["day"], {f: rec[f] for f in design.factors}, training, design)
+        except PipelineError as err:
+            raise PipelineError(err.message, file=runs_file, row=i, column=err.column, hint=err.hint) from None
+        out.at[i - 1, "day"] = str(day)
+        for factor, level in levels.items():
             out.at[i - 1, factor] = level_text(level)
     return out
 
@@ -213,7 +202,7 @@ def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: st
                 raise
             raise found from err
 
-        road = road_from_config(road_cfg)
+        road = road_from_config(road_cfg, ingest_cfg.frame)
         failures = []
         for run in read_manifest(staging / "runs.csv"):
             source = logs / runs["file"].iloc[run.row - 1]
