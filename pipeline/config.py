@@ -153,7 +153,7 @@ def parse_params(raw: dict[str, Any] | None, source: str = "params") -> Params:
 
 def _check_across_sections(params: Params, source: str) -> None:
     """Facts that several sections state must agree (each stage reads only its own section)."""
-    from pipeline.objective.posthoc import effective_specs
+    from pipeline.objective.specs import effective_specs
 
     # the pairwise comparisons name the design's factors: a typo fails at load, not after the ANOVAs
     for specs in (params.objective.pairwise, params.objective.figure_pairwise):

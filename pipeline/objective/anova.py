@@ -14,10 +14,11 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import PipelineError
+from pipeline.objective.specs import BETWEEN
 
 DIRECTIONS = ("left", "right")
 PHASES = ("prepositioning", "curve")
-SUBJECT, WITHIN, BETWEEN = "participant", ["hcr", "ff"], "group"
+SUBJECT, WITHIN = "participant", ["hcr", "ff"]
 ANALYSIS_KEYS = ["measure", "direction", "phase"]
 
 EFFECT_LABEL = {"group": "Group", "hcr": "HCR", "ff": "FF"}
