@@ -22,6 +22,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from ._tiny import tiny_params
+
 psutil = pytest.importorskip("psutil")
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -50,13 +52,7 @@ def _tables(proj: Path) -> dict[str, bytes]:
 def raw_experiment(tmp_path_factory):
     """The raw logs and manifests of a tiny synthetic experiment, and its params.yaml."""
     proj = tmp_path_factory.mktemp("hsc_complete_raw")
-    params = yaml.safe_load((ROOT / "params.yaml").read_text())
-    params["synth"]["scales"]["tiny"] = {"class_mix": {"R2L1": 0.5, "R3L5": 0.5}, "directions": "LR",
-                                         "n_day1": 6, "n_day2_cutters": 2, "n_day2_r3l5": 2}
-    params["synth"]["scale"] = "tiny"
-    params["road"]["directions"] = "LR"
-    params["ingest"]["workers"] = 2
-    params["metrics"]["workers"] = 2
+    params = tiny_params(6, 2, ingest={"workers": 2}, metrics={"workers": 2})
     (proj / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     proc = _hsc(proj, "synth")
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -14,6 +14,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from ._tiny import tiny_params
+
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ["synth", "ingest"]
 
@@ -30,11 +32,7 @@ def _hsc(proj: Path, *args: str, plan: bool = True, importtime: bool = False) ->
 @pytest.fixture(scope="module")
 def project(tmp_path_factory):
     proj = tmp_path_factory.mktemp("hsc_fastpath")
-    params = yaml.safe_load((ROOT / "params.yaml").read_text())
-    params["synth"]["scales"]["tiny"] = {"class_mix": {"R2L1": 0.5, "R3L5": 0.5}, "directions": "LR",
-                                         "n_day1": 2, "n_day2_cutters": 1, "n_day2_r3l5": 1}
-    params["synth"]["scale"] = "tiny"
-    params["road"]["directions"] = "LR"
+    params = tiny_params(2, 1)
     (proj / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     (proj / "data/raw/added").mkdir(parents=True)
     _hsc(proj, "run", *STAGES)
