@@ -357,6 +357,10 @@ def ingest_manifest(
         runs += read_manifest(manifest, participants_csv if k == 0 else None, design=design)
     if len(manifests) > 1:
         mark_shared_files(runs, "runs.csv of " + ", ".join(str(m) for m in manifests))
+    if not runs:
+        raise PipelineError("the manifest lists no run", file=manifests[0],
+                            hint="add one row per logged run (file, participant, day, the within factors, trial, training; "
+                                 "see data/raw/README.md), with participants.csv beside it")
     seen: dict[str, ManifestRun] = {}
     for run in runs:
         if run.error is None and run.meta is not None:

@@ -158,3 +158,16 @@ def test_run_order_and_extra_columns_reach_the_metadata(tmp_path):
     assert run.error is None
     assert run.meta.extra == {"age": "31", "order": "7"}
     assert run.meta.group == "R3L5"  # participants.csv decides the group
+
+
+def test_a_manifest_without_runs_is_an_error_saying_what_to_add(tmp_path):
+    """A fresh `hsc init` project: the templates have headers only; ingest says what to fill in, not 'no runs' later."""
+    from pipeline.ingest.config import Config as IngestConfig
+    from pipeline.ingest.ingest import ingest_manifest
+    from pipeline.road.config import Config as RoadConfig
+
+    (tmp_path / "runs.csv").write_text("file,participant,day,hcr,ff,trial,training\n")
+    (tmp_path / "participants.csv").write_text("participant,group\n")
+    with pytest.raises(PipelineError, match=r"runs.csv: the manifest lists no run -- add one row per logged run"):
+        ingest_manifest(tmp_path / "runs.csv", None, tmp_path / "out", IngestConfig(workers=1), RoadConfig(), progress=False)
+    assert not (tmp_path / "out").exists()
