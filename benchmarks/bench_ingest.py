@@ -84,6 +84,8 @@ def main(argv: list[str] | None = None) -> int:
         plain_s = time.perf_counter() - t0
 
         cfg = Config(columns={ch: {"column": c, "unit": u} for ch, (c, u, _) in LAB.items()}, workers=args.workers)
+        # a fresh cache folder: the runs are ingested, not found in an earlier run's per-run cache
+        os.environ["HSC_CACHE_DIR"] = str(tmp / "cache")
         t0 = time.perf_counter()
         summary = ingest_manifest(runs_csv, None, tmp / "out", cfg, RoadConfig(directions=DIRECTIONS), progress=False)
         ingest_s = time.perf_counter() - t0

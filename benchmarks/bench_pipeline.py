@@ -47,6 +47,7 @@ def main() -> None:
     proj.mkdir(parents=True, exist_ok=True)
     shutil.copytree(ROOT / "pipeline", proj / "pipeline", ignore=shutil.ignore_patterns("__pycache__"), dirs_exist_ok=True)
     shutil.copy(ROOT / "dvc.yaml", proj)
+    shutil.copy(ROOT / "report_template.html.j2", proj)  # the demo's report template (report.template)
     (proj / "data/raw/added").mkdir(parents=True, exist_ok=True)
     shutil.copy(ROOT / "data/raw/questionnaires.csv", proj / "data/raw/")
     params = yaml.safe_load((ROOT / "params.yaml").read_text())
@@ -65,9 +66,10 @@ def main() -> None:
     print(f"hsc synth (dvc repro synth):            {t_synth:7.1f} s")
 
     t_full, log = run(["dvc", "repro"], proj)
-    print(f"dvc repro, raw logs -> report:          {t_full:7.1f} s   (target < 180 s)")
+    print(f"dvc repro, raw logs -> report:          {t_full:7.1f} s   (incl. the sensitivity stage; target <= 45 s without it)")
     t_noop, log2 = run(["dvc", "repro"], proj)
-    assert "Running stage" not in log2
+    # only the always-run `code` stage runs (it re-records unchanged code stamps)
+    assert re.findall(r"Running stage '([^']+)'", log2) == ["code"], log2
     print(f"dvc repro, nothing changed:             {t_noop:7.1f} s   (target < 10 s)")
 
     mine = runs[(runs.participant == runs.participant.iloc[0]) & (runs.day == "1")]
@@ -79,7 +81,7 @@ def main() -> None:
     t_add1, _ = run(["hsc", "add-participant", "--id", "9001", "--group", "R3L5", "--logs", str(incoming), "--no-run"], proj)
     t_add2, log3 = run(["dvc", "repro"], proj)
     ran = re.findall(r"Running stage '([^']+)'", log3)
-    print(f"add one participant (validate + repro): {t_add1 + t_add2:7.1f} s   (target < 20 s); stages re-run: {', '.join(ran)}")
+    print(f"add one participant (validate + repro): {t_add1 + t_add2:7.1f} s   (target <= 8 s); stages re-run: {', '.join(ran)}")
 
     shutil.rmtree(proj / ".hsc", ignore_errors=True)
     t_run, log4 = run(["hsc", "run", "--force", "ingest", "segment", "classify", "hcr", "metrics", "objective", "subjective", "simulate", "report"], proj)
