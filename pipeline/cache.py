@@ -187,7 +187,7 @@ def write_rows(frame: Any, path: str | Path) -> Path:
 
 
 def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables: int = 1, workers: int = 0,
-                     desc: str = "runs") -> tuple[list[list[Any]], int]:
+                     desc: str = "runs", shared: Any = None) -> tuple[list[list[Any]], int]:
     """Per-run tables: ``func(job)`` for runs whose key is new, the previous rows otherwise.
 
     Parameters
@@ -195,6 +195,7 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
     func : picklable ``job -> DataFrame`` (``tables=1``) or ``job -> tuple of tables``
         DataFrames: one run's rows of each table.
     jobs, keys : one job and one content key (:func:`run_keys`) per run, in run order.
+    shared : an argument common to every job (``func(job, shared)``; :func:`pipeline.parallel.map_runs`).
     previous : the tables of an earlier call (a DataFrame, a tuple of ``tables`` of them in
         ``func``'s order, or None); only tables with a ``run_key`` column are reused from. A run is reused when
         its key is found in every previous table and no other run has the same key.
@@ -215,13 +216,58 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
     counts = Counter(keys)
     reuse = [bool(by_key) and counts[k] == 1 and all(k in d for d in by_key) for k in keys]
     todo = [i for i, r in enumerate(reuse) if not r]
-    results = map_runs(func, [jobs[i] for i in todo], workers=workers, desc=desc)
+    results = map_runs(func, [jobs[i] for i in todo], workers=workers, desc=desc, shared=shared)
     computed = {i: (tuple(res) if tables > 1 else (res,)) for i, res in zip(todo, results)}
     parts: list[list[Any]] = [[] for _ in range(tables)]
     for i, key in enumerate(keys):
         for t in range(tables):
-            parts[t].append(by_key[t][key] if reuse[i] else computed[i][t].assign(**{RUN_KEY: key}))
+            if reuse[i]:
+                parts[t].append(by_key[t][key])
+            elif isinstance(computed[i][t], dict):
+                parts[t].append({**computed[i][t], "key": key})
+            else:
+                parts[t].append(computed[i][t].assign(**{RUN_KEY: key}))
     return parts, len(todo)
+
+
+def stack_rows(parts: list[Any]) -> Any:
+    """One DataFrame of the per-run parts of :func:`map_runs_reusing`, in order (None if none).
+
+    A part is a DataFrame (rows reused, or a task that returns one) or a task's *run rows*:
+    ``{"meta": {column: value}, "columns": {column: array}, "key": run key}``, the run's
+    metadata as one value each, its rows as arrays. Consecutive run rows become one frame
+    (each column concatenated once): a DataFrame per run would cost the per-run stages more
+    than their computation. Columns: metadata, then the arrays', then ``run_key``.
+    """
+    import numpy as np
+    import pandas as pd
+
+    frames: list[Any] = []
+    pending: list[dict] = []
+
+    def flush() -> None:
+        if not pending:
+            return
+        lengths = [len(next(iter(p["columns"].values()))) if p["columns"] else 0 for p in pending]
+        columns: dict[str, Any] = {}
+        for name in pending[0]["meta"]:
+            # a list, inferred as a whole column: the dtype a run-by-run frame would get once concatenated
+            columns[name] = [v for p, n in zip(pending, lengths) for v in [p["meta"][name]] * n]
+        for name in pending[0]["columns"]:
+            columns[name] = np.concatenate([np.asarray(p["columns"][name]) for p in pending])
+        columns[RUN_KEY] = np.repeat(np.array([p["key"] for p in pending], dtype=object), lengths)
+        frames.append(pd.DataFrame(columns))
+        pending.clear()
+
+    for part in parts:
+        if isinstance(part, dict):
+            pending.append(part)
+        else:
+            flush()
+            frames.append(part)
+    flush()
+    frames = [f for f in frames if len(f)]
+    return pd.concat(frames, ignore_index=True) if frames else None
 
 
 # -- whole outputs kept while their inputs are unchanged -----------------------------------------

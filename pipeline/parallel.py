@@ -26,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
+import functools
 import multiprocessing
 import os
 import signal
@@ -170,6 +171,22 @@ def _local_context():
     return multiprocessing.get_context("fork" if "fork" in methods else None)
 
 
+#: ``shared`` arguments of the running map_runs calls, inherited by forked workers (by token)
+_SHARED: dict[int, Any] = {}
+
+
+def _with_shared(func: Callable[..., T], shared: Any) -> Callable[[Any], T]:
+    return functools.partial(_call_shared, func, shared)
+
+
+def _call_shared(func: Callable[..., T], shared: Any, item: Any) -> T:
+    return func(item, shared)
+
+
+def _call_inherited(func: Callable[..., T], token: int, item: Any) -> T:
+    return func(item, _SHARED[token])
+
+
 def map_runs(
     func: Callable[..., T],
     items: Sequence[Any],
@@ -178,8 +195,14 @@ def map_runs(
     desc: str = "runs",
     scheduler: str | None = None,
     progress: bool = True,
+    shared: Any = None,
 ) -> list[T]:
     """``[func(item) for item in items]``, in parallel, results in the order of ``items``.
+
+    ``shared``: an argument common to every item (a road, the stage's parameters): then
+    ``func(item, shared)`` is called. Forked local workers inherit it instead of receiving a
+    pickled copy with every item (a road's geometry is ~0.6 MB: over a thousand runs, pickling
+    it cost more than some stages' work).
 
     Exceptions raised by ``func`` propagate, and stop the other runs at once; to keep going
     past a bad item, let ``func`` catch and return its error (as the ingest stage does, to
@@ -192,19 +215,31 @@ def map_runs(
     address = scheduler or _SCHEDULER
     show = progress_shown(progress)
     if address:
-        return _map_dask(func, items, address, desc, show)
+        return _map_dask(func if shared is None else _with_shared(func, shared), items, address, desc, show)
     n = min(default_workers(workers), len(items))
     if n == 1:
-        return [_run_one(func, it) for it in tqdm(items, desc=desc, unit="run", disable=not show, file=sys.stderr)]
+        call = func if shared is None else _with_shared(func, shared)
+        return [_run_one(call, it) for it in tqdm(items, desc=desc, unit="run", disable=not show, file=sys.stderr)]
     results: list[Any] = [None] * len(items)
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=_local_context(), initializer=_init_worker, initargs=(os.getpid(),))
+    context = _local_context()
+    token = id(items)
+    if shared is None:
+        call = func
+    elif context.get_start_method() == "fork":
+        _SHARED[token] = shared  # before the pool forks its workers
+        call = functools.partial(_call_inherited, func, token)
+    else:
+        call = _with_shared(func, shared)
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),))
     try:
-        futures = {pool.submit(_run_one, func, it): i for i, it in enumerate(items)}
+        futures = {pool.submit(_run_one, call, it): i for i, it in enumerate(items)}
         for fut in tqdm(as_completed(futures), total=len(items), desc=desc, unit="run", disable=not show, file=sys.stderr):
             results[futures[fut]] = fut.result()
     except BaseException:
         _stop_pool(pool)
         raise
+    finally:
+        _SHARED.pop(token, None)
     pool.shutdown(wait=True)
     return results
 

@@ -148,9 +148,18 @@ def write_run(df: pd.DataFrame, meta: RunMeta, path: str | Path, float32: bool =
 
 def read_run(path: str | Path, columns: list[str] | None = None) -> tuple[pd.DataFrame, RunMeta]:
     """Read a canonical run: its channels as float64 columns and its metadata."""
+    channels, meta = read_run_arrays(path, columns)
+    return pd.DataFrame(channels, copy=False), meta
+
+
+def read_run_arrays(path: str | Path, columns: list[str] | None = None) -> tuple[dict[str, Any], RunMeta]:
+    """:func:`read_run` as a dict of float64 arrays (the per-run stages: no DataFrame per run)."""
     path = Path(path)
     try:
-        table = pq.read_table(path, columns=columns)
+        # one file, not a dataset: pq.read_table with columns goes through the dataset scanner,
+        # ~1 ms more per run; a column the file lacks is left out (the caller names it)
+        with pq.ParquetFile(path) as file:
+            table = file.read(columns=columns)
     except (OSError, pa.ArrowInvalid) as err:
         raise PipelineError(f"cannot read canonical run: {err}", file=path,
                             hint="run `hsc run` (or `hsc ingest`): the run is made anew") from None
@@ -162,9 +171,8 @@ def read_run(path: str | Path, columns: list[str] | None = None) -> tuple[pd.Dat
         raise PipelineError("no run metadata (not written by hsc ingest)", file=path, hint="re-run `hsc ingest`")
     import numpy as np
 
-    df = pd.DataFrame({name: np.asarray(table.column(i).to_numpy(), dtype=np.float64)
-                       for i, name in enumerate(table.column_names)}, copy=False)
-    return df, RunMeta.from_json(meta_raw)
+    channels = {name: np.asarray(table.column(i).to_numpy(), dtype=np.float64) for i, name in enumerate(table.column_names)}
+    return channels, RunMeta.from_json(meta_raw)
 
 
 #: read_run_meta's answers in this process, by (path, size, modification time, inode): the

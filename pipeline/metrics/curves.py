@@ -90,16 +90,17 @@ class CurveWindows:
         return self.prep if phase == "prepositioning" else self.curve
 
 
-def _phase_bounds(segments: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _phase_bounds(segments) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     # The segmentation's documented row ranges (pipeline.segment.phase_slices):
     # prepositioning = [i_prep_start, i_curve_start), curve = [i_curve_start, i_curve_end).
     # Read as columns, not row by row, because this runs once per run of a large dataset.
-    i0, i1, i2 = (segments[c].to_numpy(dtype=np.int64) for c in ("i_prep_start", "i_curve_start", "i_curve_end"))
+    i0, i1, i2 = (np.asarray(segments[c], dtype=np.int64) for c in ("i_prep_start", "i_curve_start", "i_curve_end"))
     return i0, i1 - i0, i1, i2 - i1
 
 
-def curve_windows(segments: pd.DataFrame, n_samples: int) -> CurveWindows:
-    """Window layout of the segmented curves of a run with ``n_samples`` samples."""
+def curve_windows(segments, n_samples: int) -> CurveWindows:
+    """Window layout of the segmented curves of a run with ``n_samples`` samples (``segments``:
+    :func:`pipeline.segment.segment_run`'s table or :func:`~pipeline.segment.segment_columns`)."""
     prep_start, prep_len, curve_start, curve_len = _phase_bounds(segments)
     if len(prep_start) and ((curve_start != prep_start + prep_len).any() or (prep_len < 0).any() or (curve_len < 0).any()):
         raise PipelineError("segmentation gives non-contiguous phases", hint="the curve phase must start where prepositioning ends")
@@ -270,18 +271,19 @@ def _interleave(prep: np.ndarray, curve: np.ndarray) -> np.ndarray:
     return np.stack([np.asarray(prep), np.asarray(curve)], axis=1).reshape(-1)
 
 
-def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_width_m: float = 3.6, car_width_m: float = 1.8,
+def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width_m: float = 1.8,
                          definition: str | None = None, all_definitions: bool = False,
                          entropy_alpha_deg: float | None = None) -> tuple[dict, dict | None]:
-    """:func:`curve_metrics` as dicts of column arrays (cheap to concatenate over many runs)."""
-    missing = [c for c in _NEEDED if c not in df.columns]
+    """:func:`curve_metrics` as dicts of column arrays (cheap to concatenate over many runs);
+    ``df`` and ``segments`` may be DataFrames or mappings of arrays."""
+    missing = [c for c in _NEEDED if c not in df]
     if missing:
         raise PipelineError(f"run lacks channel(s) {missing}", hint="re-run `hsc ingest` with a column mapping for them")
     definition = definition or cfg.conflict_definition
     get_definition(definition)
     # one conversion per channel: pandas column access costs more than most metrics below
-    ch = {c: df[c].to_numpy(dtype=float) for c in CHANNELS_USED if c in df.columns}
-    n = len(df)
+    ch = {c: np.asarray(df[c], dtype=float) for c in CHANNELS_USED if c in df}
+    n = len(ch["t"])
     windows = curve_windows(segments, n)
     torques = window_torques(ch, windows)
     haptic = bool(np.isfinite(torques.hsc).any())
@@ -329,12 +331,12 @@ def curve_metric_columns(df: pd.DataFrame, segments: pd.DataFrame, cfg, lane_wid
             cols["steering_entropy"] = _phase_entropies(steer_deg, start, length, fs, entropy_alpha_deg, interval_s)
         per_phase[phase] = cols
 
-    n_curves = len(segments)
+    n_curves = len(segments["curve"])
     keys = {
-        "curve": np.repeat(segments["curve"].to_numpy(), 2),
-        "direction": np.repeat(segments["direction"].to_numpy(dtype=object), 2),
+        "curve": np.repeat(np.asarray(segments["curve"]), 2),
+        "direction": np.repeat(np.asarray(segments["direction"], dtype=object), 2),
         "phase": np.tile(np.array(PHASES, dtype=object), n_curves),
-        "complete": np.repeat(segments["complete"].to_numpy(bool) if "complete" in segments else np.ones(n_curves, bool), 2),
+        "complete": np.repeat(np.asarray(segments["complete"], dtype=bool) if "complete" in segments else np.ones(n_curves, bool), 2),
     }
     table = dict(keys)
     for c in ["n_samples", "duration_s", *METRIC_COLUMNS]:

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 __all__ = [
     "steering_reversal_rate",
@@ -39,6 +38,10 @@ __all__ = [
 # --------------------------------------------------------------------------------------------
 @lru_cache(maxsize=32)
 def _butterworth(fs_hz: float, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    # imported here: scipy.signal costs ~1 s at start-up, and the stages that only aggregate
+    # metrics (classify, objective) import this module without filtering anything
+    from scipy.signal import butter
+
     return butter(2, cutoff_hz / (fs_hz / 2.0))
 
 
@@ -49,6 +52,8 @@ def _lowpass_zero_phase(angle_deg: np.ndarray, fs_hz: float, cutoff_hz: float | 
     # MATLAB's filtfilt pads 3 * (filter order) samples by odd reflection; scipy's default pads
     # 3 * (order + 1). Matching the reference implementation exactly needs MATLAB's length.
     padlen = 3 * (max(len(a), len(b)) - 1)
+    from scipy.signal import filtfilt
+
     return filtfilt(b, a, angle_deg, axis=-1, padlen=min(padlen, angle_deg.shape[-1] - 1))
 
 

@@ -28,31 +28,30 @@ RUN_COLUMNS = ["run_id", "participant", "day", "hcr", "ff", "trial", "training",
 
 def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
                    definition: str | None = None, entropy_alpha_deg: float | None = None) -> tuple[dict, dict]:
-    """Curve columns and all-definitions conflict columns of one canonical run file (dicts of arrays)."""
+    """Curve columns and all-definitions conflict columns of one canonical run file (dicts of
+    arrays; the run's metadata, :data:`RUN_COLUMNS`, as one value each)."""
     import pyarrow.parquet as pq
 
     from pipeline.metrics.curves import CHANNELS_USED
-    from pipeline.schema import read_run
-    from pipeline.segment import segment_run
+    from pipeline.schema import read_run_arrays
+    from pipeline.segment import segment_columns, segment_run
 
     try:
         present = set(pq.read_schema(path).names)
     except OSError as err:
         raise PipelineError(f"cannot read canonical run: {err}", file=path, hint="re-run `hsc ingest`") from None
     # x, y and psi are never used: not reading them saves a quarter of the read
-    df, meta = read_run(path, columns=[c for c in CHANNELS_USED if c in present])
+    channels, meta = read_run_arrays(path, columns=[c for c in CHANNELS_USED if c in present])
     try:
-        segments = segment_run(df, segment_cfg, road)
-        table, conflicts = curve_metric_columns(df, segments, cfg, lane_width_m, car_width_m, definition, all_definitions=True,
+        segments = segment_columns(channels, segment_cfg, road)
+        if segments is None:
+            segments = segment_run(channels, segment_cfg, road)
+        table, conflicts = curve_metric_columns(channels, segments, cfg, lane_width_m, car_width_m, definition, all_definitions=True,
                                                 entropy_alpha_deg=entropy_alpha_deg)
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
     values = {c: getattr(meta, c) for c in RUN_COLUMNS}
-    with_meta = []
-    for cols in (table, conflicts):
-        n = len(cols["curve"])
-        with_meta.append({**{k: [v] * n for k, v in values.items()}, **cols})
-    return with_meta[0], with_meta[1]
+    return {"meta": values, "columns": table}, {"meta": values, "columns": conflicts}
 
 
 #: Bump when the metrics of the same run and parameters change, so earlier results are redone.
@@ -121,16 +120,18 @@ def baseline_entropy_alphas(files: list[Path], cfg: Any) -> dict[str, float]:
     return alphas
 
 
-def _metrics_task(job: tuple) -> tuple[pd.DataFrame, pd.DataFrame]:
-    table, conflicts = metrics_of_run(*job)
-    return pd.DataFrame(table), pd.DataFrame(conflicts)
+def _metrics_task(job: tuple, shared: tuple) -> tuple[dict, dict]:
+    path, alpha = job
+    cfg, segment_cfg, road, lane_width_m, car_width_m, definition = shared
+    return metrics_of_run(path, cfg, segment_cfg, road, lane_width_m, car_width_m, definition, alpha)
 
 
-def _concat(parts: list[pd.DataFrame]) -> pd.DataFrame:
-    parts = [p for p in parts if len(p)]
-    if not parts:
+def _concat(parts: list) -> pd.DataFrame:
+    from pipeline.cache import stack_rows
+
+    frame = stack_rows(parts)
+    if frame is None:
         return pd.DataFrame()
-    frame = pd.concat(parts, ignore_index=True)
     for col in ("day", "trial"):
         frame[col] = frame[col].astype(int)
     for col in ("training", "synthetic", "complete"):
@@ -167,9 +168,11 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
         keys = [content_key(k, a) for k, a in zip(keys, alphas)]
     else:
         alphas = [None] * len(files)
-    jobs = [(f, cfg, segment_cfg, road, lane_width_m, car_width_m, definition, a) for f, a in zip(files, alphas)]
-    (tables, conflicts), n_computed = map_runs_reusing(_metrics_task, jobs, keys, previous, tables=2,
-                                                       workers=workers, desc="metrics")
+    import scipy.signal  # noqa: F401  (imported once here, not in every forked worker)
+
+    (tables, conflicts), n_computed = map_runs_reusing(
+        _metrics_task, list(zip(files, alphas)), keys, previous, tables=2, workers=workers, desc="metrics",
+        shared=(cfg, segment_cfg, road, lane_width_m, car_width_m, definition))
     if n_computed < len(files):
         print(f"hsc metrics: {n_computed} run(s) computed, {len(files) - n_computed} up to date", file=sys.stderr)
     return _concat(tables), _concat(conflicts)

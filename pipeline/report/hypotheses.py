@@ -109,11 +109,13 @@ def tost(estimate: float, se: float, df: float, lo: float, hi: float) -> tuple[f
     p_hi = P(T_df < t_hi); p = max(p_lo, p_hi) (Schuirmann 1987; Lakens 2017). Example:
     ``tost(0.2, 0.1, 30, -0.5, 0.5)`` gives t_lo = 7, t_hi = -3, p = P(T_30 < -3) = 0.00268.
     """
-    from scipy.stats import t as t_dist
+    # the t distribution from scipy.special (stdtr: CDF of Student's t): scipy.stats costs
+    # ~0.6 s to import, the report's whole start-up
+    from scipy.special import stdtr
 
     t_lo = (estimate - lo) / se
     t_hi = (estimate - hi) / se
-    p = max(float(t_dist.sf(t_lo, df)), float(t_dist.cdf(t_hi, df)))
+    p = max(float(stdtr(df, -t_lo)), float(stdtr(df, t_hi)))
     return t_lo, t_hi, p
 
 
@@ -361,7 +363,7 @@ def _scope(test: HypothesisTestConfig) -> str:
 
 
 def _equivalence(test: HypothesisTestConfig, ctx: Context) -> TestResult:
-    from scipy.stats import t as t_dist
+    from scipy.special import stdtrit  # inverse CDF of Student's t (see tost)
 
     table, why = _pairwise_table(test, ctx)
     if table is None:
@@ -373,7 +375,7 @@ def _equivalence(test: HypothesisTestConfig, ctx: Context) -> TestResult:
     level = round(100 * (1 - 2 * test.alpha))
     for r in rows:
         t_lo, t_hi, p = tost(r["estimate"], r["se"], r["df"], lo, hi)
-        t_crit = float(t_dist.ppf(1 - test.alpha, r["df"]))
+        t_crit = float(stdtrit(r["df"], 1 - test.alpha))
         ci = (r["estimate"] - t_crit * r["se"], r["estimate"] + t_crit * r["se"])
         ok.append(bool(p < test.alpha))
         lines.append(f"{_label(r)}{r['level_a']} - {r['level_b']} = {r['estimate']:.3g}, {level} % CI "

@@ -70,28 +70,48 @@ def segment_run(df: pd.DataFrame, cfg: Any, road: Road | None = None) -> pd.Data
     station range are left out; ``complete`` says whether both windows lie inside the log
     (to half a sample period).
     """
+    columns = segment_columns(df, cfg, road)
+    return _empty() if columns is None else pd.DataFrame(columns)
+
+
+def _road_curve_arrays(road: Road) -> tuple[np.ndarray, ...]:
+    # the road's curve table as arrays, once per road: column access of a DataFrame costs more
+    # than segmenting a run, and the per-run stages segment thousands of them
+    cached = getattr(road, "_segment_arrays", None)
+    if cached is None:
+        c = road.curves
+        cached = (c["curve"].to_numpy(dtype=int), c["direction"].to_numpy(dtype=object),
+                  c["station_start"].to_numpy(dtype=float), c["station_end"].to_numpy(dtype=float),
+                  c["clothoid_m"].to_numpy(dtype=float))
+        object.__setattr__(road, "_segment_arrays", cached)
+    return cached
+
+
+def segment_columns(df: Any, cfg: Any, road: Road | None = None) -> dict[str, np.ndarray] | None:
+    """:func:`segment_run` as a dict of column arrays (None for a run of fewer than 2 samples).
+
+    ``df`` is a DataFrame or a mapping of channel arrays; the per-run stages call this rather
+    than :func:`segment_run` because building a DataFrame per run costs more than the
+    segmentation itself.
+    """
     need = ["t", "station"] + (["curvature"] if cfg.source == "curvature" else [])
     for col in need:
-        if col not in df.columns:
+        if col not in df:
             raise PipelineError("channel missing for segmentation", column=col, hint="segment canonical runs written by `hsc ingest`")
-    t = df["t"].to_numpy(dtype=float)
-    station = df["station"].to_numpy(dtype=float)
+    t = np.asarray(df["t"], dtype=float)
+    station = np.asarray(df["station"], dtype=float)
     if t.size < 2:
-        return _empty()
+        return None
 
     if cfg.source == "road":
         road = road if road is not None else default_road()
-        curves = road.curves
-        reached = (curves["station_start"] >= station[0]) & (curves["station_start"] <= station.max())
-        curves = curves[reached.to_numpy()]
-        number = curves["curve"].to_numpy(dtype=int)
-        direction = curves["direction"].to_numpy(dtype=object)
-        s_start = curves["station_start"].to_numpy(dtype=float)
-        s_end = curves["station_end"].to_numpy(dtype=float)
-        clothoid = np.minimum(curves["clothoid_m"].to_numpy(dtype=float), (s_end - s_start) / 2)
+        number, direction, s_start, s_end, clothoid_m = _road_curve_arrays(road)
+        reached = (s_start >= station[0]) & (s_start <= station.max())
+        number, direction, s_start, s_end = number[reached], direction[reached], s_start[reached], s_end[reached]
+        clothoid = np.minimum(clothoid_m[reached], (s_end - s_start) / 2)
         s_arc = s_start + clothoid
     else:
-        curvature = df["curvature"].to_numpy(dtype=float)
+        curvature = np.asarray(df["curvature"], dtype=float)
         s_start, s_end, sign, s_arc = curves_from_curvature(station, curvature, cfg, arc_start=True)
         direction = np.where(sign > 0, "left", "right").astype(object)
         number = np.arange(1, s_start.size + 1)
@@ -110,7 +130,7 @@ def segment_run(df: pd.DataFrame, cfg: Any, road: Road | None = None) -> pd.Data
     else:
         t_curve_end = t_start + cfg.curve_s
     half_dt = 0.5 * float(np.median(np.diff(t)))
-    out = pd.DataFrame({
+    return {
         "curve": number.astype(int),
         "direction": direction,
         "station_start": s_start,
@@ -122,8 +142,7 @@ def segment_run(df: pd.DataFrame, cfg: Any, road: Road | None = None) -> pd.Data
         "i_curve_start": np.searchsorted(t, t_start, side="left"),
         "i_curve_end": np.searchsorted(t, t_curve_end, side="left"),
         "complete": (t_prep_start >= t[0] - half_dt) & (t_curve_end <= t[-1] + half_dt),
-    })
-    return out.reset_index(drop=True)
+    }
 
 
 def phase_slices(row: Any) -> dict[str, slice]:

@@ -96,3 +96,41 @@ def test_figures_redrawn_only_when_their_data_change(tmp_path):
     render_figures([FigureJob("a", _figure, (data, "a"))], tmp_path, "test", force=True, workers=1)
     assert not (tmp_path / "b.png").exists() and not (tmp_path / "b.pdf").exists()
     assert (tmp_path / "a.png").read_bytes() == stamp["a.png"]
+
+
+def _counted_figure(values, counter_file):
+    from pathlib import Path
+
+    Path(counter_file).write_text(str(int(Path(counter_file).read_text() or 0) + 1))
+    return _figure(values, "x")
+
+
+def test_figures_deleted_with_the_outputs_come_back_from_the_store(tmp_path):
+    """dvc repro deletes a stage's outputs (figures and their record) before running it: an
+    unchanged figure is copied from the cache's store, not drawn again; changed data draw it."""
+    import shutil
+
+    from pipeline.figures.render import FigureJob, FigureStore, render_figures
+
+    counter = tmp_path / "draws.txt"
+    counter.write_text("0")
+    out = tmp_path / "figures"
+    data = pd.DataFrame({"v": [1.0, 2.0, 3.0]})
+    job = FigureJob("a", _counted_figure, (data, str(counter)), key="k-of-a")
+    render_figures([job], out, "test", workers=1)
+    first = (out / "a.png").read_bytes()
+    shutil.rmtree(out)  # what dvc repro does before the stage runs
+    render_figures([job], out, "test", workers=1)
+    assert counter.read_text() == "1" and (out / "a.png").read_bytes() == first
+    # new data: drawn; the store keeps the last KEEP versions of each figure only
+    for i in range(FigureStore.KEEP + 2):
+        shutil.rmtree(out)
+        render_figures([FigureJob("a", _counted_figure, (data, str(counter)), key=f"k{i}")], out, "test", workers=1)
+    assert counter.read_text() == str(FigureStore.KEEP + 3)
+    from pipeline.cache import stage_cache
+
+    stored = list((stage_cache("figures") / "test").glob("a.*.png"))
+    assert len(stored) == FigureStore.KEEP, stored
+    # force draws although the store has it
+    render_figures([FigureJob("a", _counted_figure, (data, str(counter)), key="k0")], out, "test", workers=1, force=True)
+    assert counter.read_text() == str(FigureStore.KEEP + 4)
