@@ -241,27 +241,37 @@ def classify_run(df: pd.DataFrame, segments: pd.DataFrame, cfg: Any, off_road_li
     ``segments``' ``curve, direction, station_start, t_start, complete`` with
     ``entry_side, transitions, class, reason`` added; one row per segment row, none dropped.
     """
-    from pipeline.segment import phase_slices
+    return pd.DataFrame(classify_columns(df, segments, cfg, off_road_limit))
 
+
+def classify_columns(df: Any, segments: Any, cfg: Any, off_road_limit: float = np.inf) -> dict[str, np.ndarray]:
+    """:func:`classify_run` as a dict of column arrays; ``df`` and ``segments`` may be DataFrames
+    or mappings of arrays (:func:`pipeline.segment.segment_columns`): the per-run stage builds no
+    DataFrame per run."""
     for col in ("t", "lateral"):
-        if col not in df.columns:
+        if col not in df:
             raise PipelineError("channel missing for classification", column=col, hint="classify canonical runs written by `hsc ingest`")
-    t = df["t"].to_numpy(dtype=float)
-    lateral = df["lateral"].to_numpy(dtype=float)
+    t = np.asarray(df["t"], dtype=float)
+    lateral = np.asarray(df["lateral"], dtype=float)
+    # the segmentation's row ranges (pipeline.segment.phase_slices): curve = [i_curve_start, i_curve_end)
+    starts = np.asarray(segments["i_curve_start"], dtype=np.int64)
+    ends = np.asarray(segments["i_curve_end"], dtype=np.int64)
+    t_start = np.asarray(segments["t_start"], dtype=float)
+    direction = np.asarray(segments["direction"], dtype=object)
+    complete = np.asarray(segments["complete"], dtype=bool)
+    lead_starts = np.searchsorted(t, t_start - cfg.lead_in_s, side="left")
     results = []
-    for row in segments.itertuples(index=False):  # one iteration per curve, samples vectorised
-        curve = phase_slices(row)["curve"]
-        i_lead = int(np.searchsorted(t, row.t_start - cfg.lead_in_s, side="left"))
+    for j in range(starts.size):  # one iteration per curve, samples vectorised
+        a, b = int(starts[j]), int(ends[j])
         results.append(classify_curve(
-            lateral[curve], row.direction, cfg.band_m, cfg.hysteresis_m,
-            lead_in_lateral_m=lateral[i_lead:curve.start] if cfg.lead_in_s > 0 else None,
-            off_road_limit_m=off_road_limit, t_s=t[curve], max_sample_gap_s=cfg.max_sample_gap_s,
-            complete=bool(row.complete), band_entry=cfg.band_entry, many_transitions=cfg.many_transitions,
+            lateral[a:b], direction[j], cfg.band_m, cfg.hysteresis_m,
+            lead_in_lateral_m=lateral[int(lead_starts[j]):a] if cfg.lead_in_s > 0 else None,
+            off_road_limit_m=off_road_limit, t_s=t[a:b], max_sample_gap_s=cfg.max_sample_gap_s,
+            complete=bool(complete[j]), band_entry=cfg.band_entry, many_transitions=cfg.many_transitions,
         ))
-    keep = [c for c in ("curve", "direction", "station_start", "t_start", "complete") if c in segments.columns]
-    out = segments[keep].reset_index(drop=True).copy()
-    out["entry_side"] = [r.entry_side for r in results]
+    out = {c: np.asarray(segments[c]) for c in ("curve", "direction", "station_start", "t_start", "complete") if c in segments}
+    out["entry_side"] = np.array([r.entry_side for r in results], dtype=object)
     out["transitions"] = np.array([r.transitions for r in results], dtype=int)
     out["class"] = np.array([r.cls for r in results], dtype=int)
-    out["reason"] = [r.reason for r in results]
+    out["reason"] = np.array([r.reason for r in results], dtype=object)
     return out

@@ -7,7 +7,7 @@ from typing import Any
 
 import pandas as pd
 
-from pipeline.classify.classify import classify_run, off_road_limit_m
+from pipeline.classify.classify import classify_columns, off_road_limit_m
 from pipeline.classify.drivers import (
     consistency_by_group,
     driver_classes,
@@ -34,21 +34,22 @@ OUTPUT_NAMES = {
 }
 
 
-def _classify_file(job: tuple) -> pd.DataFrame:
-    """Per-curve classes of one canonical run file, with its metadata columns."""
-    from pipeline.schema import read_run
-    from pipeline.segment import META_COLUMNS, segment_run
+def _classify_file(path: Path, shared: tuple) -> dict:
+    """Per-curve classes of one canonical run file, as run rows (:func:`pipeline.cache.stack_rows`)."""
+    from pipeline.schema import read_run_arrays
+    from pipeline.segment import META_COLUMNS, segment_columns, segment_run
 
-    path, cfg, segment_cfg, road, limit = job
+    cfg, segment_cfg, road, limit = shared
     columns = ["t", "station", "lateral"] + (["curvature"] if segment_cfg.source == "curvature" else [])
-    df, meta = read_run(path, columns=columns)
+    channels, meta = read_run_arrays(path, columns=columns)
     try:
-        table = classify_run(df, segment_run(df, segment_cfg, road), cfg, limit)
+        segments = segment_columns(channels, segment_cfg, road)
+        if segments is None:
+            segments = segment_run(channels, segment_cfg, road)
+        table = classify_columns(channels, segments, cfg, limit)
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-    for key in META_COLUMNS:
-        table[key] = getattr(meta, key)
-    return table
+    return {"meta": {key: getattr(meta, key) for key in META_COLUMNS}, "columns": table}
 
 
 #: Bump when the classes of the same run and parameters change, so earlier rows are redone.
@@ -62,17 +63,17 @@ def classify_runs(run_files: list[Path], cfg: Any, segment_cfg: Any, road: Any, 
     ``run_key`` is the run's content key (its ingest key and the parameters); rows of
     ``previous`` (an earlier table) whose key equals the run's current key are reused.
     """
-    from pipeline.cache import RUN_KEY, map_runs_reusing, run_keys
+    from pipeline.cache import RUN_KEY, map_runs_reusing, run_keys, stack_rows
 
     limit = off_road_limit_m(road_cfg, cfg)
     keys = run_keys(run_files, cfg.model_dump(mode="json"), segment_cfg.model_dump(mode="json"),
                     road.curves.to_json(), limit, CLASSIFY_VERSION)
-    (parts,), _ = map_runs_reusing(_classify_file, [(path, cfg, segment_cfg, road, limit) for path in run_files],
-                                   keys, previous, desc="classify")
-    parts = [p for p in parts if len(p)]
-    if not parts:
+    (parts,), _ = map_runs_reusing(_classify_file, list(run_files), keys, previous, desc="classify",
+                                   shared=(cfg, segment_cfg, road, limit))
+    table = stack_rows(parts)
+    if table is None:
         return pd.DataFrame(columns=CURVE_COLUMNS + [RUN_KEY])
-    return pd.concat(parts, ignore_index=True)[CURVE_COLUMNS + [RUN_KEY]]
+    return table[CURVE_COLUMNS + [RUN_KEY]]
 
 
 def read_curves(path: str | Path) -> pd.DataFrame:

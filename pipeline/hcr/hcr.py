@@ -92,16 +92,18 @@ def curve_profiles(df: pd.DataFrame, segments: pd.DataFrame, station_rel_m: np.n
 
     The profile of a curve is ``lateral`` linearly interpolated at ``station_start +
     station_rel_m``; grid points outside the logged station range, or next to a NaN sample,
-    are NaN. ``df`` needs ``station`` (increasing) and ``lateral``.
+    are NaN. ``df`` (a DataFrame or mapping of arrays) needs ``station`` (increasing) and
+    ``lateral``; ``segments`` ``station_start``.
     """
-    station = df["station"].to_numpy(dtype=float)
-    lateral = df["lateral"].to_numpy(dtype=float)
+    station = np.asarray(df["station"], dtype=float)
+    lateral = np.asarray(df["lateral"], dtype=float)
     grid = np.asarray(station_rel_m, dtype=float)
-    out = np.full((len(segments), grid.size), np.nan)
+    starts = np.asarray(segments["station_start"], dtype=float)
+    out = np.full((starts.size, grid.size), np.nan)
     if station.size < 2:
         return out
     running_max = np.maximum.accumulate(station)
-    for j, s0 in enumerate(segments["station_start"].to_numpy(dtype=float)):  # one per curve
+    for j, s0 in enumerate(starts):  # one per curve
         target = s0 + grid
         i0 = max(int(np.searchsorted(running_max, target[0], side="left")) - 1, 0)
         i1 = min(int(np.searchsorted(running_max, target[-1], side="right")) + 1, station.size)

@@ -36,18 +36,22 @@ def _grid_columns(n_grid: int) -> list[str]:
     return [f"lateral_{k:04d}" for k in range(n_grid)]
 
 
-def _profile_rows(job: tuple) -> pd.DataFrame:
-    """One row per curve of one day-1 run: :data:`PROFILE_META`, then its lateral profile."""
-    from pipeline.schema import read_run
-    from pipeline.segment import segment_run
+def _profile_rows(path: Path, shared: tuple) -> dict:
+    """One row per curve of one day-1 run: :data:`PROFILE_META`, then its lateral profile
+    (run rows, :func:`pipeline.cache.stack_rows`)."""
+    from pipeline.schema import read_run_arrays
+    from pipeline.segment import segment_columns, segment_run
 
-    path, grid, segment_cfg, road = job
-    df, meta = read_run(path, columns=["t", "station", "lateral"] + (["curvature"] if segment_cfg.source == "curvature" else []))
-    seg = segment_run(df, segment_cfg, road)
-    rows = pd.DataFrame({"participant": meta.participant, "day": meta.day, "hcr": meta.hcr, "trial": meta.trial,
-                         "training": meta.training, "run_id": meta.run_id, "synthetic": meta.synthetic,
-                         "curve": seg["curve"].to_numpy(), "direction": seg["direction"].to_numpy()})
-    return pd.concat([rows, pd.DataFrame(curve_profiles(df, seg, grid), columns=_grid_columns(grid.size))], axis=1)
+    grid, segment_cfg, road = shared
+    channels, meta = read_run_arrays(path, columns=["t", "station", "lateral"]
+                                     + (["curvature"] if segment_cfg.source == "curvature" else []))
+    seg = segment_columns(channels, segment_cfg, road)
+    if seg is None:
+        seg = segment_run(channels, segment_cfg, road)
+    profiles = curve_profiles(channels, seg, grid)
+    columns = {"curve": np.asarray(seg["curve"]), "direction": np.asarray(seg["direction"], dtype=object)}
+    columns.update(zip(_grid_columns(grid.size), profiles.T))
+    return {"meta": {k: getattr(meta, k) for k in PROFILE_META[:-2]}, "columns": columns}
 
 
 def day1_profile_rows(run_files: list[Path], grid: np.ndarray, segment_cfg: Any, road: Any,
@@ -55,7 +59,7 @@ def day1_profile_rows(run_files: list[Path], grid: np.ndarray, segment_cfg: Any,
     """Every curve of the day-1 measured runs with its lateral profile on ``grid`` (one row per
     curve, a ``run_key`` column last). Rows of ``previous`` (an earlier result) whose run's
     content key (ingest key, grid, segmentation parameters, road) is unchanged are reused."""
-    from pipeline.cache import map_runs_reusing, run_keys
+    from pipeline.cache import map_runs_reusing, run_keys, stack_rows
     from pipeline.schema import read_run_meta
 
     day1 = []
@@ -67,9 +71,9 @@ def day1_profile_rows(run_files: list[Path], grid: np.ndarray, segment_cfg: Any,
         raise PipelineError("no day-1 measured runs among the canonical runs", hint="ingest day-1 runs first")
     keys = run_keys(day1, np.asarray(grid, dtype=float).tolist(), segment_cfg.model_dump(mode="json"),
                     road.curves.to_json(), PROFILES_VERSION)
-    (parts,), _ = map_runs_reusing(_profile_rows, [(p, grid, segment_cfg, road) for p in day1], keys, previous,
-                                   workers=1, desc="hcr profiles")
-    return pd.concat(parts, ignore_index=True)
+    (parts,), _ = map_runs_reusing(_profile_rows, day1, keys, previous, desc="hcr profiles",
+                                   shared=(np.asarray(grid, dtype=float), segment_cfg, road))
+    return stack_rows(parts)
 
 
 def day1_profiles(run_files: list[Path], curves: pd.DataFrame, grid: np.ndarray, segment_cfg: Any, road: Any,
