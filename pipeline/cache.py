@@ -392,3 +392,71 @@ class OutputRecord:
                     (self.path.parent / f).unlink(missing_ok=True)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         write_json(dict(sorted(self.new.items())), self.path)
+
+
+class OutputStore:
+    """Outputs kept by content key in a folder of the cache (figures: ``<cache>/figures/<owner>/``).
+
+    ``dvc repro`` deletes a stage's outputs before running it, so the record beside them
+    (:class:`OutputRecord`) cannot say they are unchanged; the store can: an output whose key
+    is stored is copied into place instead of made again. An output is a ``stem`` with one
+    file per ``format`` (a figure's png/pdf, or a stage's table files by name). The last :data:`KEEP` versions of each figure are kept
+    (a parameter tried and reverted finds its outputs again); the store is a cache, deleting it
+    only costs redrawing.
+    """
+
+    KEEP = 3
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+
+    def _file(self, stem: str, key: str, fmt: str) -> Path:
+        return self.folder / f"{stem}.{key}.{fmt}"
+
+    def has(self, stem: str, key: str, formats: tuple[str, ...]) -> bool:
+        """Whether every file of ``stem`` under ``key`` is stored."""
+        return all(self._file(stem, key, fmt).is_file() for fmt in formats)
+
+    def restore(self, stem: str, key: str, formats: tuple[str, ...], targets: list[Path]) -> bool:
+        """Copy the stored files of ``stem`` under ``key`` to ``targets`` (one per format); False
+        (nothing restored in full) when the store lacks one."""
+        import os
+        import shutil
+
+        from pipeline.io import atomic_path
+
+        sources = [self._file(stem, key, fmt) for fmt in formats]
+        if not all(f.is_file() for f in sources):
+            return False
+        try:
+            for source, target in zip(sources, targets):
+                target.parent.mkdir(parents=True, exist_ok=True)
+                with atomic_path(target) as tmp:
+                    shutil.copyfile(source, tmp)
+                os.utime(source)  # recently used: kept by the pruning below
+        except OSError:
+            return False
+        return True
+
+    def keep(self, stem: str, key: str, files: dict[str, bytes]) -> None:
+        """Store the file contents ``files`` (format -> bytes) of ``stem`` under ``key``."""
+        from pipeline.io import atomic_path
+
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            for fmt, data in files.items():
+                with atomic_path(self._file(stem, key, fmt)) as tmp:
+                    tmp.write_bytes(data)
+            import re
+
+            versions: dict[str, float] = {}
+            for f in self.folder.glob(f"{stem}.*"):
+                # not an output whose stem begins with this one's followed by a dot
+                version = re.fullmatch(r"([0-9a-f]{32})\..+", f.name[len(stem) + 1:])
+                if version:
+                    versions[version[1]] = max(versions.get(version[1], 0.0), f.stat().st_mtime)
+            for old in sorted(versions, key=versions.get, reverse=True)[self.KEEP:]:
+                for f in self.folder.glob(f"{stem}.{old}.*"):
+                    f.unlink(missing_ok=True)
+        except OSError:  # the store is only a cache: a full disk here must not fail the stage
+            pass

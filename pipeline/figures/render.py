@@ -6,7 +6,7 @@ files by content, the pipeline's code) and the matplotlib version. :func:`render
 redraws a figure only when its key differs from the one recorded when its files were written
 (``<out_dir>/.figures_<owner>.json``, :class:`pipeline.cache.OutputRecord`); an unchanged
 figure's files are kept and touched. A figure drawn before is also kept by its key in the
-cache folder (:class:`FigureStore`), so that one deleted with the stage's outputs (``dvc
+cache folder (:class:`pipeline.cache.OutputStore`), so that one deleted with the stage's outputs (``dvc
 repro`` deletes them before it runs a stage) is copied back, not drawn again. Figures are drawn in worker processes
 (:func:`pipeline.parallel.map_runs`; ``workers=1``: in this process), which return the file
 bytes; the files are written here, atomically, in each format of the ``figures`` section
@@ -101,7 +101,7 @@ def render_figures(jobs: list[FigureJob], out_dir: str | Path, owner: str, *, fo
     ``workers`` = 1 draws in this process (no process start-up: fastest for one or two
     figures). Returns the files written or kept.
     """
-    from pipeline.cache import OutputRecord, stage_cache, value_key
+    from pipeline.cache import OutputRecord, OutputStore, stage_cache, value_key
     from pipeline.io import atomic_path
     from pipeline.parallel import map_runs
 
@@ -112,12 +112,14 @@ def render_figures(jobs: list[FigureJob], out_dir: str | Path, owner: str, *, fo
     # the files' format and resolution are part of what they were made from
     keys = [value_key(job.content_key(), list(formats), dpi) for job in jobs]
     paths = [[out_dir / f"{job.stem}.{fmt}" for fmt in formats] for job in jobs]
-    store = FigureStore(stage_cache("figures") / owner)
+    store = OutputStore(stage_cache("figures") / owner)
     todo = []
     n_restored = 0
     for i, job in enumerate(jobs):
         if record.current(job.stem, keys[i], paths[i]):
             record.keep(job.stem, keys[i], paths[i])
+            if not store.has(job.stem, keys[i], formats):  # drawn before the store was (or emptied since)
+                store.keep(job.stem, keys[i], {fmt: p.read_bytes() for fmt, p in zip(formats, paths[i])})
         elif not force and store.restore(job.stem, keys[i], formats, paths[i]):
             record.made(job.stem, keys[i], paths[i])
             n_restored += 1
@@ -138,66 +140,6 @@ def render_figures(jobs: list[FigureJob], out_dir: str | Path, owner: str, *, fo
     if record.n_kept or n_restored:
         print(f"hsc {owner}: {len(todo)} figure(s) drawn, {record.n_kept + n_restored} unchanged", file=sys.stderr)
     return [p for i, job in enumerate(jobs) if job.stem in record.new for p in paths[i]]
-
-
-class FigureStore:
-    """Drawn figures kept by content key in the cache folder (``<cache>/figures/<owner>/``).
-
-    ``dvc repro`` deletes a stage's outputs before running it, figures included, so the record
-    beside them cannot say they are unchanged; the store can: a figure whose key is stored is
-    copied into place instead of drawn. The last :data:`KEEP` versions of each figure are kept
-    (a parameter tried and reverted finds its figures again); the store is a cache, deleting it
-    only costs redrawing.
-    """
-
-    KEEP = 3
-
-    def __init__(self, folder: Path):
-        self.folder = folder
-
-    def _file(self, stem: str, key: str, fmt: str) -> Path:
-        return self.folder / f"{stem}.{key}.{fmt}"
-
-    def restore(self, stem: str, key: str, formats: tuple[str, ...], targets: list[Path]) -> bool:
-        import os
-        import shutil
-
-        from pipeline.io import atomic_path
-
-        sources = [self._file(stem, key, fmt) for fmt in formats]
-        if not all(f.is_file() for f in sources):
-            return False
-        try:
-            for source, target in zip(sources, targets):
-                target.parent.mkdir(parents=True, exist_ok=True)
-                with atomic_path(target) as tmp:
-                    shutil.copyfile(source, tmp)
-                os.utime(source)  # recently used: kept by the pruning below
-        except OSError:
-            return False
-        return True
-
-    def keep(self, stem: str, key: str, files: dict[str, bytes]) -> None:
-        from pipeline.io import atomic_path
-
-        try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            for fmt, data in files.items():
-                with atomic_path(self._file(stem, key, fmt)) as tmp:
-                    tmp.write_bytes(data)
-            import re
-
-            versions: dict[str, float] = {}
-            for f in self.folder.glob(f"{stem}.*"):
-                # not a figure whose stem begins with this one's followed by a dot
-                version = re.fullmatch(r"([0-9a-f]{32})\.\w+", f.name[len(stem) + 1:])
-                if version:
-                    versions[version[1]] = max(versions.get(version[1], 0.0), f.stat().st_mtime)
-            for old in sorted(versions, key=versions.get, reverse=True)[self.KEEP:]:
-                for f in self.folder.glob(f"{stem}.{old}.*"):
-                    f.unlink(missing_ok=True)
-        except OSError:  # the store is only a cache: a full disk here must not fail the figures
-            pass
 
 
 def _remove_dropped_formats(record: Any, out_dir: Path) -> None:

@@ -125,13 +125,24 @@ def eligible(profiles: CurveProfiles) -> np.ndarray:
             & np.isfinite(profiles.lateral_m).all(axis=1))
 
 
+def _curve_arrays(profiles: CurveProfiles) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    # eligibility, direction and participant of every curve, once per set of profiles: an
+    # HCR per participant would otherwise recompute them (pandas text columns) each time
+    cached = profiles.__dict__.get("_curve_arrays")
+    if cached is None:
+        c = profiles.curves
+        cached = (eligible(profiles), c["direction"].astype(str).to_numpy(), c["participant"].astype(str).to_numpy())
+        profiles.__dict__["_curve_arrays"] = cached
+    return cached
+
+
 def _mean_profile(profiles: CurveProfiles, mask: np.ndarray, what: str) -> Profile:
     if not mask.any():
         raise PipelineError(f"no usable day-1 curves for {what}",
                             hint="check curves.csv (classes) and that the runs' windows are complete")
-    participants = profiles.curves.loc[mask, "participant"]
+    participants = _curve_arrays(profiles)[2][mask]
     return Profile(profiles.station_rel_m.copy(), profiles.lateral_m[mask].mean(axis=0),
-                   int(mask.sum()), int(participants.nunique()))
+                   int(mask.sum()), int(np.unique(participants).size))
 
 
 def class_average_profile(profiles: CurveProfiles, driver_classes: pd.DataFrame, direction: str, dominant_class: int) -> Profile:
@@ -144,15 +155,15 @@ def class_average_profile(profiles: CurveProfiles, driver_classes: pd.DataFrame,
     dc = driver_classes
     drivers = set(dc.loc[(dc["direction"] == direction) & (dc["dominant_class"].astype(int) == int(dominant_class)),
                          "participant"].astype(str))
-    c = profiles.curves
-    mask = eligible(profiles) & (c["direction"] == direction).to_numpy() & c["participant"].astype(str).isin(drivers).to_numpy()
+    usable, directions, participants = _curve_arrays(profiles)
+    mask = usable & (directions == direction) & np.isin(participants, list(drivers))
     return _mean_profile(profiles, mask, f"class {dominant_class} in {direction} curves")
 
 
 def personalised_profile(profiles: CurveProfiles, participant: str, direction: str) -> Profile:
     """Mean profile over the participant's own eligible day-1 curves of ``direction``."""
-    c = profiles.curves
-    mask = eligible(profiles) & (c["direction"] == direction).to_numpy() & (c["participant"].astype(str) == str(participant)).to_numpy()
+    usable, directions, participants = _curve_arrays(profiles)
+    mask = usable & (directions == direction) & (participants == str(participant))
     return _mean_profile(profiles, mask, f"participant {participant}, {direction} curves")
 
 

@@ -223,16 +223,18 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     # adding a driver changes the class averages and adds one personalised reference
     record = OutputRecord(out_dir / ".references.json", force=not reuse)
     common = value_key("hcr reference", road, cfg, vehicle, road_cfg.speed_mps)  # the profiles carry the rest
+    keys = {}
     for name, by_dir in built.items():
         target = out_dir / f"{name}.parquet"
-        key = content_key(common, value_key(by_dir["left"], by_dir["right"]))
+        key = keys[name] = content_key(common, value_key(by_dir["left"], by_dir["right"]))
         if record.current(name, key, [target]):
             record.keep(name, key, [target])
             continue
         ref = road_reference(by_dir["left"], by_dir["right"], road, cfg, vehicle=vehicle, speed_mps=road_cfg.speed_mps)
         record.made(name, key, [write_parquet(ref, target)])
     record.close()
-    optimality = optimality_table(built, index, out_dir, road, road_cfg, cap_s=tlc_cap_s, hcr_levels=hcr_levels)
+    optimality = optimality_table(built, index, out_dir, road, road_cfg, cap_s=tlc_cap_s, hcr_levels=hcr_levels,
+                                  reference_keys=keys if reuse else None)
     long = profiles_long(built)
     long["synthetic"] = bool(profiles.curves["synthetic"].any())
     write_csv(long, out_dir / "profiles.csv")
@@ -243,7 +245,8 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
 
 
 def optimality_table(built: dict[str, dict[str, Profile]], index: pd.DataFrame, out_dir: Path, road: Any, road_cfg: Any,
-                     cap_s: float = 20.0, hcr_levels: list | None = None) -> pd.DataFrame:
+                     cap_s: float = 20.0, hcr_levels: list | None = None,
+                     reference_keys: dict[str, str] | None = None) -> pd.DataFrame:
     """Minimum TLC and maximum lateral acceleration per built reference and direction (hcr_optimality.csv).
 
     One row per reference file of ``out_dir`` and direction (:mod:`pipeline.hcr.optimality`):
@@ -251,10 +254,26 @@ def optimality_table(built: dict[str, dict[str, Profile]], index: pd.DataFrame, 
     ``participant`` (personalised ones), ``reference`` (the file's stem), ``direction``,
     ``min_tlc_s``, ``max_lat_acc_mps2``. The personalised references are left out when
     ``hcr_levels`` (the design's HCRs) has no ``Personalised`` level: the design drives none.
+    ``reference_keys`` (reference name -> content key of its file): the values of a reference
+    whose key is unchanged are taken from the stage's cache folder (``optimality.json``)
+    instead of reading its file again; adding a driver changes a few references of ~90.
     """
+    import json
+
+    from pipeline.cache import content_key, stage_cache
     from pipeline.experiment import same_level
     from pipeline.hcr.optimality import OPTIMALITY_COLUMNS, reference_optimality
+    from pipeline.io import write_json
 
+    kept_file = stage_cache("hcr") / "optimality.json"
+    kept: dict = {}
+    if reference_keys is not None:
+        try:
+            kept = json.loads(kept_file.read_text())
+            kept = kept if isinstance(kept, dict) else {}
+        except (OSError, ValueError):
+            kept = {}
+    used: dict = {}
     rows = []
     listed = index[index["file"].astype(str) != ""]
     if hcr_levels is not None and not any(same_level(level, "Personalised") for level in hcr_levels):
@@ -262,9 +281,24 @@ def optimality_table(built: dict[str, dict[str, Profile]], index: pd.DataFrame, 
     for r in listed.itertuples():
         name = Path(r.file).stem
         extents = {d: (float(p.station_rel_m[0]), float(p.station_rel_m[-1])) for d, p in built[name].items()}
-        ref = pd.read_parquet(out_dir / r.file, columns=["station", "lateral", "path_curvature"])
-        values = reference_optimality(ref, road, extents, road_cfg.speed_mps, road_cfg.lane_width_m, road_cfg.car_width_m, cap_s)
+        key = None
+        if reference_keys is not None and name in reference_keys:
+            key = content_key("optimality", reference_keys[name], extents, road_cfg.speed_mps, road_cfg.lane_width_m,
+                              road_cfg.car_width_m, cap_s)
+        values = kept.get(key) if key is not None else None
+        if not isinstance(values, dict):
+            ref = pd.read_parquet(out_dir / r.file, columns=["station", "lateral", "path_curvature"])
+            values = reference_optimality(ref, road, extents, road_cfg.speed_mps, road_cfg.lane_width_m, road_cfg.car_width_m, cap_s)
+            values = {d: [float(tlc), float(acc)] for d, (tlc, acc) in values.items()}
+        if key is not None:
+            used[key] = values
         for direction, (tlc, acc) in values.items():
             rows.append(dict(hcr=r.hcr, participant=r.participant, reference=name, direction=direction,
                              min_tlc_s=tlc, max_lat_acc_mps2=acc))
+    if reference_keys is not None and used != kept:
+        try:
+            kept_file.parent.mkdir(parents=True, exist_ok=True)
+            write_json(used, kept_file)
+        except OSError:  # only a cache
+            pass
     return pd.DataFrame(rows, columns=OPTIMALITY_COLUMNS)

@@ -42,9 +42,10 @@ def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: s
 
     The tables are kept, not recomputed, when they were written from the same data (the
     condition table and the measured day-2 conflict rows, by value), parameters and code
-    (``tables_dir/.objective_tables.json``); ``force`` recomputes them.
+    (``tables_dir/.objective_tables.json``), or copied back from the stage's cache folder when
+    deleted since (:class:`pipeline.cache.OutputStore`); ``force`` recomputes them.
     """
-    from pipeline.cache import OutputRecord, value_key
+    from pipeline.cache import OutputRecord, OutputStore, stage_cache, value_key
     from pipeline.metrics.aggregate import measured_haptic_curves
 
     tables_dir = Path(tables_dir)
@@ -55,13 +56,26 @@ def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: s
     used_conflicts = measured_haptic_curves(conflicts) if conflicts is not None else None
     key = value_key("objective tables", conditions, used_conflicts, cfg, stats_cfg, source, aggregate, design)
     record = OutputRecord(tables_dir / ".objective_tables.json", force=force)
+    # deleted with the stage's outputs (dvc repro) but made from the same data before: copied back
+    store = OutputStore(stage_cache("objective") / "tables")
+    names = tuple(TABLES[k] for k in files)
     if record.current("tables", key, list(files.values())):
         record.keep("tables", key, list(files.values()))
         record.close()
+        if not store.has("tables", key, names):
+            store.keep("tables", key, {f.name: f.read_bytes() for f in files.values()})
+        return files
+    if not force and store.restore("tables", key, names, list(files.values())):
+        record.made("tables", key, list(files.values()))
+        record.close()
         return files
     written = _write_tables(conditions, cfg, stats_cfg, tables_dir, source, conflicts, aggregate, design)
-    record.made("tables", key, list(written.values()))
+    # in the order of ``files``, as `current` compares them next time
+    made = [written[k] for k in files if k in written]
+    record.made("tables", key, made)
     record.close()
+    if len(made) == len(files):
+        store.keep("tables", key, {f.name: f.read_bytes() for f in made})
     return written
 
 

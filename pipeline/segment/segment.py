@@ -256,18 +256,20 @@ def _empty() -> pd.DataFrame:
 SEGMENT_VERSION = 1
 
 
-def _segment_file(job: tuple) -> pd.DataFrame:
-    """Per-curve table of one canonical run file, run metadata columns in front."""
-    from pipeline.schema import read_run
+def _segment_file(path: Path, shared: tuple) -> dict:
+    """Per-curve table of one canonical run file, as run rows (:func:`pipeline.cache.stack_rows`)."""
+    from pipeline.schema import read_run_arrays
 
-    path, cfg, road = job
+    cfg, road = shared
     columns = ["t", "station"] + (["curvature"] if cfg.source == "curvature" else [])
-    df, meta = read_run(path, columns=columns)
+    channels, meta = read_run_arrays(path, columns=columns)
     try:
-        seg = segment_run(df, cfg, road)
+        seg = segment_columns(channels, cfg, road)
+        if seg is None:
+            seg = {c: _empty()[c].to_numpy() for c in SEGMENT_COLUMNS}
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-    return pd.DataFrame({**{k: [getattr(meta, k)] * len(seg) for k in META_COLUMNS}, **{c: seg[c] for c in seg.columns}})
+    return {"meta": {k: getattr(meta, k) for k in META_COLUMNS}, "columns": seg}
 
 
 def segment_keys(run_files: list[Path], cfg: Any, road: Road | None = None) -> list[str]:
@@ -283,16 +285,14 @@ def segment_runs(run_files: list[Path], cfg: Any, road: Road | None = None,
     """Per-curve table of several canonical run files, run metadata columns in front and the
     run's content key (``run_key``) last. Rows of ``previous`` (an earlier table) whose key
     equals the run's current key are reused instead of re-reading the run."""
-    from pipeline.cache import RUN_KEY, map_runs_reusing
+    from pipeline.cache import RUN_KEY, map_runs_reusing, stack_rows
 
     keys = segment_keys(run_files, cfg, road)
-    # a run segments in milliseconds: not worth a process pool
-    (parts,), _ = map_runs_reusing(_segment_file, [(p, cfg, road) for p in run_files], keys, previous,
-                                   workers=1, desc="segment")
-    parts = [p for p in parts if len(p)]
-    if not parts:
+    (parts,), _ = map_runs_reusing(_segment_file, list(run_files), keys, previous, desc="segment", shared=(cfg, road))
+    table = stack_rows(parts)
+    if table is None:
         return pd.DataFrame(columns=META_COLUMNS + SEGMENT_COLUMNS + [RUN_KEY])
-    return pd.concat(parts, ignore_index=True)
+    return table
 
 
 def read_segments(path: str | Path) -> pd.DataFrame:

@@ -133,3 +133,43 @@ def test_figures_written_and_marked_synthetic(stage, monkeypatch):
     assert len(titles) == 7  # every figure drawn once
     for stem, title, texts in titles:
         assert "synthetic" in title.lower() and "SYNTHETIC DATA" in texts, stem
+
+
+def test_tables_kept_when_their_data_are_unchanged(stage, monkeypatch):
+    """The tables of unchanged data are not recomputed (they were, on every run: the record
+    listed the files in another order than the check read them); other data recompute them."""
+    import pipeline.objective.stage as stage_module
+
+    root, conditions, _ = stage
+    conflicts = pd.read_parquet(root / "curve_conflict_definitions.parquet")
+    calls = []
+    original = stage_module._write_tables
+    monkeypatch.setattr(stage_module, "_write_tables", lambda *a, **k: calls.append(1) or original(*a, **k))
+    before = {name: (root / "tables" / name).read_bytes() for name in TABLES.values() if (root / "tables" / name).exists()}
+    run_tables(conditions, Config(), StatsConfig(), root / "tables", "condition_metrics.csv", conflicts)
+    assert calls == []
+    assert {name: (root / "tables" / name).read_bytes() for name in before} == before
+    changed = conditions.assign(driver_torque_nm=conditions["driver_torque_nm"] * 1.01)
+    run_tables(changed, Config(), StatsConfig(), root / "tables", "condition_metrics.csv", conflicts)
+    assert calls == [1]
+    run_tables(conditions, Config(), StatsConfig(), root / "tables", "condition_metrics.csv", conflicts)  # restore
+
+
+def test_deleted_tables_of_unchanged_data_come_back_from_the_cache(stage, monkeypatch):
+    """dvc repro deletes the outputs before the stage runs: the tables of the same data are
+    copied from the cache folder, byte for byte, not recomputed."""
+    import shutil
+
+    import pipeline.objective.stage as stage_module
+
+    root, conditions, _ = stage
+    conflicts = pd.read_parquet(root / "curve_conflict_definitions.parquet")
+    run_tables(conditions, Config(), StatsConfig(), root / "tables", "condition_metrics.csv", conflicts)
+    before = {p.name: p.read_bytes() for p in (root / "tables").iterdir() if p.suffix in (".csv", ".md")}
+    shutil.rmtree(root / "tables")
+    calls = []
+    original = stage_module._write_tables
+    monkeypatch.setattr(stage_module, "_write_tables", lambda *a, **k: calls.append(1) or original(*a, **k))
+    run_tables(conditions, Config(), StatsConfig(), root / "tables", "condition_metrics.csv", conflicts)
+    assert calls == []
+    assert {p.name: p.read_bytes() for p in (root / "tables").iterdir() if p.suffix in (".csv", ".md")} == before

@@ -110,7 +110,8 @@ def test_figures_deleted_with_the_outputs_come_back_from_the_store(tmp_path):
     unchanged figure is copied from the cache's store, not drawn again; changed data draw it."""
     import shutil
 
-    from pipeline.figures.render import FigureJob, FigureStore, render_figures
+    from pipeline.cache import OutputStore as FigureStore
+    from pipeline.figures.render import FigureJob, render_figures
 
     counter = tmp_path / "draws.txt"
     counter.write_text("0")
