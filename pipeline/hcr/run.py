@@ -189,7 +189,7 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     """
     from pipeline.cache import OutputRecord, content_key, read_previous, stage_cache, value_key, write_rows
     from pipeline.classify.run import read_curves
-    from pipeline.io import write_csv, write_parquet
+    from pipeline.io import write_csv
     from pipeline.schema import list_runs
 
     curves_file = Path(curves_file)
@@ -224,14 +224,25 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     record = OutputRecord(out_dir / ".references.json", force=not reuse)
     common = value_key("hcr reference", road, cfg, vehicle, road_cfg.speed_mps)  # the profiles carry the rest
     keys = {}
+    todo = []
     for name, by_dir in built.items():
         target = out_dir / f"{name}.parquet"
         key = keys[name] = content_key(common, value_key(by_dir["left"], by_dir["right"]))
         if record.current(name, key, [target]):
             record.keep(name, key, [target])
-            continue
-        ref = road_reference(by_dir["left"], by_dir["right"], road, cfg, vehicle=vehicle, speed_mps=road_cfg.speed_mps)
-        record.made(name, key, [write_parquet(ref, target)])
+        else:
+            todo.append((name, key, target))
+    from pipeline.parallel import map_runs
+
+    # every reference of a cold run is ~10 ms of derivatives plus its file: in parallel, the
+    # derivatives' scipy.signal (~1 s to import) imported once here rather than in each worker
+    if len(todo) >= 8 and cfg.derivative_window_m > 0:
+        import scipy.signal  # noqa: F401
+    written = map_runs(_write_reference, [(built[name], target) for name, _, target in todo], desc="references",
+                       progress=False, workers=1 if len(todo) < 8 else 0,
+                       shared=(road, cfg, vehicle, road_cfg.speed_mps))
+    for (name, key, _), target in zip(todo, written):
+        record.made(name, key, [target])
     record.close()
     optimality = optimality_table(built, index, out_dir, road, road_cfg, cap_s=tlc_cap_s, hcr_levels=hcr_levels,
                                   reference_keys=keys if reuse else None)
@@ -242,6 +253,14 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     if optimality_out is not None:
         write_csv(optimality.assign(synthetic=long["synthetic"].iloc[0]), optimality_out)
     return {"index": index, "profiles": long, "optimality": optimality}
+
+
+def _write_reference(job: tuple, shared: tuple) -> Path:
+    by_dir, target = job
+    road, cfg, vehicle, speed_mps = shared
+    from pipeline.io import write_parquet
+
+    return write_parquet(road_reference(by_dir["left"], by_dir["right"], road, cfg, vehicle=vehicle, speed_mps=speed_mps), target)
 
 
 def optimality_table(built: dict[str, dict[str, Profile]], index: pd.DataFrame, out_dir: Path, road: Any, road_cfg: Any,

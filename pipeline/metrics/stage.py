@@ -64,7 +64,26 @@ def _stage_key_parts(cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float,
             lane_width_m, car_width_m, definition, METRICS_VERSION)
 
 
-def baseline_entropy_alphas(files: list[Path], cfg: Any) -> dict[str, float]:
+def _participant_alpha(paths: list[Path], shared: tuple) -> float | None:
+    """alpha [deg] of one participant's pooled baseline runs (None without a usable run)."""
+    import numpy as np
+
+    from pipeline.metrics.curves import sample_rate_hz
+    from pipeline.metrics.driving import entropy_alpha, steering_prediction_errors
+    from pipeline.schema import read_run_arrays
+
+    interval_s, percentile = shared
+    errors = []
+    for path in paths:
+        channels, _ = read_run_arrays(path, columns=["t", "steer"])
+        if len(channels["t"]) < 2:
+            continue
+        steer_deg = np.degrees(channels["steer"])
+        errors.append(steering_prediction_errors(steer_deg, sample_rate_hz(channels["t"]), interval_s))
+    return float(entropy_alpha(np.concatenate(errors), percentile)) if errors else None
+
+
+def baseline_entropy_alphas(files: list[Path], cfg: Any, workers: int | None = None) -> dict[str, float]:
     """participant -> alpha [deg] of the steering entropy (``metrics.entropy_baseline: manual``).
 
     alpha = the ``entropy_alpha_percentile`` of |prediction error| pooled over the
@@ -76,13 +95,10 @@ def baseline_entropy_alphas(files: list[Path], cfg: Any) -> dict[str, float]:
     """
     import json
 
-    import numpy as np
-
     from pipeline.cache import code_key, content_key, run_source_key, stage_cache
     from pipeline.io import write_json
-    from pipeline.metrics.curves import sample_rate_hz
-    from pipeline.metrics.driving import entropy_alpha, steering_prediction_errors
-    from pipeline.schema import read_run, read_run_meta
+    from pipeline.parallel import map_runs
+    from pipeline.schema import read_run_meta
 
     by_participant: dict[str, list[Path]] = {}
     for path in files:
@@ -97,22 +113,20 @@ def baseline_entropy_alphas(files: list[Path], cfg: Any) -> dict[str, float]:
     except (OSError, ValueError):
         kept = {}
     alphas: dict[str, float] = {}
-    new = 0
+    todo: list[tuple[str, str, list[Path]]] = []
     for participant, paths in by_participant.items():
         key = content_key("entropy alpha", code_key(), [run_source_key(f) for f in paths],
                           cfg.entropy_interval_s, cfg.entropy_alpha_percentile)
         if isinstance(kept.get(key), float):
             alphas[participant] = kept[key]
-            continue
-        errors = []
-        for path in paths:
-            df, _ = read_run(path, columns=["t", "steer"])
-            if len(df) < 2:
-                continue
-            steer_deg = np.degrees(df["steer"].to_numpy(dtype=float))
-            errors.append(steering_prediction_errors(steer_deg, sample_rate_hz(df["t"].to_numpy()), cfg.entropy_interval_s))
-        if errors:
-            alphas[participant] = kept[key] = float(entropy_alpha(np.concatenate(errors), cfg.entropy_alpha_percentile))
+        else:
+            todo.append((participant, key, paths))
+    computed = map_runs(_participant_alpha, [paths for _, _, paths in todo], workers=cfg.workers if workers is None else workers,
+                        desc="entropy baselines", progress=False, shared=(cfg.entropy_interval_s, cfg.entropy_alpha_percentile))
+    new = 0
+    for (participant, key, _), alpha in zip(todo, computed):
+        if alpha is not None:
+            alphas[participant] = kept[key] = alpha
             new += 1
     if new:
         kept_file.parent.mkdir(parents=True, exist_ok=True)
@@ -163,7 +177,7 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
     keys = run_keys(files, *_stage_key_parts(cfg, segment_cfg, road, lane_width_m, car_width_m, definition))
     if cfg.entropy_baseline == "manual":
         # the participant's baseline alpha is an input of each of their runs' entropies
-        by_participant = baseline_entropy_alphas(files, cfg)
+        by_participant = baseline_entropy_alphas(files, cfg, workers)
         alphas = [by_participant.get(str(read_run_meta(f).participant), float("nan")) for f in files]
         keys = [content_key(k, a) for k, a in zip(keys, alphas)]
     else:
