@@ -74,11 +74,19 @@ def dominant_class(classes: np.ndarray, runs: np.ndarray | None = None, tie_rule
 
 
 def _dominant_table(curves: pd.DataFrame, keys: list[str], tie_rule: str = "later_run_then_lower") -> pd.DataFrame:
+    # the groups as index ranges of numpy columns, in groupby's sorted order: a DataFrame per
+    # group (participant x direction x condition: over a thousand) cost more than the counting
+    groups = curves.groupby(keys, sort=True, dropna=False).ngroup().to_numpy()
+    order = np.argsort(groups, kind="stable")
+    starts = np.flatnonzero(np.r_[True, np.diff(groups[order]) != 0]) if order.size else np.zeros(0, dtype=int)
+    ends = np.r_[starts[1:], order.size]
+    classes = curves["class"].to_numpy()[order]
+    trials = curves["trial"].to_numpy()[order]
+    first = curves[keys].iloc[order[starts]].to_dict("records")
     rows = []
-    for key, part in curves.groupby(keys, sort=True, dropna=False):
-        d = dominant_class(part["class"].to_numpy(), part["trial"].to_numpy(), tie_rule)
-        rows.append({**dict(zip(keys, key if isinstance(key, tuple) else (key,))), **d._asdict(),
-                     "n_unclassified": int((part["class"] == 0).sum())})
+    for key, a, b in zip(first, starts, ends):
+        d = dominant_class(classes[a:b], trials[a:b], tie_rule)
+        rows.append({**key, **d._asdict(), "n_unclassified": int((classes[a:b] == 0).sum())})
     return pd.DataFrame(rows, columns=keys + list(Dominant._fields) + ["n_unclassified"])
 
 

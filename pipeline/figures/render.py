@@ -125,6 +125,13 @@ def render_figures(jobs: list[FigureJob], out_dir: str | Path, owner: str, *, fo
             n_restored += 1
         else:
             todo.append(i)
+    if todo:
+        # matplotlib (~0.5 s to import) once in this process: forked workers inherit it, and
+        # in `hsc run` every later stage's workers too, instead of each importing it again
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401
     rendered = map_runs(_render, [(jobs[i].make, jobs[i].args, formats, dpi) for i in todo], workers=workers,
                         desc="figures", progress=False)
     for i, files in zip(todo, rendered):
