@@ -198,6 +198,7 @@ stages:
     - subjective
     - design
     - experiment
+    - figures
     outs:
     - reports/tables/subjective_kruskal.csv:
         cache: false

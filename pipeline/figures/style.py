@@ -143,6 +143,11 @@ def finish(fig, cfg: Any, title: str | None, synthetic: bool) -> None:
     mark_synthetic(fig, synthetic)
 
 
+def journal(cfg: Any) -> bool:
+    """Whether the ``figures`` section asks for journal mode (no titles, no stamps)."""
+    return bool(_figures_config(cfg).journal)
+
+
 def figure_stem(name: str, synthetic: bool) -> str:
     """File stem of a figure: ``name``, with ``_synthetic`` when it shows synthetic data."""
     return f"{name}{SYNTHETIC_SUFFIX}" if synthetic and not name.endswith(SYNTHETIC_SUFFIX) else name

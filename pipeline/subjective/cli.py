@@ -35,7 +35,7 @@ def _handle(args, params) -> int:
         raise PipelineError("no questionnaire file: experiment.questionnaires is null", hint="pass --data FILE or set experiment.questionnaires")
     out = Path(args.out_dir)
     written = run_subjective(params.subjective, params.design, Path(data), out / "tables", out / "figures",
-                             participants=_participants_file(args, params))
+                             participants=_participants_file(args, params), figures_cfg=params.figures)
     for path in written.values():
         print(path)
     return 0

@@ -5,8 +5,11 @@
 * :func:`satisfaction_usefulness_figure`: the Van der Laan plane, median and IQR per condition,
   one panel per group.
 
-Both take the scored table (and the descriptives) and return a matplotlib figure; nothing is
-written here.
+Both take the scored table (and the descriptives) and return a matplotlib figure at the
+double-column width of the ``figures`` section, fonts of at least
+:data:`pipeline.figures.style.MIN_FONT_PT` (:mod:`pipeline.figures.style`; the stage renders them
+with :func:`pipeline.figures.render.render_figures`); nothing is written here. The data are the
+real questionnaires: no synthetic stamp; ``figures.journal`` drops the titles.
 """
 
 from __future__ import annotations
@@ -130,7 +133,8 @@ def _group_subtitle(scored: pd.DataFrame, group: str, expected: dict[str, int]) 
     return f"{label} ({n} participants)"
 
 
-def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, expected: dict[str, int]):
+def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, expected: dict[str, int],
+                figures_cfg=None):
     """CARS ratings per condition: individual ratings as points, group medians as bars.
 
     Equal ratings of a group and condition are spread side by side (at most
@@ -139,18 +143,18 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, e
     Conditions on x in design order: the levels of the first within factor, the combinations
     of the other factors within each; one colour per group (:func:`group_colours`), groups in
     ``design.groups`` order. ``expected`` gives each group's participants in the experiment;
-    a group with fewer in the file says so ("13 of 16").
+    a group with fewer in the file says so ("13 of 16"). ``figures_cfg``: the ``figures``
+    section (width, journal mode; default its defaults).
     """
-    import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
-    style.apply()
     slots = conditions(design)
     first = design.factors[0]
     others, combos = _inner(design)
     colours = group_colours(design)
     n_groups = len(design.groups)
-    fig, ax = plt.subplots(figsize=(max(7.2, 0.9 * len(slots) * max(n_groups, 2) / 2), 3.8))
+    fig, axes = style.new_figure(figures_cfg, "double", 100.0)
+    ax = axes[0, 0]
     span = _GROUP_OFFSET if n_groups <= 2 else _WIDE_SPAN
     offsets = np.linspace(-span, span, n_groups) if n_groups > 1 else np.zeros(1)
     spacing = 2 * span / (n_groups - 1) if n_groups > 1 else 1.0
@@ -167,7 +171,8 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, e
             if np.isfinite(median):
                 ax.hlines(median, slot + offset - bar_half, slot + offset + bar_half, color=colour, linewidth=2.6, zorder=2)
                 ax.hlines(median, slot + offset - bar_half, slot + offset + bar_half, color="black", linewidth=0.6, zorder=3)
-            ax.text(slot + offset, 0.35, f"{len(ratings)}", ha="center", va="bottom", fontsize=6, color=colour)
+            ax.text(slot + offset, 0.35, f"{len(ratings)}", ha="center", va="bottom", fontsize=style.MIN_FONT_PT,
+                    color=colour)
     n_inner = len(combos)
     for boundary in range(n_inner, len(slots), n_inner):
         ax.axvline(boundary - 0.5, color="#999999", linewidth=0.6, zorder=1)
@@ -177,10 +182,11 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, e
         ax.set_xticklabels([_combo_text(others, c) for _ in design.within[first] for c in combos])
         for i, level in enumerate(design.within[first]):
             centre = i * n_inner + (n_inner - 1) / 2
-            ax.text(centre, -0.13, _level_label(first, level), transform=ax.get_xaxis_transform(),
-                    ha="center", va="top", fontsize=8, fontweight="bold",
-                    # coloured only with the style's fixed HCR colours: palette colours here would read as groups
-                    color=level_colours[level] if first == "hcr" else "black")
+            # below the tick labels by a distance in points: an axes fraction moves with the figure's height
+            ax.annotate(_level_label(first, level), xy=(centre, 0), xycoords=ax.get_xaxis_transform(),
+                        xytext=(0, -14), textcoords="offset points", ha="center", va="top", fontsize=8, fontweight="bold",
+                        # coloured only with the style's fixed HCR colours: palette colours here would read as groups
+                        color=level_colours[level] if first == "hcr" else "black", annotation_clip=False)
         inner_label = " x ".join(_FACTOR_LABEL.get(f, f) for f in others)
         ax.set_xlabel(f"{inner_label} within each {_FACTOR_LABEL.get(first, first)}", labelpad=16)
     else:
@@ -197,33 +203,32 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, e
     ] + [Line2D([], [], color="black", linewidth=2, label="group median"),
          Line2D([], [], linestyle="", label="small numbers: ratings available")]
     ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=False, borderaxespad=0.2)
-    note = _incomplete_note(scored, design, expected)
-    title = "CARS per condition (real questionnaire data)"
-    ax.set_title(title + (f"\n{note}" if note else ""), pad=34 + 10 * max(0, (n_groups - 1) // 2), fontsize=9)
-    fig.tight_layout()
+    if not style.journal(figures_cfg):
+        note = _incomplete_note(scored, design, expected)
+        fig.suptitle("CARS per condition (real questionnaire data)" + (f"\n{note}" if note else ""))
     return fig
 
 
-def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFrame, cfg, design, expected: dict[str, int]):
+def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFrame, cfg, design, expected: dict[str, int],
+                                   figures_cfg=None):
     """Van der Laan plane: median and IQR of usefulness (x) and satisfaction (y) per condition.
 
     One panel per group (``design.groups`` order); colour per level of the first within
     factor, marker per combination of the other factors (filled for the last combination, e.g.
     the highest gain, open otherwise). Medians and IQRs of the two scales come from their own
-    available values, so a condition's n can differ between the axes.
+    available values, so a condition's n can differ between the axes. ``figures_cfg``: the
+    ``figures`` section (width, journal mode; default its defaults).
     """
-    import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
-    style.apply()
     stats = descriptives.set_index(["measure", "group", *design.factors])
     first = design.factors[0]
     others, combos = _inner(design)
     markers = _combo_markers(others, combos)
     level_colours = _level_colours(design)
     n_panels = len(design.groups)
-    fig, axes = plt.subplots(1, n_panels, figsize=(max(7.2, 3.3 * n_panels), 3.9), sharex=True, sharey=True)
-    axes = np.atleast_1d(axes)
+    fig, axes = style.new_figure(figures_cfg, "double", 90.0, ncols=n_panels, sharex=True, sharey=True)
+    axes = axes[0]
     last = len(combos) - 1
     for ax, group in zip(axes, design.groups):
         in_stats = _stats_group(design, group)
@@ -252,7 +257,7 @@ def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFr
         ax.set_aspect("equal")
         n_cells = stats.loc[(["usefulness", "satisfaction"], in_stats), "n"]
         n_text = f"n = {n_cells.min()}" if n_cells.min() == n_cells.max() else f"n = {n_cells.min()}-{n_cells.max()}"
-        ax.set_title(f"{_group_subtitle(scored, group, expected)}\n{n_text} per scale and condition", fontsize=9)
+        ax.set_title(f"{_group_subtitle(scored, group, expected)}\n{n_text} per scale and condition")
         ax.set_xlabel("Usefulness [-2 .. 2]")
     axes[0].set_ylabel("Satisfaction [-2 .. 2]")
     level_handles = [Line2D([], [], color=level_colours[level], marker="o", linestyle="", label=_level_label(first, level))
@@ -261,10 +266,9 @@ def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFr
                             markerfacecolor="black" if i == last else "white", label=_combo_label(others, combo))
                      for i, combo in enumerate(combos)] if others else []
     legend_title = " / ".join(_FACTOR_SHORT.get(f, f) for f in design.factors)
-    fig.legend(handles=level_handles + combo_handles, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False,
-               title=legend_title)
-    note = _incomplete_note(scored, design, expected)
-    fig.suptitle("Van der Laan acceptance: median and IQR per condition (real questionnaire data)"
-                 + (f"\n{note}" if note else ""), fontsize=9)
-    fig.tight_layout()
+    fig.legend(handles=level_handles + combo_handles, loc="outside right center", frameon=False, title=legend_title)
+    if not style.journal(figures_cfg):
+        note = _incomplete_note(scored, design, expected)
+        fig.suptitle("Van der Laan acceptance: median and IQR per condition (real questionnaire data)"
+                     + (f"\n{note}" if note else ""))
     return fig

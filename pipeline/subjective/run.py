@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from pipeline.io import save_figure, write_csv
+from pipeline.io import write_csv
 from pipeline.subjective import analysis, figures
 from pipeline.experiment import level_text
 from pipeline.subjective.questionnaire import (
@@ -59,6 +59,7 @@ def run_subjective(
     tables_dir: str | Path,
     figures_dir: str | Path,
     participants: str | Path | None = None,
+    figures_cfg=None,
 ) -> dict[str, Path]:
     """Validate, score and analyse the questionnaires against the design; write tables and figures.
 
@@ -72,35 +73,35 @@ def run_subjective(
         given, the participants per group are counted from it (a group with fewer answers is
         labelled incomplete) and every questionnaire participant must be in it, in the same
         group; when None they are counted from the questionnaire file.
+    figures_cfg : the ``figures`` section (formats, widths, journal mode; default its defaults).
 
-    Everything is read, validated, computed and drawn in memory before the first file is
-    written, so invalid input (a :class:`~pipeline.errors.PipelineError`) leaves no output;
-    each file is written atomically.
+    Everything is read, validated and computed before the first file is written, so invalid
+    input (a :class:`~pipeline.errors.PipelineError`) leaves no output; each file is written
+    atomically. The figures are drawn by :func:`pipeline.figures.render.render_figures`: one
+    whose data are unchanged is kept.
 
-    Returns the written paths: keys of :data:`TABLES`, and ``<figure>_png`` / ``<figure>_pdf``
-    for each of :data:`FIGURES`.
+    Returns the written paths: keys of :data:`TABLES`, and ``<figure>_<format>`` (e.g.
+    ``cars_png``) for each of :data:`FIGURES` and each of ``figures_cfg.formats``.
     """
+    from pipeline.figures.render import FORMATS, FigureJob, render_figures
+
     groups_of = read_participant_groups(participants, design) if participants is not None else None
     table = read_questionnaires(questionnaires_path, design, groups_of)
     expected = participants_per_group(table, design, groups_of)
     scored = score_van_der_laan(table, cfg)
     tables = analyse(scored, cfg, design)
-    figs = {
-        "cars": figures.cars_figure(scored, tables["descriptives"], cfg, design, expected),
-        "satisfaction_usefulness": figures.satisfaction_usefulness_figure(tables["descriptives"], scored, cfg, design, expected),
-    }
     written: dict[str, Path] = {}
-    try:
-        for key, name in TABLES.items():
-            if key in tables:
-                written[key] = write_csv(_as_written(tables[key], design), Path(tables_dir) / name)
-        for key, fig in list(figs.items()):
-            png, pdf = save_figure(fig, Path(figures_dir) / FIGURES[key])
-            figs.pop(key)
-            written[f"{key}_png"], written[f"{key}_pdf"] = png, pdf
-    finally:
-        import matplotlib.pyplot as plt
-
-        for fig in figs.values():
-            plt.close(fig)
+    for key, name in TABLES.items():
+        if key in tables:
+            written[key] = write_csv(_as_written(tables[key], design), Path(tables_dir) / name)
+    jobs = [
+        FigureJob(FIGURES["cars"], figures.cars_figure, (scored, tables["descriptives"], cfg, design, expected, figures_cfg)),
+        FigureJob(FIGURES["satisfaction_usefulness"], figures.satisfaction_usefulness_figure,
+                  (tables["descriptives"], scored, cfg, design, expected, figures_cfg)),
+    ]
+    render_figures(jobs, figures_dir, "subjective", cfg=figures_cfg)
+    formats = tuple(figures_cfg.formats) if figures_cfg is not None else FORMATS
+    for key, stem in FIGURES.items():
+        for fmt in formats:
+            written[f"{key}_{fmt}"] = Path(figures_dir) / f"{stem}.{fmt}"
     return written

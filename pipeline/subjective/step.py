@@ -10,7 +10,7 @@ from pipeline.workflow.paths import FIGURES, REPORTS, TABLES
 OUTPUT_TABLES = ("subjective_kruskal.csv", "subjective_friedman.csv", "subjective_descriptives.csv",
                  "subjective_reliability.csv", "subjective_wilcoxon.csv")
 DUNN_TABLE = "subjective_dunn.csv"  # Dunn's tests between groups: only with more than two groups
-OUTPUT_FIGURES = ("cars.png", "satisfaction_usefulness.png")
+OUTPUT_FIGURES = ("cars", "satisfaction_usefulness")  # one file per format of the figures section
 
 
 def declare(params) -> Stage | None:
@@ -23,8 +23,9 @@ def declare(params) -> Stage | None:
     tables = (*OUTPUT_TABLES, *((DUNN_TABLE,) if len(params.design.groups) > 2 else ()))
     return Stage(
         "subjective", f"hsc subjective --data {data} --out-dir {REPORTS}", deps=deps,
-        params=("subjective", "design", "experiment"),
-        outs=(*(f"{TABLES}/{name}" for name in tables), *(f"{FIGURES}/{name}" for name in OUTPUT_FIGURES)),
+        params=("subjective", "design", "experiment", "figures"),
+        outs=(*(f"{TABLES}/{name}" for name in tables),
+              *(f"{FIGURES}/{name}.{fmt}" for name in OUTPUT_FIGURES for fmt in params.figures.formats)),
         code=("pipeline.subjective", "pipeline.stats", "pipeline.figures"),
         description="CARS and Van der Laan: Kruskal-Wallis (Holm over the table), Friedman, pairwise Wilcoxon, Dunn, reliability, figures",
     )

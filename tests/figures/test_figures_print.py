@@ -216,3 +216,30 @@ def test_png_default_and_pdf_on_request():
         FiguresConfig(formats=["pdf"])
     assert FiguresConfig().formats == ["png"]
     assert FiguresConfig(formats=["png", "pdf", "svg"]).formats == ["png", "pdf", "svg"]
+
+
+def test_questionnaire_figures_at_double_width_and_without_titles_in_journal_mode():
+    """The CARS and Van der Laan figures (the thesis's real questionnaires) follow the figures
+    section like every other figure: they were 7.2 x 3.8 in with 6 pt counts, PNG + PDF always."""
+    from pathlib import Path
+
+    from pipeline.config import load_params
+    from pipeline.subjective import analysis
+    from pipeline.subjective.config import Config as SubjectiveConfig
+    from pipeline.subjective.figures import cars_figure, satisfaction_usefulness_figure
+    from pipeline.subjective.questionnaire import participants_per_group, read_questionnaires, score_van_der_laan
+
+    root = Path(__file__).resolve().parents[2]
+    design = load_params(root / "params.yaml").design
+    cfg = SubjectiveConfig()
+    scored = score_van_der_laan(read_questionnaires(root / "data/raw/questionnaires.csv", design), cfg)
+    descriptives = analysis.descriptives(scored, cfg, design)
+    expected = participants_per_group(scored, design)
+    for figures_cfg, titled in ((SINGLE, True), (JOURNAL, False)):
+        for fig in (cars_figure(scored, descriptives, cfg, design, expected, figures_cfg),
+                    satisfaction_usefulness_figure(descriptives, scored, cfg, design, expected, figures_cfg)):
+            _check_print(fig, 180, figures_cfg)
+            assert (fig._suptitle is not None) == titled
+            if titled:
+                assert "real questionnaire data" in fig._suptitle.get_text()
+            plt.close(fig)

@@ -13,7 +13,7 @@ TABLE_FILES = [
     "subjective_kruskal.csv", "subjective_friedman.csv", "subjective_descriptives.csv",
     "subjective_reliability.csv", "subjective_scores.csv",
 ]
-FIGURE_FILES = ["cars.png", "cars.pdf", "satisfaction_usefulness.png", "satisfaction_usefulness.pdf"]
+FIGURE_FILES = ["cars.png", "satisfaction_usefulness.png"]  # PNG: the figures section's default format
 
 
 def _bad_out_of_range(df):

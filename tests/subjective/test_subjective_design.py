@@ -113,7 +113,7 @@ def test_three_groups_descriptives_and_scores_in_design_order(three_groups):
 
 def test_three_groups_figures_name_the_incomplete_group(three_groups):
     df, root, written = three_groups
-    for key in ("cars_png", "cars_pdf", "satisfaction_usefulness_png", "satisfaction_usefulness_pdf"):
+    for key in ("cars_png", "satisfaction_usefulness_png"):
         assert written[key].stat().st_size > 1000
     design_table = read_questionnaires(root / "questionnaires.csv", THREE)
     scored = score_van_der_laan(design_table, CFG)
@@ -124,7 +124,7 @@ def test_three_groups_figures_name_the_incomplete_group(three_groups):
     desc = analysis.descriptives(scored, CFG, THREE)
     fig = figures.cars_figure(scored, desc, CFG, THREE, expected)
     ax = fig.axes[0]
-    assert ax.get_title().endswith("\nC group incomplete: 5 of 6 participants")
+    assert fig.get_suptitle().endswith("\nC group incomplete: 5 of 6 participants")
     assert [h.get_label() for h in ax.get_legend().legend_handles][:3] == [
         "A (4 participants)", "B (3 participants)", "C (5 of 6 participants)"]
     colours = figures.group_colours(THREE)

@@ -60,7 +60,7 @@ def test_cars_figure_counts_and_incomplete_group_note(scored, raw, descriptives)
     assert [t.get_text() for t in ax.texts][:len(expected)] == expected
     n_r3l5 = raw.loc[raw["group"] == "R3L5", "participant"].nunique()
     assert n_r3l5 == 13  # data/raw/README.md: 13 of 16 R3L5 participants
-    assert ax.get_title().endswith(f"\nR3L5 group incomplete: {n_r3l5} of 16 participants, some cells missing")
+    assert fig.get_suptitle().endswith(f"\nR3L5 group incomplete: {n_r3l5} of 16 participants, some cells missing")
     labels = [h.get_label() for h in ax.get_legend().legend_handles]
     # design.groups order: R3L5 first
     assert labels[:2] == [f"R3L5 ({n_r3l5} of 16 participants)", "Curve cutters (16 participants)"]
@@ -73,7 +73,7 @@ def test_without_participants_csv_the_sample_is_counted_from_the_file(scored, de
     assert expected_n == {"R3L5": 13, "curve_cutters": 16}
     fig = figures.cars_figure(scored, descriptives, CFG, DESIGN, expected_n)
     ax = fig.axes[0]
-    assert ax.get_title().endswith("\nR3L5 group incomplete: some cells missing")
+    assert fig.get_suptitle().endswith("\nR3L5 group incomplete: some cells missing")
     assert [h.get_label() for h in ax.get_legend().legend_handles][:2] == ["R3L5 (13 participants)", "Curve cutters (16 participants)"]
     plt.close(fig)
 

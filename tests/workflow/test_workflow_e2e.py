@@ -59,7 +59,8 @@ def test_first_repro_builds_everything(project):
     for name in ["subjective_kruskal", "subjective_friedman", "objective_anova", "simulation_conflicts", "conflict_definitions"]:
         assert (proj / f"reports/tables/{name}.csv").exists(), name
     for fig in ["cars", "satisfaction_usefulness"]:
-        assert (proj / f"reports/figures/{fig}.png").exists() and (proj / f"reports/figures/{fig}.pdf").exists()
+        # PNG only: the figures section's default format
+        assert (proj / f"reports/figures/{fig}.png").exists() and not (proj / f"reports/figures/{fig}.pdf").exists()
     for fig in ["simulation_grid_synthetic", "simulation_scenarios_synthetic"]:  # PNG only (figures.formats)
         assert (proj / f"reports/figures/simulation/{fig}.png").exists()
     html = (proj / "reports/index.html").read_text()
