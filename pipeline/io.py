@@ -118,21 +118,6 @@ def write_json(obj: Any, path: str | Path) -> Path:
     return write_text(json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n", path)
 
 
-def save_figure(fig: Any, stem: str | Path, formats: tuple[str, ...] = ("png", "pdf"), dpi: int = 200) -> list[Path]:
-    """Save a matplotlib figure as ``stem.png`` and ``stem.pdf`` (atomically) and close it."""
-    import matplotlib.pyplot as plt
-
-    stem = Path(stem)
-    written = []
-    for fmt in formats:
-        target = stem.with_suffix(f".{fmt}")
-        with atomic_path(target) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight")
-        written.append(target)
-    plt.close(fig)
-    return written
-
-
 def provenance(inputs: list[str | Path], **extra: Any) -> dict[str, Any]:
     """Describe when and from what an output was computed (shown in the report)."""
     return {
