@@ -81,14 +81,15 @@ def read_participants(path: str | Path) -> pd.DataFrame:
     return table.set_index("participant")
 
 
-def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default: bool,
+def _row_meta(rec: dict[str, str], participants: dict[str, dict[str, str]], synthetic_default: bool,
               days: tuple[int, ...] | None = DAYS) -> RunMeta:
-    """RunMeta of a manifest row; raises PipelineError(column=...) for a bad value."""
+    """RunMeta of a manifest row; raises PipelineError(column=...) for a bad value. ``participants``:
+    participants.csv as participant -> its row (``read_participants(...).to_dict("index")``)."""
     participant = rec["participant"]
     if not participant:
         raise PipelineError("participant is empty", column="participant", hint="give the participant id")
     check_safe_name(participant, "participant")
-    if participant not in participants.index:
+    if participant not in participants:
         raise PipelineError(f"participant {participant!r} is not in participants.csv", column="participant",
                             hint="add the participant (with its group) to participants.csv or fix the id")
     try:
@@ -126,7 +127,7 @@ def _row_meta(rec: dict[str, str], participants: pd.DataFrame, synthetic_default
     synthetic_text = rec.get("synthetic", "").lower()
     if synthetic_text not in _TRUE | _FALSE:
         raise PipelineError(f"synthetic {rec['synthetic']!r} is not true/false", column="synthetic", hint="use 0/1 or true/false")
-    person = participants.loc[participant]
+    person = participants[participant]
     extra = {k: v for k, v in person.items() if k != "group" and v != ""}
     # further runs.csv columns describe the run (e.g. `order`, its position in the session as run)
     extra.update({k: v for k, v in rec.items() if k not in RUN_EXTRA_IGNORED and v != ""})
@@ -213,6 +214,7 @@ def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = No
     runs_csv = Path(runs_csv)
     table = _read_table(runs_csv, RUN_COLUMNS, "runs.csv")
     participants = read_participants(participants_csv if participants_csv is not None else runs_csv.parent / "participants.csv")
+    people = participants.to_dict("index")  # one lookup per run: DataFrame.loc costs ~0.2 ms a row
     base = runs_csv.parent
     runs: list[ManifestRun] = []
     for i, rec in enumerate(table.to_dict("records"), start=1):  # one iteration per run, not per sample
@@ -220,7 +222,7 @@ def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = No
         try:
             if not rec["file"]:
                 raise PipelineError("file is empty", column="file", hint="give the log's path relative to runs.csv")
-            meta = _row_meta(rec, participants, synthetic_default=False, days=None if design is not None else DAYS)
+            meta = _row_meta(rec, people, synthetic_default=False, days=None if design is not None else DAYS)
             meta = dataclasses.replace(meta, source_file=rec["file"])
             if design is not None:
                 meta = check_against_design(meta, design)

@@ -465,8 +465,10 @@ def _environment(root: Path, template: str | None):
                               undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
 
 
-def build_context(root: Path, params, out: Path) -> dict:
-    """Everything the template renders, from the files under ``root`` and ``params``."""
+def build_context(root: Path, params, out: Path, verdicts: list | None = None) -> dict:
+    """Everything the template renders, from the files under ``root`` and ``params``
+    (``verdicts``: :func:`~pipeline.report.hypotheses.evaluate_hypotheses` of them, when the
+    caller has it already)."""
     from pipeline.workflow.stages import stages_for
 
     root = Path(root)
@@ -495,18 +497,18 @@ def build_context(root: Path, params, out: Path) -> dict:
         "synthetic_check_html": table_html(check, cfg.max_table_rows) if check is not None else "",
         "sections": sections,
         "section": {s.id: s for s in sections},
-        "hypotheses": evaluate_hypotheses(cfg.hypotheses, root, params.design),
+        "hypotheses": verdicts if verdicts is not None else evaluate_hypotheses(cfg.hypotheses, root, params.design),
         "params_yaml": yaml.safe_dump(params.as_dict(), sort_keys=False, allow_unicode=True),
     }
 
 
-def build_report(root: Path, params, out: Path) -> str:
+def build_report(root: Path, params, out: Path, verdicts: list | None = None) -> str:
     """The HTML text of the report of the project at ``root`` analysed with ``params``.
 
     ``out`` is where the HTML will be written (links to CSVs and full-resolution figures are
     relative to it). The template is ``params.report.template`` (relative to ``root``) or the
     package's generic one; a project template may ``{% extends "hsc/report.html.j2" %}`` and
-    override its blocks.
+    override its blocks. ``verdicts``: as for :func:`build_context`.
     """
     from pipeline.errors import PipelineError
 
@@ -517,7 +519,7 @@ def build_report(root: Path, params, out: Path) -> str:
                             hint="set report.template to a file in the project (copy pipeline/report/templates/report.html.j2), or null for the generic one")
     env = _environment(root, template)
     name = Path(template).name if template is not None else GENERIC_TEMPLATE
-    return env.get_template(name).render(**build_context(root, params, Path(out)))
+    return env.get_template(name).render(**build_context(root, params, Path(out), verdicts))
 
 
 # -- a failed stage -------------------------------------------------------------------------------

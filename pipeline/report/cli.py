@@ -15,12 +15,14 @@ def _report(args, params) -> int:
 
     from pipeline.io import write_text
     from pipeline.report.build import build_report
+    from pipeline.report.hypotheses import evaluate_hypotheses
     from pipeline.report.metrics import write_metrics_and_plots
 
     root = Path(args.root)
     out = root / args.out
-    text = build_report(root, params, out)
+    verdicts = evaluate_hypotheses(params.report.hypotheses, root, params.design)  # once, for both outputs
+    text = build_report(root, params, out, verdicts)
     write_text(text, out)
-    write_metrics_and_plots(root, params)  # reports/metrics.json and reports/plots/ (DVC metrics and plots)
+    write_metrics_and_plots(root, params, verdicts)  # reports/metrics.json and reports/plots/ (DVC metrics and plots)
     print(f"wrote {out} ({len(text) / 1e6:.1f} MB)")
     return 0

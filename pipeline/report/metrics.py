@@ -107,8 +107,10 @@ def simulation_curve(grid: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def write_metrics_and_plots(root: Path, params) -> list[Path]:
-    """Write ``reports/metrics.json`` and ``reports/plots/*.csv`` of the project at ``root``.
+def write_metrics_and_plots(root: Path, params, verdicts: list | None = None) -> list[Path]:
+    """Write ``reports/metrics.json`` and ``reports/plots/*.csv`` of the project at ``root``
+    (``verdicts``: the hypotheses' :func:`~pipeline.report.hypotheses.evaluate_hypotheses`, when
+    the caller has them already).
 
     Every part whose table is missing (no ANOVA, no simulation, no ff factor) is left out;
     the metrics file and the condition plot are always written (DVC expects them).
@@ -128,7 +130,8 @@ def write_metrics_and_plots(root: Path, params) -> list[Path]:
     levels = list(params.design.within.get(FF_FACTOR, [])) if params.design.within else []
     if conditions is not None and FF_FACTOR in conditions and len(levels) >= 2:
         metrics["ff_change_pct"] = ff_change(conditions, levels)
-    verdicts = evaluate_hypotheses(params.report.hypotheses, root, params.design)
+    if verdicts is None:
+        verdicts = evaluate_hypotheses(params.report.hypotheses, root, params.design)
     if verdicts:
         metrics["hypotheses"] = {h.id: {"verdict": h.verdict,
                                         "supported": {"supported": 1, "not supported": 0}.get(h.verdict)}
