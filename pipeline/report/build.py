@@ -58,11 +58,13 @@ def _newest_mtime(path: Path) -> float:
     return 0.0
 
 
-def provenance(path: Path, root: Path, stages=None) -> dict:
+def provenance(path: Path, root: Path, stages=None, mtimes: dict | None = None) -> dict:
     """When a file was computed, by which stage, from which inputs, and whether it is stale.
 
     ``stages``: the graph (``pipeline.workflow.stages.stages_for(params)``; objects with
-    ``name, deps, outs``); default the graph of the default params.
+    ``name, deps, outs``); default the graph of the default params. ``mtimes``: a dict kept
+    over the calls of one report (input -> newest modification time), so that an input
+    folder read by many outputs (the runs: hundreds of files) is walked once.
     """
     if stages is None:
         from pipeline.config import parse_params
@@ -83,7 +85,13 @@ def provenance(path: Path, root: Path, stages=None) -> dict:
     if stage:
         for dep in stage.deps:
             dep_path = root / dep
-            if dep_path.exists() and _newest_mtime(dep_path) > computed + 1.0:
+            if mtimes is None:
+                newest = _newest_mtime(dep_path)
+            elif dep_path not in mtimes:
+                newest = mtimes[dep_path] = _newest_mtime(dep_path)
+            else:
+                newest = mtimes[dep_path]
+            if dep_path.exists() and newest > computed + 1.0:
                 info["stale"].append(dep)
     return info
 
@@ -375,9 +383,10 @@ def collect_items(root: Path, params, out: Path, stages, logs_synthetic) -> list
     log_free = {"subjective", "simulate", "report"}
     synthetic_stages = {s.name for s in stages} - log_free
     items = []
+    mtimes: dict = {}  # the inputs' newest modification times, once per report
     for path in sorted(tables_dir.glob("*.csv")):
         stem = path.stem
-        info = provenance(path, root, stages)
+        info = provenance(path, root, stages, mtimes)
         df = _read_optional(path)
         syn = _is_synthetic_table(df, info, synthetic_stages, logs_synthetic)
         item = Item("table", stem, captions.section_of(stem), captions.table_caption(stem), info, syn,
@@ -401,7 +410,7 @@ def collect_items(root: Path, params, out: Path, stages, logs_synthetic) -> list
     per_folder = pd.Series([p.parent for p in pngs]).value_counts() if pngs else pd.Series(dtype=int)
     for path in pngs:
         key = path.relative_to(figures_dir).with_suffix("").as_posix()
-        info = provenance(path, root, stages)
+        info = provenance(path, root, stages, mtimes)
         syn = bool(logs_synthetic) and info["stage"] in synthetic_stages
         gallery = bool(per_folder.get(path.parent, 0) > 6)
         item = Item("figure", key, captions.section_of(key), captions.figure_caption(path.stem), info, syn,
