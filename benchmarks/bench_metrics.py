@@ -76,10 +76,15 @@ def main() -> int:
         read_run(f)
     compute_metrics(files[:2], params.metrics, params.segment, road, params.road.lane_width_m, params.road.car_width_m, workers=1)
 
-    # the baseline: pyarrow's own read of each whole file (every channel), as the ingest benchmark
+    # two baselines: pyarrow's own read of each whole file (every channel, to Arrow), as the
+    # ingest benchmark; and the pipeline's read_run (every channel to a float64 DataFrame)
     t0 = time.perf_counter()
     n_samples = sum(pq.read_table(f).num_rows for f in files)
     t_read = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for f in files:
+        read_run(f)
+    t_read_run = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     table, conflicts = compute_metrics(files, params.metrics, params.segment, road, params.road.lane_width_m,
@@ -90,7 +95,8 @@ def main() -> int:
           f"(+ {len(conflicts):,} conflict rows for all definitions), {workers} worker(s)")
     print(f"  plain read (pq.read_table of every file, 1 process):  {t_read:7.3f} s")
     print(f"  hsc metrics (read + segment + all metrics): {t_metrics:7.3f} s")
-    print(f"  ratio metrics / read: {t_metrics / t_read:.2f} (target <= 2)")
+    print(f"  read_run of every file, 1 process:   {t_read_run:7.3f} s")
+    print(f"  ratio metrics / pq.read_table: {t_metrics / t_read:.2f}; metrics / read_run: {t_metrics / t_read_run:.2f} (target <= 2)")
     if tmp is not None:
         tmp.cleanup()
     return 0

@@ -72,7 +72,7 @@ def max_deviation(a: dict, b: dict) -> dict[str, float]:
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def time_cli(args: list[str], repeats: int = 3) -> tuple[float, float]:
+def time_cli(args: list[str], cache_dir: str, repeats: int = 3) -> tuple[float, float]:
     """Best (wall, CPU = user + system) time of ``hsc <args>`` in a fresh process (this checkout).
 
     The CPU time is printed beside the wall time because on a shared machine the wall time
@@ -80,7 +80,7 @@ def time_cli(args: list[str], repeats: int = 3) -> tuple[float, float]:
     """
     import resource
 
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "HSC_PROGRESS": "0"}
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "HSC_PROGRESS": "0", "HSC_CACHE_DIR": cache_dir}
     best = (float("inf"), float("inf"))
     for _ in range(repeats):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -101,13 +101,13 @@ def time_simulate_cli() -> None:
     simulation_grid(cfg)
     t_grid = time.perf_counter() - t0
     drawn = []
-    for _ in range(3):  # every figure drawn: a new, empty output folder each time
-        with tempfile.TemporaryDirectory() as out:
-            drawn.append(time_cli(["simulate", "--out-dir", out], repeats=1))
-    with tempfile.TemporaryDirectory() as out:
-        time_cli(["simulate", "--out-dir", out], repeats=1)
-        t_kept = time_cli(["simulate", "--out-dir", out])
-        t_none = time_cli(["simulate", "--out-dir", out, "--no-figures"])
+    for _ in range(3):  # every figure drawn: a new, empty output folder and cache folder (its figure store) each time
+        with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as cache:
+            drawn.append(time_cli(["simulate", "--out-dir", out], cache, repeats=1))
+    with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as cache:
+        time_cli(["simulate", "--out-dir", out], cache, repeats=1)
+        t_kept = time_cli(["simulate", "--out-dir", out], cache)
+        t_none = time_cli(["simulate", "--out-dir", out, "--no-figures"], cache)
     t_drawn = min(drawn)
     print(f"hsc simulate (fresh process, PNG figures; best of 3; load average {os.getloadavg()[0]:.1f})")
     print("                                          wall [s]   CPU [s]")
