@@ -134,6 +134,10 @@ def baseline_entropy_alphas(files: list[Path], cfg: Any, workers: int | None = N
     return alphas
 
 
+def _import_filters() -> None:
+    import scipy.signal  # noqa: F401  (~1 s: once here, not in every forked worker)
+
+
 def _metrics_task(job: tuple, shared: tuple) -> tuple[dict, dict]:
     path, alpha = job
     cfg, segment_cfg, road, lane_width_m, car_width_m, definition = shared
@@ -182,11 +186,9 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
         keys = [content_key(k, a) for k, a in zip(keys, alphas)]
     else:
         alphas = [None] * len(files)
-    import scipy.signal  # noqa: F401  (imported once here, not in every forked worker)
-
     (tables, conflicts), n_computed = map_runs_reusing(
         _metrics_task, list(zip(files, alphas)), keys, previous, tables=2, workers=workers, desc="metrics",
-        shared=(cfg, segment_cfg, road, lane_width_m, car_width_m, definition))
+        shared=(cfg, segment_cfg, road, lane_width_m, car_width_m, definition), prepare=_import_filters)
     if n_computed < len(files):
         print(f"hsc metrics: {n_computed} run(s) computed, {len(files) - n_computed} up to date", file=sys.stderr)
     return _concat(tables), _concat(conflicts)
