@@ -189,14 +189,15 @@ def conflict_tables(torques: WindowTorques, params: ConflictParams, definitions:
     out = {}
     haptic = bool(np.isfinite(torques.hsc).any())
     for name in definitions or list(DEFINITIONS):
-        indicator = get_definition(name)(torques, params)
+        definition = get_definition(name)
         out[name] = {}
+        if not haptic:  # no controller, no conflict: NaN without computing it (a manual run)
+            out[name] = {phase: {c: np.full(torques.driver.shape[0], np.nan) for c in CONFLICT_COLUMNS} for phase in PHASES}
+            continue
+        indicator = definition(torques, params)
         for phase in PHASES:
             mask = torques.prep if phase == "prepositioning" else torques.curve
-            values = phase_conflict(indicator, torques.driver, mask, params.torque)
-            if not haptic:
-                values = {k: np.full_like(v, np.nan) for k, v in values.items()}
-            out[name][phase] = values
+            out[name][phase] = phase_conflict(indicator, torques.driver, mask, params.torque)
     return out
 
 
