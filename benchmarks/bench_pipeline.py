@@ -6,7 +6,7 @@ off in the copy's params.yaml: the speed targets exclude it, as they exclude syn
 * `hsc synth` (generation; excluded from the pipeline target);
 * raw logs -> report with cold per-run caches, by `hsc run` (target <= 45 s) and by
   `dvc repro` (every stage a process, outputs hashed by DVC), each stage's time beside it;
-* a no-op `dvc repro` and a no-op `hsc run`;
+* a no-op `dvc repro` (a no-op `hsc run` is bench_noop_run.py's);
 * adding one participant (three day-1 logs): `hsc add-participant` (validate + re-run what
   changed, target <= 8 s) and `hsc add-participant --no-run` + `dvc repro`.
 
@@ -122,8 +122,6 @@ def main() -> None:
     t_run, log = run(["hsc", "run", "--force", *stages], proj)
     print(f"raw logs -> report, hsc run (cold):       {t_run:6.1f} s   (target <= 45 s)")
     print(f"    each stage: {stage_times(log)}")
-    t_noop_run, _ = run(["hsc", "run"], proj)
-    print(f"hsc run, nothing changed:                 {t_noop_run:6.1f} s   (target <= 0.5 s; bench_noop_run.py times it alone)")
 
     mine = runs[(runs.participant == runs.participant.iloc[0]) & (runs.day == "1")]
     incoming = proj / "incoming"
