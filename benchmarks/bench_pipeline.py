@@ -123,6 +123,9 @@ def main() -> None:
     print(f"raw logs -> report, hsc run (cold):       {t_run:6.1f} s   (target <= 45 s)")
     print(f"    each stage: {stage_times(log)}")
 
+    # hsc's own completion records of every stage (synth ran under DVC, which leaves none): an
+    # add-participant then re-runs only what the participant changes
+    run(["hsc", "run"], proj)
     mine = runs[(runs.participant == runs.participant.iloc[0]) & (runs.day == "1")]
     incoming = proj / "incoming"
     incoming.mkdir(exist_ok=True)
