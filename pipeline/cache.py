@@ -192,8 +192,9 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
 
     Parameters
     ----------
-    func : picklable ``job -> DataFrame`` (``tables=1``) or ``job -> tuple of tables``
-        DataFrames: one run's rows of each table.
+    func : picklable ``job -> table`` (``tables=1``) or ``job -> tuple of tables``: one run's
+        rows of each table, as a DataFrame or as run rows (``{"meta": ..., "columns": ...}``,
+        :func:`stack_rows`; cheaper).
     jobs, keys : one job and one content key (:func:`run_keys`) per run, in run order.
     shared : an argument common to every job (``func(job, shared)``; :func:`pipeline.parallel.map_runs`).
     prepare : called once in this process before the workers start, only when a run is computed
@@ -255,8 +256,10 @@ def stack_rows(parts: list[Any]) -> Any:
         lengths = [len(next(iter(p["columns"].values()))) if p["columns"] else 0 for p in pending]
         columns: dict[str, Any] = {}
         for name in pending[0]["meta"]:
-            # a list, inferred as a whole column: the dtype a run-by-run frame would get once concatenated
-            columns[name] = [v for p, n in zip(pending, lengths) for v in [p["meta"][name]] * n]
+            values = [v for p, n in zip(pending, lengths) for v in [p["meta"][name]] * n]
+            # the dtype run-by-run frames get once concatenated: a run's None makes the column object
+            # (a frame of Nones is object), else pandas infers it from the values as from each run's
+            columns[name] = pd.Series(values, dtype=object) if any(v is None for v in values) else values
         for name in pending[0]["columns"]:
             columns[name] = np.concatenate([np.asarray(p["columns"][name]) for p in pending])
         columns[RUN_KEY] = np.repeat(np.array([p["key"] for p in pending], dtype=object), lengths)
@@ -404,9 +407,9 @@ class OutputStore:
     ``dvc repro`` deletes a stage's outputs before running it, so the record beside them
     (:class:`OutputRecord`) cannot say they are unchanged; the store can: an output whose key
     is stored is copied into place instead of made again. An output is a ``stem`` with one
-    file per ``format`` (a figure's png/pdf, or a stage's table files by name). The last :data:`KEEP` versions of each figure are kept
-    (a parameter tried and reverted finds its outputs again); the store is a cache, deleting it
-    only costs redrawing.
+    file per ``format`` (a figure's png/pdf, or a stage's table files by name). The last
+    :data:`KEEP` versions of each output are kept (a parameter tried and reverted finds its
+    outputs again); the store is a cache, deleting it only costs making them again.
     """
 
     KEEP = 3

@@ -21,6 +21,31 @@ def test_serial_and_process_pool_keep_order():
     assert map_runs(_work, ITEMS, workers=2) == EXPECTED
 
 
+def _with_offset(x, shared):
+    import os
+
+    offset, parent = shared
+    return x + offset, os.getpid() != parent  # computed in a worker (pool) or here (serial)
+
+
+def test_shared_argument_serial_pool_and_dask():
+    """``shared`` reaches every item: inherited by forked workers, passed along otherwise."""
+    import os
+
+    shared = (0.5, os.getpid())
+    serial = map_runs(_with_offset, ITEMS, workers=1, shared=shared)
+    pooled = map_runs(_with_offset, ITEMS, workers=2, shared=shared)
+    assert [v for v, _ in serial] == [v for v, _ in pooled] == [x + 0.5 for x in ITEMS]
+    assert not any(w for _, w in serial) and all(w for _, w in pooled)
+    from pipeline import parallel
+
+    assert parallel._SHARED == {}  # nothing left behind for later calls
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        assert [v for v, _ in map_runs(_with_offset, ITEMS[:5], scheduler=cluster.scheduler_address, shared=shared)] == \
+            [x + 0.5 for x in ITEMS[:5]]
+
+
 def test_empty():
     assert map_runs(_work, [], workers=2) == []
 
