@@ -215,7 +215,9 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
     prev = None if previous is None else (tuple(previous) if isinstance(previous, (tuple, list)) else (previous,))
     by_key: list[dict[str, Any]] = []
     if prev is not None and len(prev) == tables and all(p is not None and RUN_KEY in p.columns for p in prev):
-        by_key = [dict(tuple(p.groupby(RUN_KEY, sort=False))) for p in prev]
+        # each run's rows as positions in the previous table (not a DataFrame per run: hundreds of
+        # slices cost more than the few runs an added participant brings)
+        by_key = [p.groupby(RUN_KEY, sort=False).indices for p in prev]
     counts = Counter(keys)
     reuse = [bool(by_key) and counts[k] == 1 and all(k in d for d in by_key) for k in keys]
     todo = [i for i, r in enumerate(reuse) if not r]
@@ -227,7 +229,7 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
     for i, key in enumerate(keys):
         for t in range(tables):
             if reuse[i]:
-                parts[t].append(by_key[t][key])
+                parts[t].append(ReusedRows(prev[t], by_key[t][key]))
             elif isinstance(computed[i][t], dict):
                 parts[t].append({**computed[i][t], "key": key})
             else:
@@ -235,22 +237,44 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
     return parts, len(todo)
 
 
+class ReusedRows:
+    """A run's rows kept from an earlier table: ``table``'s rows at ``positions``."""
+
+    __slots__ = ("table", "positions")
+
+    def __init__(self, table: Any, positions: Any):
+        self.table = table
+        self.positions = positions
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+
 def stack_rows(parts: list[Any]) -> Any:
     """One DataFrame of the per-run parts of :func:`map_runs_reusing`, in order (None if none).
 
-    A part is a DataFrame (rows reused, or a task that returns one) or a task's *run rows*:
-    ``{"meta": {column: value}, "columns": {column: array}, "key": run key}``, the run's
-    metadata as one value each, its rows as arrays. Consecutive run rows become one frame
-    (each column concatenated once): a DataFrame per run would cost the per-run stages more
-    than their computation. Columns: metadata, then the arrays', then ``run_key``.
+    A part is a DataFrame (a task that returns one), rows reused from an earlier table
+    (:class:`ReusedRows`) or a task's *run rows*: ``{"meta": {column: value}, "columns":
+    {column: array}, "key": run key}``, the run's metadata as one value each, its rows as
+    arrays. Consecutive run rows become one frame (each column concatenated once), and
+    consecutive reused rows of one table one ``take``: a DataFrame per run would cost the
+    per-run stages more than their computation. Columns: metadata, then the arrays', then
+    ``run_key``.
     """
     import numpy as np
     import pandas as pd
 
     frames: list[Any] = []
     pending: list[dict] = []
+    reused: list[ReusedRows] = []
+
+    def flush_reused() -> None:
+        if reused:
+            frames.append(reused[0].table.take(np.concatenate([r.positions for r in reused])))
+            reused.clear()
 
     def flush() -> None:
+        flush_reused()
         if not pending:
             return
         lengths = [len(next(iter(p["columns"].values()))) if p["columns"] else 0 for p in pending]
@@ -268,7 +292,14 @@ def stack_rows(parts: list[Any]) -> Any:
 
     for part in parts:
         if isinstance(part, dict):
+            flush_reused()
             pending.append(part)
+        elif isinstance(part, ReusedRows):
+            if pending:
+                flush()
+            if reused and reused[0].table is not part.table:
+                flush_reused()
+            reused.append(part)
         else:
             flush()
             frames.append(part)

@@ -154,3 +154,15 @@ def test_run_rows_stack_as_run_by_run_frames_would():
     mixed = [parts[0], old[1], parts[2]]
     pd.testing.assert_frame_equal(stack_rows(mixed), expected)
     assert stack_rows([]) is None
+
+
+def test_reused_rows_stack_in_run_order_between_computed_ones():
+    from pipeline.cache import RUN_KEY, ReusedRows, stack_rows
+
+    previous = pd.DataFrame({"participant": ["1", "1", "2", "3"], "x": [1.0, 2.0, 3.0, 4.0], RUN_KEY: ["a", "a", "b", "c"]})
+    new = {"meta": {"participant": "9"}, "columns": {"x": np.array([9.0])}, "key": "z"}
+    parts = [ReusedRows(previous, np.array([3])), new, ReusedRows(previous, np.array([0, 1])), ReusedRows(previous, np.array([2]))]
+    out = stack_rows(parts)
+    assert out["participant"].tolist() == ["3", "9", "1", "1", "2"]
+    assert out["x"].tolist() == [4.0, 9.0, 1.0, 2.0, 3.0] and out[RUN_KEY].tolist() == ["c", "z", "a", "a", "b"]
+    assert out.index.tolist() == list(range(5))
