@@ -124,8 +124,11 @@ def main() -> None:
     print(f"    each stage: {stage_times(log)}")
 
     # hsc's own completion records of every stage (synth ran under DVC, which leaves none): an
-    # add-participant then re-runs only what the participant changes
+    # add-participant then re-runs only what the participant changes. That run regenerates the
+    # synthetic logs (new modification times, same bytes): ingesting once more re-records their
+    # digests, as a lab's logs, written once, are
     run(["hsc", "run"], proj)
+    run(["hsc", "run", "--force", "ingest"], proj)
     mine = runs[(runs.participant == runs.participant.iloc[0]) & (runs.day == "1")]
     incoming = proj / "incoming"
     incoming.mkdir(exist_ok=True)
