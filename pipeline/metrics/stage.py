@@ -30,18 +30,13 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
                    definition: str | None = None, entropy_alpha_deg: float | None = None) -> tuple[dict, dict]:
     """Curve columns and all-definitions conflict columns of one canonical run file (dicts of
     arrays; the run's metadata, :data:`RUN_COLUMNS`, as one value each)."""
-    import pyarrow.parquet as pq
-
     from pipeline.metrics.curves import CHANNELS_USED
     from pipeline.schema import read_run_arrays
     from pipeline.segment import segment_columns, segment_run
 
-    try:
-        present = set(pq.read_schema(path).names)
-    except OSError as err:
-        raise PipelineError(f"cannot read canonical run: {err}", file=path, hint="re-run `hsc ingest`") from None
-    # x, y and psi are never used: not reading them saves a quarter of the read
-    channels, meta = read_run_arrays(path, columns=[c for c in CHANNELS_USED if c in present])
+    # x, y and psi are never used: not reading them saves a quarter of the read; a channel the
+    # run lacks (the controller torques of a manual run) is left out by the read
+    channels, meta = read_run_arrays(path, columns=list(CHANNELS_USED))
     try:
         segments = segment_columns(channels, segment_cfg, road)
         if segments is None:
