@@ -152,17 +152,26 @@ def read_run(path: str | Path, columns: list[str] | None = None) -> tuple[pd.Dat
     return pd.DataFrame(channels, copy=False), meta
 
 
-def read_run_arrays(path: str | Path, columns: list[str] | None = None) -> tuple[dict[str, Any], RunMeta]:
-    """:func:`read_run` as a dict of float64 arrays (the per-run stages: no DataFrame per run)."""
+def read_run_arrays(path: str | Path, columns: list[str] | None = None,
+                    optional: tuple[str, ...] = ()) -> tuple[dict[str, Any], RunMeta]:
+    """:func:`read_run` as a dict of float64 arrays (the per-run stages: no DataFrame per run).
+
+    A channel of ``columns`` the run lacks is an error naming the file and the channel, unless
+    it is in ``optional`` (then it is left out: the controller torques of a manual run).
+    """
     path = Path(path)
     try:
         # one file, not a dataset: pq.read_table with columns goes through the dataset scanner,
-        # ~1 ms more per run; a column the file lacks is left out (the caller names it)
+        # ~1 ms more per run; ParquetFile.read leaves out a column the file lacks
         with pq.ParquetFile(path) as file:
             table = file.read(columns=columns)
     except (OSError, pa.ArrowInvalid) as err:
         raise PipelineError(f"cannot read canonical run: {err}", file=path,
                             hint="run `hsc run` (or `hsc ingest`): the run is made anew") from None
+    missing = [c for c in columns or () if c not in table.column_names and c not in optional]
+    if missing:
+        raise PipelineError(f"run lacks channel(s) {missing}", file=path, column=missing[0],
+                            hint="map them in params.yaml ingest.columns (docs/ingest.md) and re-run `hsc ingest`")
     # the metadata is in the table's schema already (no second open of the file for it, even
     # when only some columns were read); the columns go to float64 numpy arrays straight, without
     # pandas' Arrow conversion and a second float64 copy

@@ -59,8 +59,10 @@ COLUMN_DESCRIPTIONS = {
 _TORQUE_CHANNELS = {"driver_torque_nm": "torque_driver", "hsc_torque_nm": "torque_hsc",
                     "feedback_torque_nm": "torque_fb", "feedforward_torque_nm": "torque_ff"}
 _NEEDED = ("t", "station", "lateral", "curvature", "steer", "torque_driver")
-#: Every channel the metrics read (the controller torques only on haptic runs).
-CHANNELS_USED = (*_NEEDED, "torque_hsc", "torque_ff", "torque_fb")
+#: The controller's torques: on haptic runs only.
+CONTROLLER_CHANNELS = ("torque_hsc", "torque_ff", "torque_fb")
+#: Every channel the metrics read.
+CHANNELS_USED = (*_NEEDED, *CONTROLLER_CHANNELS)
 
 
 @dataclass(frozen=True)

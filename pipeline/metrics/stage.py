@@ -30,13 +30,13 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
                    definition: str | None = None, entropy_alpha_deg: float | None = None) -> tuple[dict, dict]:
     """Curve columns and all-definitions conflict columns of one canonical run file (dicts of
     arrays; the run's metadata, :data:`RUN_COLUMNS`, as one value each)."""
-    from pipeline.metrics.curves import CHANNELS_USED
+    from pipeline.metrics.curves import CHANNELS_USED, CONTROLLER_CHANNELS
     from pipeline.schema import read_run_arrays
     from pipeline.segment import segment_columns, segment_run
 
-    # x, y and psi are never used: not reading them saves a quarter of the read; a channel the
-    # run lacks (the controller torques of a manual run) is left out by the read
-    channels, meta = read_run_arrays(path, columns=list(CHANNELS_USED))
+    # x, y and psi are never used: not reading them saves a quarter of the read; a manual run
+    # has no controller torques
+    channels, meta = read_run_arrays(path, columns=list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
     try:
         segments = segment_columns(channels, segment_cfg, road)
         if segments is None:
