@@ -7,11 +7,10 @@ diff`` and ``dvc exp show`` list it) holds
   name) of ``reports/tables/objective_anova.csv``; ``p`` is the p-value the report applies
   (the sphericity-corrected one where ``correction`` is ``gg`` or ``hf``,
   :func:`pipeline.report.hypotheses.applied_anova`);
-* ``ff_change_pct.<measure>.<group | all>``: the change of the measure from the first to the
-  last feed-forward level of ``design.within.ff``, in per cent of the first,
-  ``100 (mean at last ff - mean at first ff) / mean at first ff``, the means taken over every
-  row of ``data/processed/condition_metrics.csv`` at that level (all HCRs, directions,
-  phases, participants; per group and for all groups together);
+* ``ff_change_pct.<measure>.<direction>.<phase>.<group | all>``: the ``change_pct`` of
+  ``reports/tables/objective_ff_change.csv`` (the objective stage's table the report shows:
+  the change from the first to the last feed-forward level of ``design.within.ff`` in per cent
+  of the first, over the marginal means, :func:`pipeline.objective.posthoc.ff_change`);
 * ``hypotheses.<id>.{verdict, supported}``: each declared hypothesis's verdict
   (:func:`pipeline.report.hypotheses.evaluate_hypotheses`) and 1 / 0 for supported / not
   (None when not evaluated), so that ``dvc metrics diff`` shows a flipped verdict.
@@ -37,7 +36,7 @@ METRICS_FILE = "reports/metrics.json"
 PLOTS_DIR = "reports/plots"
 CONDITION_PLOT = f"{PLOTS_DIR}/conflict_time_by_condition.csv"
 SIMULATION_PLOT = f"{PLOTS_DIR}/simulation_grid.csv"
-#: measures whose FF change is a headline number
+#: the measure of the condition plot
 FF_CHANGE_MEASURES = ("conflict_time_pct",)
 FF_FACTOR = "ff"
 
@@ -63,27 +62,13 @@ def anova_main_effects(table: pd.DataFrame) -> dict:
     return out
 
 
-def ff_change(conditions: pd.DataFrame, levels: list, measures=FF_CHANGE_MEASURES) -> dict:
-    """``{measure: {group: pct, "all": pct}}``: 100 (mean at last ff - mean at first ff) / mean at first ff."""
-    from pipeline.experiment import same_level
-
-    first, last = levels[0], levels[-1]
-    at_first = conditions[FF_FACTOR].map(lambda v: same_level(v, first))
-    at_last = conditions[FF_FACTOR].map(lambda v: same_level(v, last))
-    out = {}
-    for measure in measures:
-        if measure not in conditions:
-            continue
-        parts = [("all", slice(None))]
-        if "group" in conditions:
-            parts += [(str(g), conditions["group"] == g) for g in sorted(conditions["group"].dropna().unique(), key=str)]
-        per = {}
-        for name, sel in parts:
-            rows = conditions[sel] if not isinstance(sel, slice) else conditions
-            a = rows.loc[at_first[rows.index], measure].mean()
-            b = rows.loc[at_last[rows.index], measure].mean()
-            per[name] = _number(100 * (b - a) / a) if a else None
-        out[measure] = per
+def ff_change(table: pd.DataFrame) -> dict:
+    """``{measure: {direction: {phase: {group: pct}}}}`` from the objective stage's FF-change
+    table (``objective_ff_change.csv``): its ``change_pct``, None where it is not a number."""
+    out: dict = {}
+    for row in table.itertuples(index=False):
+        out.setdefault(row.measure, {}).setdefault(row.direction, {}).setdefault(row.phase, {})[str(row.group)] = \
+            _number(row.change_pct)
     return out
 
 
@@ -125,11 +110,11 @@ def write_metrics_and_plots(root: Path, params, verdicts: list | None = None) ->
     anova = root / "reports/tables/objective_anova.csv"
     if anova.exists():
         metrics["anova"] = anova_main_effects(pd.read_csv(anova))
+    change = root / "reports/tables/objective_ff_change.csv"
+    if change.exists():  # one definition of the FF change: the table the report shows
+        metrics["ff_change_pct"] = ff_change(pd.read_csv(change))
     conditions_path = root / "data/processed/condition_metrics.csv"
     conditions = pd.read_csv(conditions_path, dtype={"participant": str}) if conditions_path.exists() else None
-    levels = list(params.design.within.get(FF_FACTOR, [])) if params.design.within else []
-    if conditions is not None and FF_FACTOR in conditions and len(levels) >= 2:
-        metrics["ff_change_pct"] = ff_change(conditions, levels)
     if verdicts is None:
         verdicts = evaluate_hypotheses(params.report.hypotheses, root, params.design)
     if verdicts:

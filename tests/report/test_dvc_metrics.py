@@ -8,13 +8,10 @@ import pytest
 from pipeline.report.metrics import anova_main_effects, condition_curve, ff_change
 
 
-def test_ff_change_is_the_percent_change_of_the_means_per_group_and_overall():
-    # group a: ff 0.5 -> 10, 20 (mean 15); ff 0.92 -> 6, 6 (mean 6): 100 (6 - 15) / 15 = -60 %
-    # group b: ff 0.5 -> 4 ; ff 0.92 -> 5: +25 %; all: (10 + 20 + 4) / 3 = 34/3 -> (6 + 6 + 5) / 3 = 17/3: -50 %
-    t = pd.DataFrame({"group": ["a", "a", "a", "a", "b", "b"], "ff": [0.5, 0.5, 0.92, 0.92, 0.5, 0.92],
-                      "conflict_time_pct": [10, 20, 6, 6, 4, 5]})
-    out = ff_change(t, ["0.50", "0.92"])["conflict_time_pct"]  # levels compare numerically
-    assert out == {"all": pytest.approx(-50.0), "a": pytest.approx(-60.0), "b": pytest.approx(25.0)}
+def test_ff_change_takes_the_objective_stage_table_nested_by_measure_direction_phase_group():
+    t = pd.DataFrame({"measure": ["m", "m", "m"], "direction": ["left", "left", "right"], "phase": ["curve"] * 3,
+                      "group": ["a", "all", "all"], "change_pct": [-60.0, -50.0, math.nan]})
+    assert ff_change(t) == {"m": {"left": {"curve": {"a": -60.0, "all": -50.0}}, "right": {"curve": {"all": None}}}}
 
 
 def test_main_effects_take_the_applied_p_and_skip_interactions():

@@ -113,12 +113,17 @@ def test_dvc_metrics_show_the_tables_headline_numbers(project):
         p = {"gg": row.p_gg, "hf": row.p_hf}.get(row.correction, row.p)
         assert (got["F"] is None and np.isnan(row.F)) or got["F"] == pytest.approx(row.F, rel=1e-12)
         assert (got["p"] is None and np.isnan(p)) or got["p"] == pytest.approx(p, rel=1e-12)
+    # the FF change is the report's (marginal means: per group the mean over the HCRs of the cell
+    # means, "all" the mean of the group means), recomputed here from condition_metrics.csv
     cond = pd.read_csv(proj / "data/processed/condition_metrics.csv", dtype={"participant": str})
     lo, hi = sorted(cond.ff.unique())[0], sorted(cond.ff.unique())[-1]  # the demo's ff levels are ascending
-    for name, rows in [("all", cond), *cond.groupby("group")]:
-        means = rows.groupby("ff").conflict_time_pct.mean()
-        want = 100 * (means[hi] - means[lo]) / means[lo]
-        assert metrics["ff_change_pct"]["conflict_time_pct"][name] == pytest.approx(want, rel=1e-12), name
+    for (direction, phase), rows in cond.groupby(["direction", "phase"]):
+        cells = rows.groupby(["group", "ff", "hcr"]).conflict_time_pct.mean().groupby(["group", "ff"]).mean()
+        group_means = {g: (cells[(g, lo)], cells[(g, hi)]) for g in rows.group.unique()}
+        everyone = tuple(np.mean([m[i] for m in group_means.values()]) for i in (0, 1))
+        for name, (low, high) in [*group_means.items(), ("all", everyone)]:
+            got = metrics["ff_change_pct"]["conflict_time_pct"][direction][phase][name]
+            assert got == pytest.approx(100 * (high - low) / low, rel=1e-9), (direction, phase, name)
     params = load_params(proj / "params.yaml")
     verdicts = {h.id: h.verdict for h in evaluate_hypotheses(params.report.hypotheses, proj, params.design)}
     assert {k: v["verdict"] for k, v in metrics["hypotheses"].items()} == verdicts
