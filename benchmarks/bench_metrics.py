@@ -4,7 +4,7 @@ Uses data/processed/runs if it holds runs, otherwise generates N runs of 18,000 
 (180 s at 100 Hz on the default road) into a temporary folder. Prints both times and their
 ratio (target: metrics within 2x of the plain read).
 
-    python benchmarks/bench_metrics.py [--n 100] [--workers 0] [--runs DIR]
+    python benchmarks/bench_metrics.py [--n 100] [--workers 0] [--runs DIR] [--repeat 5]
 """
 
 from __future__ import annotations
@@ -56,6 +56,7 @@ def main() -> int:
     ap.add_argument("--n", type=int, default=100, help="runs to generate when no dataset is present")
     ap.add_argument("--workers", type=int, default=0, help="metrics worker processes (0 = cores)")
     ap.add_argument("--runs", default=str(ROOT / "data/processed/runs"))
+    ap.add_argument("--repeat", type=int, default=5, help="rounds of the three timings (the median round is reported)")
     args = ap.parse_args()
     params = load_params(ROOT / "params.yaml")
     runs_dir = Path(args.runs)
@@ -77,26 +78,33 @@ def main() -> int:
     compute_metrics(files[:2], params.metrics, params.segment, road, params.road.lane_width_m, params.road.car_width_m, workers=1)
 
     # two baselines: pyarrow's own read of each whole file (every channel, to Arrow), as the
-    # ingest benchmark; and the pipeline's read_run (every channel to a float64 DataFrame)
-    t0 = time.perf_counter()
-    n_samples = sum(pq.read_table(f).num_rows for f in files)
-    t_read = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for f in files:
-        read_run(f)
-    t_read_run = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    table, conflicts = compute_metrics(files, params.metrics, params.segment, road, params.road.lane_width_m,
-                                       params.road.car_width_m, workers=workers)
-    t_metrics = time.perf_counter() - t0
+    # ingest benchmark; and the pipeline's read_run (every channel to a float64 DataFrame).
+    # The three are measured in turn, --repeat times: this machine's speed drifts by a third
+    # within a minute, so a ratio is taken within each round and the median round reported.
+    rounds = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        n_samples = sum(pq.read_table(f).num_rows for f in files)
+        t_read = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for f in files:
+            read_run(f)
+        t_read_run = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        table, conflicts = compute_metrics(files, params.metrics, params.segment, road, params.road.lane_width_m,
+                                           params.road.car_width_m, workers=workers)
+        t_metrics = time.perf_counter() - t0
+        rounds.append((t_metrics / t_read, t_read, t_metrics, t_read_run))
+    rounds.sort()
+    ratio, t_read, t_metrics, t_read_run = rounds[len(rounds) // 2]
 
     print(f"bench_metrics: {source}, {n_samples:,} samples, {len(table):,} curve-phase rows "
-          f"(+ {len(conflicts):,} conflict rows for all definitions), {workers} worker(s)")
+          f"(+ {len(conflicts):,} conflict rows for all definitions), {workers} worker(s); median of {len(rounds)} rounds")
     print(f"  plain read (pq.read_table of every file, 1 process):  {t_read:7.3f} s")
     print(f"  hsc metrics (read + segment + all metrics): {t_metrics:7.3f} s")
     print(f"  read_run of every file, 1 process:   {t_read_run:7.3f} s")
-    print(f"  ratio metrics / pq.read_table: {t_metrics / t_read:.2f}; metrics / read_run: {t_metrics / t_read_run:.2f} (target <= 2)")
+    print(f"  ratio metrics / pq.read_table: {ratio:.2f} (rounds: {', '.join(f'{r[0]:.2f}' for r in rounds)}); "
+          f"metrics / read_run: {t_metrics / t_read_run:.2f} (target <= 2)")
     if tmp is not None:
         tmp.cleanup()
     return 0

@@ -134,7 +134,22 @@ def _run_one(func: Callable[..., T], item: Any) -> T:
     return result
 
 
+def _run_chunk(func: Callable[..., T], items: Sequence[Any]) -> list[T]:
+    return [_run_one(func, it) for it in items]
+
+
 # -- in the parent ----------------------------------------------------------------------------
+#: Most items sent to a local worker at once. A task costs ~0.3 ms of pickling and queueing in
+#: the parent, which shares the cores with the workers: per-run stages whose runs take a few
+#: milliseconds lost a fifth of the second core to it. Small enough to balance the workers' load.
+MAX_CHUNK = 16
+
+
+def chunk_size(n_items: int, n_workers: int) -> int:
+    """Items per task: about 8 tasks per worker, at most :data:`MAX_CHUNK` items each."""
+    return max(1, min(MAX_CHUNK, n_items // (8 * n_workers)))
+
+
 def _stop_pool(pool: ProcessPoolExecutor) -> None:
     """Stop every worker of ``pool`` now (SIGTERM, then SIGKILL after the grace) and drop queued runs."""
     processes = list((getattr(pool, "_processes", None) or {}).values())
@@ -231,10 +246,14 @@ def map_runs(
     else:
         call = _with_shared(func, shared)
     pool = ProcessPoolExecutor(max_workers=n, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),))
+    size = chunk_size(len(items), n)
     try:
-        futures = {pool.submit(_run_one, call, it): i for i, it in enumerate(items)}
-        for fut in tqdm(as_completed(futures), total=len(items), desc=desc, unit="run", disable=not show, file=sys.stderr):
-            results[futures[fut]] = fut.result()
+        futures = {pool.submit(_run_chunk, call, items[i:i + size]): i for i in range(0, len(items), size)}
+        with tqdm(total=len(items), desc=desc, unit="run", disable=not show, file=sys.stderr) as bar:
+            for fut in as_completed(futures):
+                chunk = fut.result()
+                results[futures[fut]:futures[fut] + len(chunk)] = chunk
+                bar.update(len(chunk))
     except BaseException:
         _stop_pool(pool)
         raise

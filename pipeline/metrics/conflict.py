@@ -264,21 +264,25 @@ def phase_conflict(indicator: ConflictIndicator, driver: np.ndarray, phase: np.n
     >>> float(phase_conflict(ind, driver, phase, "time_weighted")["conflict_torque_nm"][0])  # (3 + 4) / 4
     1.75
     """
-    if torque not in CONFLICT_TORQUES:
-        raise PipelineError(f"unknown conflict torque {torque!r}", column="metrics.conflict_torque",
-                            hint=f"use one of {', '.join(CONFLICT_TORQUES)}")
     phase = np.asarray(phase, dtype=bool)
     mask = indicator.mask & phase
     diff = np.abs(indicator.opponent - driver)
-    n_phase = phase.sum(axis=-1)
-    n_conf = mask.sum(axis=-1)
+    return conflict_columns(phase.sum(axis=-1), mask.sum(axis=-1), np.where(mask, diff, 0.0).sum(axis=-1),
+                            np.where(phase, diff, 0.0).sum(axis=-1), torque)
+
+
+def conflict_columns(n_phase: np.ndarray, n_conflict: np.ndarray, diff_in_conflict: np.ndarray, diff_total: np.ndarray,
+                     torque: str = "mean_in_conflict") -> dict[str, np.ndarray]:
+    """:func:`phase_conflict`'s columns from its sums per phase: N, |C|, sum_C d and sum d."""
+    if torque not in CONFLICT_TORQUES:
+        raise PipelineError(f"unknown conflict torque {torque!r}", column="metrics.conflict_torque",
+                            hint=f"use one of {', '.join(CONFLICT_TORQUES)}")
     with np.errstate(invalid="ignore", divide="ignore"):
-        time_pct = np.where(n_phase > 0, 100.0 * n_conf / n_phase, np.nan)
-        in_conflict = np.where(mask, diff, 0.0).sum(axis=-1)
+        time_pct = np.where(n_phase > 0, 100.0 * n_conflict / n_phase, np.nan)
         if torque == "mean_in_conflict":
-            value = np.where(n_conf > 0, in_conflict / n_conf, 0.0)
+            value = np.where(n_conflict > 0, diff_in_conflict / n_conflict, 0.0)
         else:
-            value = in_conflict / n_phase
+            value = diff_in_conflict / n_phase
         value = np.where(n_phase > 0, value, np.nan)
-        torque_all = np.where(n_phase > 0, np.where(phase, diff, 0.0).sum(axis=-1) / n_phase, np.nan)
+        torque_all = np.where(n_phase > 0, diff_total / n_phase, np.nan)
     return {"conflict_time_pct": time_pct, "conflict_torque_nm": value, "conflict_torque_all_nm": torque_all}

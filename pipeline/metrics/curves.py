@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import PipelineError
-from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, WindowTorques, get_definition, phase_conflict
+from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, WindowTorques, conflict_columns, get_definition
 from pipeline.metrics.driving import (
     entropy_alpha,
     frenet_kinematics,
@@ -115,6 +115,81 @@ def curve_windows(segments, n_samples: int) -> CurveWindows:
     return CurveWindows(index, prep, curve, prep_start, prep_len, curve_start, curve_len)
 
 
+@dataclass(frozen=True)
+class PhaseSamples:
+    """The samples of every phase of a run end to end, in the curve table's row order
+    (curve 1 prepositioning, curve 1 curve, curve 2 prepositioning, ...).
+
+    A per-phase metric is then one ``ufunc.reduceat`` over a flat array: no padding, no masks
+    and one pass for both phases; phases that overlap (curves closer together than their
+    windows) each keep their own samples. ``start`` / ``length``: each phase row's first sample
+    in the run and its number of samples; ``index``: the flat layout's sample indices into the run.
+    """
+
+    start: np.ndarray
+    length: np.ndarray
+    index: np.ndarray
+    #: position in the flat layout where each non-empty row begins (reduceat's indices)
+    first: np.ndarray
+    nonempty: np.ndarray
+
+    def take(self, values: np.ndarray) -> np.ndarray:
+        """``values`` (one per run sample) in the flat layout."""
+        return np.asarray(values, dtype=float)[self.index]
+
+    def reduce(self, ufunc: np.ufunc, flat: np.ndarray, empty: float = np.nan) -> np.ndarray:
+        """``ufunc`` reduced over each row's samples of ``flat``; ``empty`` for an empty row."""
+        out = np.full(self.length.size, empty, dtype=float)
+        if self.first.size:
+            out[self.nonempty] = ufunc.reduceat(flat, self.first)
+        return out
+
+    def sum(self, flat: np.ndarray) -> np.ndarray:
+        return self.reduce(np.add, flat, 0.0)
+
+    def spread(self, per_row: np.ndarray) -> np.ndarray:
+        """One value per row repeated over the row's samples (the flat layout)."""
+        return np.repeat(per_row, self.length)
+
+    def row_starts(self) -> np.ndarray:
+        """Boolean flat array, True at each row's first sample."""
+        out = np.zeros(self.index.size, dtype=bool)
+        out[self.first] = True
+        return out
+
+
+def phase_samples(windows: CurveWindows) -> PhaseSamples:
+    """The phases of ``windows`` as :class:`PhaseSamples` (the row-major order of the windows'
+    valid samples: a window is its prepositioning followed by its curve phase)."""
+    start = _interleave(windows.prep_start, windows.curve_start).astype(np.int64)
+    length = _interleave(windows.prep_len, windows.curve_len).astype(np.int64)
+    offsets = np.cumsum(length) - length
+    index = np.arange(int(length.sum()), dtype=np.int64) - np.repeat(offsets - start, length)
+    nonempty = length > 0
+    return PhaseSamples(start, length, index, offsets[nonempty], nonempty)
+
+
+def _flat_lane_exceedances(lateral: np.ndarray, phases: PhaseSamples, fs_hz: float, lane_width_m: float,
+                           car_width_m: float) -> tuple[np.ndarray, np.ndarray]:
+    # :func:`~pipeline.metrics.driving.lane_exceedances` of each phase row (tested against it)
+    with np.errstate(invalid="ignore"):
+        over = np.abs(lateral) > (lane_width_m - car_width_m) / 2.0
+    before = np.zeros_like(over)
+    before[1:] = over[:-1]
+    before[phases.first] = False
+    return phases.sum(over & ~before), phases.sum(over) / fs_hz
+
+
+def _flat_sd(values: np.ndarray, phases: PhaseSamples) -> np.ndarray:
+    # numpy.nanstd(ddof=1) of each phase row: two passes, NaN samples left out
+    finite = np.isfinite(values)
+    n = phases.sum(finite)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = phases.sum(np.where(finite, values, 0.0)) / n
+        dev = np.where(finite, values - phases.spread(mean), 0.0)
+        return np.sqrt(phases.sum(dev * dev) / (n - 1))
+
+
 def _stacked_phase(values: np.ndarray, start: np.ndarray, length: np.ndarray, rows: np.ndarray) -> np.ndarray:
     return values[start[rows, None] + np.arange(length[rows[0]])[None, :]]
 
@@ -186,20 +261,26 @@ def conflict_params(cfg) -> ConflictParams:
     return ConflictParams(cfg.weber_fraction, cfg.curve_threshold_fraction, cfg.conflict_max_window, cfg.conflict_torque)
 
 
-def conflict_tables(torques: WindowTorques, params: ConflictParams, definitions: list[str] | None = None) -> dict[str, dict[str, dict[str, np.ndarray]]]:
-    """definition -> phase -> {conflict_time_pct, conflict_torque_nm, conflict_torque_all_nm} per curve."""
-    out = {}
+def conflict_tables(torques: WindowTorques, phases: PhaseSamples, params: ConflictParams,
+                    definitions: list[str] | None = None) -> dict[str, dict[str, np.ndarray]]:
+    """definition -> {conflict_time_pct, conflict_torque_nm, conflict_torque_all_nm}, one value per
+    phase row of ``phases`` (the windows' phases: :func:`~pipeline.metrics.conflict.phase_conflict`
+    of each, summed over the flat layout)."""
+    n_rows = phases.length.size
     haptic = bool(np.isfinite(torques.hsc).any())
+    valid = torques.valid
+    driver = torques.driver[valid]
+    out = {}
     for name in definitions or list(DEFINITIONS):
         definition = get_definition(name)
-        out[name] = {}
         if not haptic:  # no controller, no conflict: NaN without computing it (a manual run)
-            out[name] = {phase: {c: np.full(torques.driver.shape[0], np.nan) for c in CONFLICT_COLUMNS} for phase in PHASES}
+            out[name] = {c: np.full(n_rows, np.nan) for c in CONFLICT_COLUMNS}
             continue
         indicator = definition(torques, params)
-        for phase in PHASES:
-            mask = torques.prep if phase == "prepositioning" else torques.curve
-            out[name][phase] = phase_conflict(indicator, torques.driver, mask, params.torque)
+        in_conflict = indicator.mask[valid]
+        diff = np.abs(indicator.opponent[valid] - driver)
+        out[name] = conflict_columns(phases.length, phases.sum(in_conflict), phases.sum(np.where(in_conflict, diff, 0.0)),
+                                     phases.sum(diff), params.torque)
     return out
 
 
@@ -288,51 +369,42 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
     ch = {c: np.asarray(df[c], dtype=float) for c in CHANNELS_USED if c in df}
     n = len(ch["t"])
     windows = curve_windows(segments, n)
+    phases = phase_samples(windows)
     torques = window_torques(ch, windows)
     haptic = bool(np.isfinite(torques.hsc).any())
-    params = conflict_params(cfg)
     names = list(DEFINITIONS) if all_definitions else [definition]
-    conflicts = conflict_tables(torques, params, names)
+    conflicts = conflict_tables(torques, phases, conflict_params(cfg), names)
 
     t = ch["t"]
-    lateral = ch["lateral"]
     fs = sample_rate_hz(t) if n > 1 else float("nan")
-    kin = frenet_kinematics(t, ch["station"], lateral, ch["curvature"])
-    # TLC only where a window needs it (the kinematics need the whole run for their derivatives)
-    lat_w = windows.take(lateral)
-    tlc_w = time_to_line_crossing(lat_w, windows.take(kin.heading_error_rad),
-                                  windows.take(kin.heading_error_rate_radps), windows.take(kin.speed_mps),
-                                  lane_width_m, car_width_m, cfg.tlc_cap_s)
-    acc_w = np.abs(windows.take(kin.lateral_acc_mps2))
+    # the kinematics need the whole run for their derivatives; TLC only where a phase needs it
+    kin = frenet_kinematics(t, ch["station"], ch["lateral"], ch["curvature"])
+    lateral = phases.take(ch["lateral"])
+    tlc = time_to_line_crossing(lateral, phases.take(kin.heading_error_rad), phases.take(kin.heading_error_rate_radps),
+                                phases.take(kin.speed_mps), lane_width_m, car_width_m, cfg.tlc_cap_s)
     steer_deg = np.degrees(ch["steer"])
     interval_s = cfg.entropy_interval_s
     if entropy_alpha_deg is None:
         entropy_alpha_deg = run_entropy_alpha(ch["steer"], fs, interval_s, cfg.entropy_alpha_percentile) if n > 1 else float("nan")
-    torque_w = dict(zip(TORQUE_COLUMNS, (torques.driver, torques.hsc, torques.fb, torques.ff)))
 
-    per_phase = {}
-    for phase in PHASES:
-        mask = windows.phase_mask(phase)
-        n_phase = mask.sum(axis=1)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            cols = {"n_samples": n_phase, "duration_s": n_phase / fs}
-            cols.update({c: np.where(mask, np.abs(w), 0.0).sum(axis=1) / n_phase for c, w in torque_w.items()})
-            if not haptic:
-                cols.update({c: np.full(len(n_phase), np.nan) for c in TORQUE_COLUMNS[1:]})
-            cols.update(conflicts[definition][phase])
-            start, length = (windows.prep_start, windows.prep_len) if phase == "prepositioning" else (windows.curve_start, windows.curve_len)
-            cols["srr_per_min"] = _phase_reversal_rates(steer_deg, start, length, fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz,
-                                                        cfg.srr_window)
-            cols["tlc_min_s"] = np.where(n_phase > 0, np.min(np.where(mask, tlc_w, np.inf), axis=1, initial=np.inf), np.nan)
-            lat_phase = np.where(mask, lat_w, np.nan)
-            sd = sd_lateral_position(lat_phase, axis=1) if n_phase.size and lat_phase.shape[1] else np.full(n_phase.size, np.nan)
-            cols["sdlp_m"] = np.where(n_phase > 1, sd, np.nan)
-            cols["lat_acc_max_mps2"] = np.where(n_phase > 0, np.max(np.where(mask, acc_w, -np.inf), axis=1, initial=-np.inf), np.nan)
-            count, duration = lane_exceedances(lat_phase, fs, lane_width_m, car_width_m, axis=1) if lat_phase.shape[1] else (np.zeros(n_phase.size), np.zeros(n_phase.size))
-            cols["lane_exceedances"] = np.where(n_phase > 0, count, np.nan)
-            cols["lane_exceedance_s"] = np.where(n_phase > 0, duration, np.nan)
-            cols["steering_entropy"] = _phase_entropies(steer_deg, start, length, fs, entropy_alpha_deg, interval_s)
-        per_phase[phase] = cols
+    n_phase = phases.length
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cols = {"n_samples": n_phase, "duration_s": n_phase / fs}
+        for column, channel in _TORQUE_CHANNELS.items():
+            if channel in ch and (haptic or column == "driver_torque_nm"):
+                cols[column] = phases.sum(np.abs(phases.take(ch[channel]))) / n_phase
+            else:
+                cols[column] = np.full(n_phase.size, np.nan)
+        cols.update(conflicts[definition])
+        cols["srr_per_min"] = _phase_reversal_rates(steer_deg, phases.start, n_phase, fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz,
+                                                    cfg.srr_window)
+        cols["tlc_min_s"] = phases.reduce(np.minimum, tlc)
+        cols["sdlp_m"] = np.where(n_phase > 1, _flat_sd(lateral, phases), np.nan)
+        cols["lat_acc_max_mps2"] = phases.reduce(np.maximum, np.abs(phases.take(kin.lateral_acc_mps2)))
+        count, duration = _flat_lane_exceedances(lateral, phases, fs, lane_width_m, car_width_m)
+        cols["lane_exceedances"] = np.where(n_phase > 0, count, np.nan)
+        cols["lane_exceedance_s"] = np.where(n_phase > 0, duration, np.nan)
+        cols["steering_entropy"] = _phase_entropies(steer_deg, phases.start, n_phase, fs, entropy_alpha_deg, interval_s)
 
     n_curves = len(segments["curve"])
     keys = {
@@ -343,14 +415,14 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
     }
     table = dict(keys)
     for c in ["n_samples", "duration_s", *METRIC_COLUMNS]:
-        table[c] = _interleave(per_phase["prepositioning"][c], per_phase["curve"][c])
+        table[c] = cols[c]
     table["conflict_definition"] = np.full(2 * n_curves, definition, dtype=object)
     if not all_definitions:
         return table, None
     long = {k: np.tile(v, len(names)) for k, v in keys.items()}
     long["conflict_definition"] = np.repeat(np.array(names, dtype=object), 2 * n_curves)
     for c in CONFLICT_COLUMNS:
-        long[c] = np.concatenate([_interleave(conflicts[name]["prepositioning"][c], conflicts[name]["curve"][c]) for name in names])
+        long[c] = np.concatenate([conflicts[name][c] for name in names])
     return table, long
 
 

@@ -21,6 +21,25 @@ def test_serial_and_process_pool_keep_order():
     assert map_runs(_work, ITEMS, workers=2) == EXPECTED
 
 
+def _fails_at_57(x):
+    if x == 57:
+        raise PipelineError("item 57 is bad")
+    return x
+
+
+def test_runs_sent_in_chunks_keep_their_order_and_errors():
+    """A pool task carries several runs (the parent's per-task cost); results stay in item order,
+    an uneven last chunk included, and an error in the middle of a chunk still stops the map."""
+    from pipeline.parallel import MAX_CHUNK, chunk_size
+
+    items = list(range(211))
+    assert 1 < chunk_size(len(items), 2) <= MAX_CHUNK and len(items) % chunk_size(len(items), 2)
+    assert chunk_size(3, 2) == 1 and chunk_size(10_000, 2) == MAX_CHUNK
+    assert map_runs(_work, items, workers=2) == [math.sqrt(x) + x for x in items]
+    with pytest.raises(PipelineError, match="item 57"):
+        map_runs(_fails_at_57, items, workers=2)
+
+
 def _with_offset(x, shared):
     import os
 

@@ -1,0 +1,112 @@
+"""The flat phase layout (PhaseSamples) against the per-phase reference functions.
+
+The curve metrics reduce every phase of a run over one flat array; each reduction here is
+checked against the documented function applied to the phase's own slice, on phases that
+overlap, touch the run's ends and are empty.
+"""
+
+import numpy as np
+import pytest
+
+from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, get_definition, phase_conflict
+from pipeline.metrics.curves import (
+    _flat_lane_exceedances,
+    _flat_sd,
+    conflict_tables,
+    curve_windows,
+    phase_samples,
+    window_torques,
+)
+from pipeline.metrics.driving import lane_exceedances, sd_lateral_position
+
+N = 400
+# curve 2's prepositioning overlaps curve 1's curve phase; curve 3 starts at sample 0 with
+# an empty prepositioning; curve 4 is past the run's end (both phases empty)
+SEGMENTS = {
+    "i_prep_start": np.array([20, 90, 0, N]),
+    "i_curve_start": np.array([60, 130, 0, N]),
+    "i_curve_end": np.array([120, 200, 35, N]),
+}
+
+
+@pytest.fixture
+def layout():
+    windows = curve_windows(SEGMENTS, N)
+    return windows, phase_samples(windows)
+
+
+def _slices():
+    out = []
+    for i0, i1, i2 in zip(*SEGMENTS.values()):
+        out += [slice(i0, i1), slice(i1, i2)]
+    return out
+
+
+def test_rows_are_the_phases_in_table_order(layout):
+    _, phases = layout
+    values = np.arange(N, dtype=float)
+    flat = phases.take(values)
+    assert phases.length.tolist() == [sl.stop - sl.start for sl in _slices()]
+    pos = 0
+    for sl, n in zip(_slices(), phases.length):
+        assert flat[pos:pos + n].tolist() == values[sl].tolist()
+        pos += n
+    assert pos == flat.size
+
+
+def test_reductions_equal_numpy_on_each_slice(layout):
+    _, phases = layout
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=N)
+    flat = phases.take(x)
+    for got, func, empty in ((phases.sum(flat), np.sum, 0.0), (phases.reduce(np.maximum, flat), np.max, np.nan),
+                             (phases.reduce(np.minimum, flat), np.min, np.nan)):
+        want = [func(x[sl]) if sl.stop > sl.start else empty for sl in _slices()]
+        np.testing.assert_allclose(got, want, rtol=1e-14, atol=0)
+
+
+def test_lane_exceedances_and_sd_equal_the_documented_functions(layout):
+    _, phases = layout
+    rng = np.random.default_rng(1)
+    lateral = np.cumsum(rng.normal(scale=0.2, size=N))
+    lateral[100] = np.nan  # a NaN sample neither exceeds nor counts in the SD
+    count, duration = _flat_lane_exceedances(phases.take(lateral), phases, 10.0, 3.6, 1.8)
+    sd = _flat_sd(phases.take(lateral), phases)
+    for k, sl in enumerate(_slices()):
+        if sl.stop == sl.start:
+            assert count[k] == 0 and duration[k] == 0
+            continue
+        want_n, want_d = lane_exceedances(lateral[sl], 10.0, 3.6, 1.8)
+        assert (count[k], duration[k]) == (want_n, pytest.approx(want_d))
+        if sl.stop - sl.start > 1:
+            assert sd[k] == pytest.approx(float(sd_lateral_position(lateral[sl])), rel=1e-13)
+    assert count.sum() > 0  # the walk crosses the lane edges: the comparison is not of zeros
+
+
+@pytest.mark.parametrize("max_window", ["curve_window", "run"])
+@pytest.mark.parametrize("torque", ["mean_in_conflict", "time_weighted"])
+def test_conflict_tables_equal_phase_conflict_per_window(layout, max_window, torque):
+    windows, phases = layout
+    rng = np.random.default_rng(2)
+    channels = {"t": np.arange(N) / 100.0, **{c: rng.normal(size=N) for c in ("torque_driver", "torque_hsc", "torque_ff", "torque_fb")}}
+    torques = window_torques(channels, windows)
+    params = ConflictParams(max_window=max_window, torque=torque)
+    got = conflict_tables(torques, phases, params)
+    assert set(got) == set(DEFINITIONS)
+    for name, columns in got.items():
+        indicator = get_definition(name)(torques, params)
+        prep = phase_conflict(indicator, torques.driver, torques.prep, torque)
+        curve = phase_conflict(indicator, torques.driver, torques.curve, torque)
+        for column, values in columns.items():
+            want = np.stack([prep[column], curve[column]], axis=1).reshape(-1)
+            np.testing.assert_allclose(values, want, rtol=1e-12, atol=1e-12, err_msg=f"{name} {column}")
+        assert np.nanmax(columns["conflict_time_pct"]) > 0
+
+
+def test_manual_run_has_nan_conflicts_in_every_row(layout):
+    windows, phases = layout
+    channels = {"t": np.arange(N) / 100.0, "torque_driver": np.ones(N)}
+    got = conflict_tables(window_torques(channels, windows), phases, ConflictParams())
+    for columns in got.values():
+        for values in columns.values():
+            assert values.shape == (8,) and np.isnan(values).all()
