@@ -279,11 +279,15 @@ def stack_rows(parts: list[Any]) -> Any:
             return
         lengths = [len(next(iter(p["columns"].values()))) if p["columns"] else 0 for p in pending]
         columns: dict[str, Any] = {}
+        lengths = np.asarray(lengths, dtype=np.int64)
+        rows = [p for p, n in zip(pending, lengths) if n]  # a run without rows gives no value
         for name in pending[0]["meta"]:
-            values = [v for p, n in zip(pending, lengths) for v in [p["meta"][name]] * n]
+            values = [p["meta"][name] for p in rows]
             # the dtype run-by-run frames get once concatenated: a run's None makes the column object
             # (a frame of Nones is object), else pandas infers it from the values as from each run's
-            columns[name] = pd.Series(values, dtype=object) if any(v is None for v in values) else values
+            # (inferred from one value per run: the types are those of the repeated values)
+            per_run = pd.Series(values, dtype=object) if any(v is None for v in values) else pd.Series(values)
+            columns[name] = pd.Series(np.repeat(per_run.to_numpy(), lengths[lengths > 0]), dtype=per_run.dtype)
         for name in pending[0]["columns"]:
             columns[name] = np.concatenate([np.asarray(p["columns"][name]) for p in pending])
         columns[RUN_KEY] = np.repeat(np.array([p["key"] for p in pending], dtype=object), lengths)

@@ -234,10 +234,13 @@ def run_entropy_alpha(steer_rad: np.ndarray, fs_hz: float, interval_s: float = 0
     return entropy_alpha(steering_prediction_errors(np.degrees(np.asarray(steer_rad, dtype=float)), fs_hz, interval_s), percentile)
 
 
+def median_time_step_s(t_s: np.ndarray) -> float:
+    return float(np.median(np.diff(np.asarray(t_s, dtype=float))))
+
+
 def sample_rate_hz(t_s: np.ndarray) -> float:
     """Sampling rate from the median time step."""
-    dt = np.median(np.diff(np.asarray(t_s, dtype=float)))
-    return float(1.0 / dt)
+    return 1.0 / median_time_step_s(t_s)
 
 
 def window_torques(df, windows: CurveWindows) -> WindowTorques:
@@ -357,9 +360,10 @@ def _interleave(prep: np.ndarray, curve: np.ndarray) -> np.ndarray:
 
 def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width_m: float = 1.8,
                          definition: str | None = None, all_definitions: bool = False,
-                         entropy_alpha_deg: float | None = None) -> tuple[dict, dict | None]:
+                         entropy_alpha_deg: float | None = None, median_dt_s: float | None = None) -> tuple[dict, dict | None]:
     """:func:`curve_metrics` as dicts of column arrays (cheap to concatenate over many runs);
-    ``df`` and ``segments`` may be DataFrames or mappings of arrays."""
+    ``df`` and ``segments`` may be DataFrames or mappings of arrays; ``median_dt_s``: the run's
+    :func:`median_time_step_s` when the caller has it."""
     missing = [c for c in _NEEDED if c not in df]
     if missing:
         raise PipelineError(f"run lacks channel(s) {missing}", hint="re-run `hsc ingest` with a column mapping for them")
@@ -376,7 +380,10 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
     conflicts = conflict_tables(torques, phases, conflict_params(cfg), names)
 
     t = ch["t"]
-    fs = sample_rate_hz(t) if n > 1 else float("nan")
+    if n < 2:
+        fs = float("nan")
+    else:
+        fs = 1.0 / (median_time_step_s(t) if median_dt_s is None else median_dt_s)
     # the kinematics need the whole run for their derivatives; TLC only where a phase needs it
     kin = frenet_kinematics(t, ch["station"], ch["lateral"], ch["curvature"])
     lateral = phases.take(ch["lateral"])

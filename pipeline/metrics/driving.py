@@ -324,9 +324,14 @@ def steering_entropies(errors: np.ndarray, alpha: float) -> np.ndarray:
     out = np.full(e.shape[0], np.nan)
     if e.shape[1] == 0 or not np.isfinite(alpha) or alpha <= 0:
         return out
-    ring = np.digitize(np.abs(e), alpha * np.asarray(ENTROPY_EDGES), right=True)  # 0 (middle) .. 4
-    bins = 4 + np.sign(e).astype(int) * ring  # 0 .. 8
-    counts = np.stack([(bins == b).sum(axis=1) for b in range(9)], axis=1)
+    finite = np.isfinite(e)
+    e_finite = np.where(finite, e, 0.0)
+    ring = np.searchsorted(alpha * np.asarray(ENTROPY_EDGES), np.abs(e_finite), side="left")  # 0 (middle) .. 4
+    bins = 4 + np.sign(e_finite).astype(np.int64) * ring  # 0 .. 8
+    # one count per row and bin (bin b of row r is cell 9 r + b); a NaN error is in no bin
+    n_rows = e.shape[0]
+    cells = np.where(finite, bins + 9 * np.arange(n_rows)[:, None], 9 * n_rows)
+    counts = np.bincount(cells.ravel(), minlength=9 * n_rows + 1)[:-1].reshape(n_rows, 9)
     p = counts / e.shape[1]
     with np.errstate(divide="ignore", invalid="ignore"):
         terms = np.where(p > 0, -p * np.log(p) / np.log(9.0), 0.0)

@@ -30,7 +30,7 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
                    definition: str | None = None, entropy_alpha_deg: float | None = None) -> tuple[dict, dict]:
     """Curve columns and all-definitions conflict columns of one canonical run file (dicts of
     arrays; the run's metadata, :data:`RUN_COLUMNS`, as one value each)."""
-    from pipeline.metrics.curves import CHANNELS_USED, CONTROLLER_CHANNELS
+    from pipeline.metrics.curves import CHANNELS_USED, CONTROLLER_CHANNELS, median_time_step_s
     from pipeline.schema import read_run_arrays
     from pipeline.segment import segment_columns, segment_run
 
@@ -38,11 +38,12 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
     # has no controller torques
     channels, meta = read_run_arrays(path, columns=list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
     try:
-        segments = segment_columns(channels, segment_cfg, road)
+        dt = median_time_step_s(channels["t"]) if len(channels.get("t", ())) > 1 else None
+        segments = segment_columns(channels, segment_cfg, road, median_dt_s=dt)
         if segments is None:
             segments = segment_run(channels, segment_cfg, road)
         table, conflicts = curve_metric_columns(channels, segments, cfg, lane_width_m, car_width_m, definition, all_definitions=True,
-                                                entropy_alpha_deg=entropy_alpha_deg)
+                                                entropy_alpha_deg=entropy_alpha_deg, median_dt_s=dt)
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
     values = {c: getattr(meta, c) for c in RUN_COLUMNS}

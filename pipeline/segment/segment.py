@@ -87,12 +87,13 @@ def _road_curve_arrays(road: Road) -> tuple[np.ndarray, ...]:
     return cached
 
 
-def segment_columns(df: Any, cfg: Any, road: Road | None = None) -> dict[str, np.ndarray] | None:
+def segment_columns(df: Any, cfg: Any, road: Road | None = None, median_dt_s: float | None = None) -> dict[str, np.ndarray] | None:
     """:func:`segment_run` as a dict of column arrays (None for a run of fewer than 2 samples).
 
     ``df`` is a DataFrame or a mapping of channel arrays; the per-run stages call this rather
     than :func:`segment_run` because building a DataFrame per run costs more than the
-    segmentation itself.
+    segmentation itself. ``median_dt_s``: the run's median time step when the caller has it
+    (the metrics need it too; a median costs as much as the rest of the segmentation).
     """
     need = ["t", "station"] + (["curvature"] if cfg.source == "curvature" else [])
     for col in need:
@@ -129,7 +130,7 @@ def segment_columns(df: Any, cfg: Any, road: Road | None = None) -> dict[str, np
         t_curve_end = np.where(ends, time_at_station(t, station, np.minimum(s_end, station.max())), np.inf)
     else:
         t_curve_end = t_start + cfg.curve_s
-    half_dt = 0.5 * float(np.median(np.diff(t)))
+    half_dt = 0.5 * (float(np.median(np.diff(t))) if median_dt_s is None else median_dt_s)
     return {
         "curve": number.astype(int),
         "direction": direction,

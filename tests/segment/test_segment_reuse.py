@@ -142,14 +142,19 @@ def test_run_rows_stack_as_run_by_run_frames_would():
     DataFrame per run gave: same values, dtypes and order, reused frames kept in place."""
     from pipeline.cache import RUN_KEY, stack_rows
 
-    runs = [({"participant": "1", "hcr": None, "ff": None, "day": 1}, {"curve": np.array([1, 2]), "x": np.array([0.5, 1.5])}),
-            ({"participant": "2", "hcr": "R3L5", "ff": 0.5, "day": 2}, {"curve": np.array([1]), "x": np.array([2.5])}),
-            ({"participant": "3", "hcr": "R4L4", "ff": 0.92, "day": 2}, {"curve": np.array([], dtype=int), "x": np.array([])})]
+    # a run without rows brings no value: its None leaves the day column int, as before
+    runs = [({"participant": "1", "hcr": None, "ff": None, "day": 1, "training": True, "n": 1},
+             {"curve": np.array([1, 2]), "x": np.array([0.5, 1.5])}),
+            ({"participant": "2", "hcr": "R3L5", "ff": 0.5, "day": 2, "training": False, "n": 2.5},
+             {"curve": np.array([1]), "x": np.array([2.5])}),
+            ({"participant": "3", "hcr": "R4L4", "ff": 0.92, "day": None, "training": False, "n": 3},
+             {"curve": np.array([], dtype=int), "x": np.array([])})]
     old = [pd.DataFrame({**{k: [v] * len(c["curve"]) for k, v in meta.items()}, **c}).assign(**{RUN_KEY: f"k{i}"})
            for i, (meta, c) in enumerate(runs)]
     expected = pd.concat([f for f in old if len(f)], ignore_index=True)
     parts = [{"meta": meta, "columns": c, "key": f"k{i}"} for i, (meta, c) in enumerate(runs)]
     pd.testing.assert_frame_equal(stack_rows(parts), expected)
+    assert [str(expected[c].dtype) for c in ("day", "training", "n", "ff")] == ["int64", "bool", "float64", "object"]
     # a reused run (a DataFrame part) between computed ones keeps its place
     mixed = [parts[0], old[1], parts[2]]
     pd.testing.assert_frame_equal(stack_rows(mixed), expected)
