@@ -118,6 +118,10 @@ def _init_worker(parent_pid: int) -> None:
     if os.getppid() != parent_pid:  # the parent died before prctl took effect
         _leave(128 + signal.SIGTERM)
     threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True, name="hsc-orphan-watch").start()
+    # the pool is the parallelism: Arrow's own decoding threads in every worker only contend
+    # for the same cores (the metrics of the demo ran ~10 % slower with them)
+    if "pyarrow" in sys.modules:
+        sys.modules["pyarrow"].set_cpu_count(1)
 
 
 def _run_one(func: Callable[..., T], item: Any) -> T:

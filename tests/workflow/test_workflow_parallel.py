@@ -40,6 +40,22 @@ def test_runs_sent_in_chunks_keep_their_order_and_errors():
         map_runs(_fails_at_57, items, workers=2)
 
 
+def _arrow_threads(_):
+    import pyarrow
+
+    return pyarrow.cpu_count()
+
+
+def test_pool_workers_decode_with_one_arrow_thread():
+    """The pool is the parallelism: Arrow's decoding threads in each worker would contend for
+    the same cores; this process keeps its own."""
+    import pyarrow
+
+    before = pyarrow.cpu_count()
+    assert set(map_runs(_arrow_threads, list(range(4)), workers=2)) == {1}
+    assert pyarrow.cpu_count() == before
+
+
 def _with_offset(x, shared):
     import os
 
