@@ -1,8 +1,10 @@
 """Per-curve, per-phase metrics of one run (METHOD.md section 7).
 
-A run's curves are cut into windows (prepositioning + curve phase, from the segmentation) and
-stacked into 2-D arrays, one row per curve and one column per sample, so that every metric of
-every curve is a handful of numpy reductions over the whole run.
+A run's curves are cut into windows (prepositioning + curve phase, from the segmentation). The
+conflict definitions see them as 2-D arrays, one row per curve window and one column per sample
+(:class:`CurveWindows`: a window's threshold is its own maximum); every per-phase metric is a
+``ufunc.reduceat`` over the phases' samples laid end to end (:class:`PhaseSamples`: no padding,
+both phases of every curve in one pass), so a run's metrics are a handful of numpy passes.
 
 Day-1 (manual) runs have no controller: their HSC-torque columns (``hsc_torque_nm``,
 ``feedback_torque_nm``, ``feedforward_torque_nm``) and all conflict columns are NaN, by design;
