@@ -8,7 +8,7 @@ and units into a temporary folder, then times
 Prints both times and their ratio (target, issue 15: ingest with workers=1 within 1.2x of
 the serial plain read + write, both measured in this one run; pyarrow default options).
 
-    python benchmarks/bench_ingest.py [--runs 100] [--workers 1]
+    python benchmarks/bench_ingest.py [--runs 100] [--workers 1] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -68,6 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=100)
     ap.add_argument("--workers", type=int, default=1, help="ingest.workers (1 = serial, as the target; 0 = cores)")
+    ap.add_argument("--repeat", type=int, default=3, help="rounds of the two timings (the median round is reported)")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -77,25 +78,31 @@ def main(argv: list[str] | None = None) -> int:
         print(f"generated {args.runs} runs x {N_SAMPLES} samples in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
         files = sorted((tmp / "raw").glob("*.parquet"))
 
-        (tmp / "plain").mkdir()
-        t0 = time.perf_counter()
-        for f in files:
-            pq.write_table(pq.read_table(f), tmp / "plain" / f.name)
-        plain_s = time.perf_counter() - t0
-
         cfg = Config(columns={ch: {"column": c, "unit": u} for ch, (c, u, _) in LAB.items()}, workers=args.workers)
-        # a fresh cache folder: the runs are ingested, not found in an earlier run's per-run cache
-        os.environ["HSC_CACHE_DIR"] = str(tmp / "cache")
-        t0 = time.perf_counter()
-        summary = ingest_manifest(runs_csv, None, tmp / "out", cfg, RoadConfig(directions=DIRECTIONS), progress=False)
-        ingest_s = time.perf_counter() - t0
-        assert summary.ok, summary.text()
+        # the two are timed in turn, --repeat times (this machine's speed drifts by a third within
+        # a minute): the ratio of each round, and the round of the median ratio reported
+        rounds = []
+        for k in range(args.repeat):
+            (tmp / f"plain{k}").mkdir()
+            t0 = time.perf_counter()
+            for f in files:
+                pq.write_table(pq.read_table(f), tmp / f"plain{k}" / f.name)
+            plain_s = time.perf_counter() - t0
+            # a fresh cache folder: the runs are ingested, not found in an earlier run's per-run cache
+            os.environ["HSC_CACHE_DIR"] = str(tmp / f"cache{k}")
+            t0 = time.perf_counter()
+            summary = ingest_manifest(runs_csv, None, tmp / f"out{k}", cfg, RoadConfig(directions=DIRECTIONS), progress=False)
+            ingest_s = time.perf_counter() - t0
+            assert summary.ok, summary.text()
+            rounds.append((ingest_s / plain_s, plain_s, ingest_s))
+        rounds.sort()
+        ratio, plain_s, ingest_s = rounds[len(rounds) // 2]
     workers = args.workers or os.cpu_count()
-    print(f"runs: {args.runs} x {N_SAMPLES} samples, 12 channels; ingest workers: {workers}")
+    print(f"runs: {args.runs} x {N_SAMPLES} samples, 12 channels; ingest workers: {workers}; median of {len(rounds)} rounds")
     print(f"plain pyarrow read+write (serial): {plain_s:.2f} s ({1e3 * plain_s / args.runs:.1f} ms/run)")
     print(f"hsc ingest (ingest_manifest):      {ingest_s:.2f} s ({1e3 * ingest_s / args.runs:.1f} ms/run)")
     target = " (target <= 1.2 with workers=1)" if args.workers == 1 else ""
-    print(f"ratio ingest / plain: {ingest_s / plain_s:.2f}{target}")
+    print(f"ratio ingest / plain: {ratio:.2f}{target} (rounds: {', '.join(f'{r[0]:.2f}' for r in rounds)})")
     return 0
 
 

@@ -245,16 +245,20 @@ def sample_rate_hz(t_s: np.ndarray) -> float:
     return 1.0 / median_time_step_s(t_s)
 
 
-def window_torques(df, windows: CurveWindows) -> WindowTorques:
+def window_torques(df, windows: CurveWindows, run_maxima: bool = True) -> WindowTorques:
     """The run's torques (DataFrame or mapping of arrays) laid out as windows; missing
-    controller channels become NaN."""
-    nan = np.full(len(df["t"]), np.nan)
+    controller channels become NaN. ``run_maxima``: also record max |T_hsc| and max |T_fb| over
+    the whole run, which only ``conflict_max_window: run`` compares with."""
 
     def channel(name: str) -> np.ndarray:
-        return windows.take(np.asarray(df[name], dtype=float) if name in df else nan)
+        return windows.take(np.asarray(df[name], dtype=float)) if name in df else np.full(windows.index.shape, np.nan)
 
-    def run_max(name: str) -> float:
-        values = np.abs(np.asarray(df[name], dtype=float)) if name in df else nan
+    def run_max(name: str) -> float | None:
+        if not run_maxima:
+            return None
+        if name not in df:
+            return float("nan")
+        values = np.abs(np.asarray(df[name], dtype=float))
         return float(np.nanmax(values)) if np.isfinite(values).any() else float("nan")
 
     return WindowTorques(channel("torque_driver"), channel("torque_hsc"), channel("torque_ff"), channel("torque_fb"),
@@ -376,7 +380,7 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
     n = len(ch["t"])
     windows = curve_windows(segments, n)
     phases = phase_samples(windows)
-    torques = window_torques(ch, windows)
+    torques = window_torques(ch, windows, run_maxima=cfg.conflict_max_window == "run")
     haptic = bool(np.isfinite(torques.hsc).any())
     names = list(DEFINITIONS) if all_definitions else [definition]
     conflicts = conflict_tables(torques, phases, conflict_params(cfg), names)
