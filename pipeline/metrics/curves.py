@@ -23,8 +23,6 @@ from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, WindowTorques
 from pipeline.metrics.driving import (
     entropy_alpha,
     frenet_kinematics,
-    lane_exceedances,
-    sd_lateral_position,
     steering_entropies,
     steering_prediction_errors,
     steering_reversal_rates,
@@ -90,9 +88,6 @@ class CurveWindows:
         out[~(self.prep | self.curve)] = np.nan
         return out
 
-    def phase_mask(self, phase: str) -> np.ndarray:
-        return self.prep if phase == "prepositioning" else self.curve
-
 
 def _phase_bounds(segments) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     # The segmentation's documented row ranges (pipeline.segment.phase_slices):
@@ -152,12 +147,6 @@ class PhaseSamples:
     def spread(self, per_row: np.ndarray) -> np.ndarray:
         """One value per row repeated over the row's samples (the flat layout)."""
         return np.repeat(per_row, self.length)
-
-    def row_starts(self) -> np.ndarray:
-        """Boolean flat array, True at each row's first sample."""
-        out = np.zeros(self.index.size, dtype=bool)
-        out[self.first] = True
-        return out
 
 
 def phase_samples(windows: CurveWindows) -> PhaseSamples:
