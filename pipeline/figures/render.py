@@ -63,6 +63,12 @@ def _matplotlib_version() -> str:
     return version("matplotlib")
 
 
+#: zlib level of the PNG files. Level 1 instead of Pillow's 6 writes a 300 dpi figure in
+#: ~0.6 s instead of ~0.9 s for files ~12 % larger (lossless either way; the report embeds
+#: downscaled copies, so its size does not change).
+PNG_COMPRESS_LEVEL = 1
+
+
 def figure_bytes(fig, formats: tuple[str, ...] = FORMATS, dpi: int = DPI) -> dict[str, bytes]:
     """The files of ``fig`` in each format, at its own size.
 
@@ -75,12 +81,6 @@ def figure_bytes(fig, formats: tuple[str, ...] = FORMATS, dpi: int = DPI) -> dic
         fig.savefig(buf, format=fmt, dpi=dpi, **({"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if fmt == "png" else {}))
         files[fmt] = buf.getvalue()
     return files
-
-
-#: zlib level of the PNG files. Level 1 instead of Pillow's 6 writes a 300 dpi figure in
-#: ~0.6 s instead of ~0.9 s for files ~12 % larger (lossless either way; the report embeds
-#: downscaled copies, so its size does not change).
-PNG_COMPRESS_LEVEL = 1
 
 
 def _render(job: tuple) -> dict[str, bytes] | None:

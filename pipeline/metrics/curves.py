@@ -23,6 +23,8 @@ from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, WindowTorques
 from pipeline.metrics.driving import (
     entropy_alpha,
     frenet_kinematics,
+    lane_exceedances,
+    sd_lateral_position,
     steering_entropies,
     steering_prediction_errors,
     steering_reversal_rates,
@@ -136,9 +138,13 @@ class PhaseSamples:
 
     def reduce(self, ufunc: np.ufunc, flat: np.ndarray, empty: float = np.nan) -> np.ndarray:
         """``ufunc`` reduced over each row's samples of ``flat``; ``empty`` for an empty row."""
+        return self.per_row(ufunc.reduceat(flat, self.first), empty)
+
+    def per_row(self, nonempty_values: np.ndarray, empty: float = np.nan) -> np.ndarray:
+        """One value per row from one per non-empty row (a reduction over :attr:`first`, such as
+        :func:`~pipeline.metrics.driving.lane_exceedances` with ``starts``); ``empty`` elsewhere."""
         out = np.full(self.length.size, empty, dtype=float)
-        if self.first.size:
-            out[self.nonempty] = ufunc.reduceat(flat, self.first)
+        out[self.nonempty] = nonempty_values
         return out
 
     def sum(self, flat: np.ndarray) -> np.ndarray:
@@ -158,27 +164,6 @@ def phase_samples(windows: CurveWindows) -> PhaseSamples:
     index = np.arange(int(length.sum()), dtype=np.int64) - np.repeat(offsets - start, length)
     nonempty = length > 0
     return PhaseSamples(start, length, index, offsets[nonempty], nonempty)
-
-
-def _flat_lane_exceedances(lateral: np.ndarray, phases: PhaseSamples, fs_hz: float, lane_width_m: float,
-                           car_width_m: float) -> tuple[np.ndarray, np.ndarray]:
-    # :func:`~pipeline.metrics.driving.lane_exceedances` of each phase row (tested against it)
-    with np.errstate(invalid="ignore"):
-        over = np.abs(lateral) > (lane_width_m - car_width_m) / 2.0
-    before = np.zeros_like(over)
-    before[1:] = over[:-1]
-    before[phases.first] = False
-    return phases.sum(over & ~before), phases.sum(over) / fs_hz
-
-
-def _flat_sd(values: np.ndarray, phases: PhaseSamples) -> np.ndarray:
-    # numpy.nanstd(ddof=1) of each phase row: two passes, NaN samples left out
-    finite = np.isfinite(values)
-    n = phases.sum(finite)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = phases.sum(np.where(finite, values, 0.0)) / n
-        dev = np.where(finite, values - phases.spread(mean), 0.0)
-        return np.sqrt(phases.sum(dev * dev) / (n - 1))
 
 
 def _stacked_phase(values: np.ndarray, start: np.ndarray, length: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -401,11 +386,11 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
         cols["srr_per_min"] = _phase_reversal_rates(steer_deg, phases.start, n_phase, fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz,
                                                     cfg.srr_window)
         cols["tlc_min_s"] = phases.reduce(np.minimum, tlc)
-        cols["sdlp_m"] = np.where(n_phase > 1, _flat_sd(lateral, phases), np.nan)
+        cols["sdlp_m"] = np.where(n_phase > 1, phases.per_row(sd_lateral_position(lateral, starts=phases.first)), np.nan)
         cols["lat_acc_max_mps2"] = phases.reduce(np.maximum, np.abs(phases.take(kin.lateral_acc_mps2)))
-        count, duration = _flat_lane_exceedances(lateral, phases, fs, lane_width_m, car_width_m)
-        cols["lane_exceedances"] = np.where(n_phase > 0, count, np.nan)
-        cols["lane_exceedance_s"] = np.where(n_phase > 0, duration, np.nan)
+        count, duration = lane_exceedances(lateral, fs, lane_width_m, car_width_m, starts=phases.first)
+        cols["lane_exceedances"] = phases.per_row(count)
+        cols["lane_exceedance_s"] = phases.per_row(duration)
         cols["steering_entropy"] = _phase_entropies(steer_deg, phases.start, n_phase, fs, entropy_alpha_deg, interval_s)
 
     n_curves = len(segments["curve"])

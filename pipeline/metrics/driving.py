@@ -240,7 +240,7 @@ def windowed_reversal_rates(angle_deg: np.ndarray, fs_hz: float, start: np.ndarr
 # Lane exceedances
 # --------------------------------------------------------------------------------------------
 def lane_exceedances(lateral_m: np.ndarray, fs_hz: float, lane_width_m: float = 3.6, car_width_m: float = 1.8,
-                     axis: int = -1) -> tuple[np.ndarray, np.ndarray]:
+                     axis: int = -1, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Number and total duration [s] of lane exceedances (a car edge beyond a lane edge).
 
     A sample exceeds when |lateral| > lane_width/2 - car_width/2 (0.9 m by default); an
@@ -248,7 +248,9 @@ def lane_exceedances(lateral_m: np.ndarray, fs_hz: float, lane_width_m: float = 
     exceedance already under way at the first sample counts once). Duration = number of
     exceeding samples / fs. NaN samples (padding) never exceed.
 
-    Returns ``(count, duration_s)`` reduced over ``axis``.
+    Returns ``(count, duration_s)`` reduced over ``axis``; with ``starts``, ``lateral_m`` is
+    1-D and holds segments laid end to end (segment k from ``starts[k]`` to the next start,
+    each non-empty: the curve metrics' phases), and there is one value per segment.
 
     Examples
     --------
@@ -257,14 +259,25 @@ def lane_exceedances(lateral_m: np.ndarray, fs_hz: float, lane_width_m: float = 
     >>> n, d = lane_exceedances(lat, 10.0)
     >>> int(n), float(d)  # three runs: [0], [3, 4], [6]; 4 samples at 10 Hz
     (3, 0.4)
+    >>> lane_exceedances(lat, 10.0, starts=[0, 4])[0].tolist()  # [0, 3] begins at sample 3
+    [2, 2]
     """
-    lat = np.moveaxis(np.asarray(lateral_m, dtype=float), axis, -1)
+    lat = np.asarray(lateral_m, dtype=float)
+    if starts is None:  # each row a segment of the same length
+        lat = np.moveaxis(lat, axis, -1)
+        shape, n = lat.shape[:-1], lat.shape[-1]
+        if n == 0:
+            return np.zeros(shape, dtype=np.int64), np.zeros(shape)
+        count, duration = lane_exceedances(lat.reshape(-1), fs_hz, lane_width_m, car_width_m,
+                                           starts=np.arange(0, lat.size, n))
+        return count.reshape(shape), duration.reshape(shape)
+    starts = np.asarray(starts, dtype=np.int64)
     with np.errstate(invalid="ignore"):
         over = np.abs(lat) > (lane_width_m - car_width_m) / 2.0
     before = np.zeros_like(over)
-    before[..., 1:] = over[..., :-1]
-    count = (over & ~before).sum(axis=-1)
-    return count, over.sum(axis=-1) / fs_hz
+    before[1:] = over[:-1]
+    before[starts] = False  # a segment's first sample begins an exceedance of its own
+    return np.add.reduceat(over & ~before, starts), np.add.reduceat(over, starts) / fs_hz
 
 
 # --------------------------------------------------------------------------------------------
@@ -529,14 +542,28 @@ def time_to_line_crossing(
 # --------------------------------------------------------------------------------------------
 # Lateral position
 # --------------------------------------------------------------------------------------------
-def sd_lateral_position(lateral_m: np.ndarray, axis: int = -1) -> np.ndarray | float:
+def sd_lateral_position(lateral_m: np.ndarray, axis: int = -1, starts: np.ndarray | None = None) -> np.ndarray | float:
     """Standard deviation of lateral position, SDLP [m] (SAE J2944), sample SD (n - 1).
 
-    NaN entries (padding of shorter windows) are ignored.
+    NaN entries (padding of shorter windows) are ignored. With ``starts``, one SD per segment
+    of a 1-D signal of segments laid end to end (as :func:`lane_exceedances`): two passes,
+    numpy.nanstd's formula per segment.
 
     Examples
     --------
     >>> float(sd_lateral_position([0.0, 1.0, 2.0]))
     1.0
+    >>> sd_lateral_position([0.0, 1.0, 2.0, 5.0, np.nan, 7.0], starts=[0, 3]).tolist()
+    [1.0, 1.4142135623730951]
     """
-    return np.nanstd(np.asarray(lateral_m, dtype=float), axis=axis, ddof=1)
+    values = np.asarray(lateral_m, dtype=float)
+    if starts is None:
+        return np.nanstd(values, axis=axis, ddof=1)
+    starts = np.asarray(starts, dtype=np.int64)
+    finite = np.isfinite(values)
+    n = np.add.reduceat(finite, starts)
+    lengths = np.diff(np.append(starts, values.size))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.add.reduceat(np.where(finite, values, 0.0), starts) / n
+        dev = np.where(finite, values - np.repeat(mean, lengths), 0.0)
+        return np.sqrt(np.add.reduceat(dev * dev, starts) / (n - 1))

@@ -38,7 +38,7 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
     # has no controller torques
     channels, meta = read_run_arrays(path, columns=list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
     try:
-        dt = median_time_step_s(channels["t"]) if len(channels.get("t", ())) > 1 else None
+        dt = median_time_step_s(channels["t"]) if len(channels["t"]) > 1 else None
         segments = segment_columns(channels, segment_cfg, road, median_dt_s=dt)
         if segments is None:
             segments = segment_run(channels, segment_cfg, road)

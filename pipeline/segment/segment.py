@@ -93,7 +93,7 @@ def segment_columns(df: Any, cfg: Any, road: Road | None = None, median_dt_s: fl
     ``df`` is a DataFrame or a mapping of channel arrays; the per-run stages call this rather
     than :func:`segment_run` because building a DataFrame per run costs more than the
     segmentation itself. ``median_dt_s``: the run's median time step when the caller has it
-    (the metrics need it too; a median costs as much as the rest of the segmentation).
+    (the metrics need it too; the median is ~40 % of the segmentation's time).
     """
     need = ["t", "station"] + (["curvature"] if cfg.source == "curvature" else [])
     for col in need:

@@ -9,14 +9,7 @@ import numpy as np
 import pytest
 
 from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, get_definition, phase_conflict
-from pipeline.metrics.curves import (
-    _flat_lane_exceedances,
-    _flat_sd,
-    conflict_tables,
-    curve_windows,
-    phase_samples,
-    window_torques,
-)
+from pipeline.metrics.curves import conflict_tables, curve_windows, phase_samples, window_torques
 from pipeline.metrics.driving import lane_exceedances, sd_lateral_position
 
 N = 400
@@ -65,13 +58,16 @@ def test_reductions_equal_numpy_on_each_slice(layout):
         np.testing.assert_allclose(got, want, rtol=1e-14, atol=0)
 
 
-def test_lane_exceedances_and_sd_equal_the_documented_functions(layout):
+def test_lane_exceedances_and_sd_of_segments_equal_those_of_each_slice(layout):
+    """``starts`` (segments laid end to end) gives what the function gives on each phase alone."""
     _, phases = layout
     rng = np.random.default_rng(1)
     lateral = np.cumsum(rng.normal(scale=0.2, size=N))
     lateral[100] = np.nan  # a NaN sample neither exceeds nor counts in the SD
-    count, duration = _flat_lane_exceedances(phases.take(lateral), phases, 10.0, 3.6, 1.8)
-    sd = _flat_sd(phases.take(lateral), phases)
+    flat = phases.take(lateral)
+    n, d = lane_exceedances(flat, 10.0, 3.6, 1.8, starts=phases.first)
+    count, duration = phases.per_row(n, 0.0), phases.per_row(d, 0.0)
+    sd = phases.per_row(sd_lateral_position(flat, starts=phases.first))
     for k, sl in enumerate(_slices()):
         if sl.stop == sl.start:
             assert count[k] == 0 and duration[k] == 0
@@ -81,6 +77,18 @@ def test_lane_exceedances_and_sd_equal_the_documented_functions(layout):
         if sl.stop - sl.start > 1:
             assert sd[k] == pytest.approx(float(sd_lateral_position(lateral[sl])), rel=1e-13)
     assert count.sum() > 0  # the walk crosses the lane edges: the comparison is not of zeros
+
+
+def test_lane_exceedances_of_rows_are_those_of_each_row():
+    """The 2-D form (one row a window, NaN padding) equals the function on each row alone,
+    hand-counted on the first row."""
+    rows = np.array([[0.95, 0.0, -1.0, -1.2, np.nan], [1.0, 1.0, 0.0, 0.95, 0.0], [0.0] * 5])
+    count, duration = lane_exceedances(rows, 10.0)
+    assert count.tolist() == [2, 2, 0] and duration.tolist() == pytest.approx([0.3, 0.3, 0.0])
+    for row, c in zip(rows, count):
+        assert lane_exceedances(row, 10.0)[0] == c
+    assert lane_exceedances(rows.T, 10.0, axis=0)[0].tolist() == [2, 2, 0]
+    assert lane_exceedances(np.zeros((3, 0)), 10.0)[0].tolist() == [0, 0, 0]
 
 
 @pytest.mark.parametrize("max_window", ["curve_window", "run"])
