@@ -13,6 +13,7 @@ their driver-torque and driving metrics are computed as on day 2.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,7 @@ import pandas as pd
 from pipeline.errors import PipelineError
 from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, WindowTorques, conflict_columns, get_definition
 from pipeline.metrics.driving import (
+    FrenetKinematics,
     entropy_alpha,
     frenet_kinematics,
     lane_exceedances,
@@ -28,7 +30,7 @@ from pipeline.metrics.driving import (
     steering_entropies,
     steering_prediction_errors,
     steering_reversal_rates,
-    time_to_line_crossing,
+    time_to_line_crossing_from_rates,
     windowed_reversal_rates,
 )
 
@@ -164,6 +166,38 @@ def phase_samples(windows: CurveWindows) -> PhaseSamples:
     index = np.arange(int(length.sum()), dtype=np.int64) - np.repeat(offsets - start, length)
     nonempty = length > 0
     return PhaseSamples(start, length, index, offsets[nonempty], nonempty)
+
+
+#: Samples either side of a phase that its kinematics read: psi_e' at a sample takes psi_e of its
+#: neighbours, and psi_e there takes the rates, central differences of their own neighbours.
+KINEMATICS_REACH = 2
+
+
+def phase_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndarray, curvature_1pm: np.ndarray,
+                     phases: PhaseSamples) -> FrenetKinematics:
+    """:func:`~pipeline.metrics.driving.frenet_kinematics` of the run, in the flat layout of
+    ``phases``: bit for bit what computing them over the whole run and taking the phases' samples gives.
+
+    Only the samples within :data:`KINEMATICS_REACH` of a phase are computed (the phases cover
+    ~60 % of a demo run), as the blocks they form laid end to end. Where two blocks meet, the
+    differences mix the two blocks, but only in the reach, whose values no phase sample reads;
+    a block at the run's first or last sample keeps numpy's one-sided edge formula there.
+    """
+    n = len(t_s)
+    nonempty = phases.length > 0
+    if n < 3 or not nonempty.any():
+        kin = frenet_kinematics(t_s, station_m, lateral_m, curvature_1pm)
+        return FrenetKinematics(*(phases.take(getattr(kin, f.name)) for f in dataclasses.fields(kin)))
+    start = phases.start[nonempty]
+    edges = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(edges, np.maximum(start - KINEMATICS_REACH, 0), 1)
+    np.add.at(edges, np.minimum(start + phases.length[nonempty] + KINEMATICS_REACH, n), -1)
+    needed = np.cumsum(edges[:-1]) > 0
+    block = np.flatnonzero(needed)
+    kin = frenet_kinematics(*(np.asarray(v, dtype=float)[block] for v in (t_s, station_m, lateral_m, curvature_1pm)))
+    position = np.cumsum(needed) - 1
+    at = position[phases.index]
+    return FrenetKinematics(*(getattr(kin, f.name)[at] for f in dataclasses.fields(kin)))
 
 
 def _stacked_phase(values: np.ndarray, start: np.ndarray, length: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -321,7 +355,8 @@ def curve_metrics(
     * ``steering_entropy``: :func:`~pipeline.metrics.driving.steering_entropy` of the phase
       with the given alpha.
     * ``tlc_min_s``: minimum over the phase of
-      :func:`~pipeline.metrics.driving.time_to_line_crossing` (kinematics from the whole run).
+      :func:`~pipeline.metrics.driving.time_to_line_crossing` (kinematics from the whole run,
+      :func:`phase_kinematics`).
     * ``sdlp_m``: sample SD of ``lateral`` over the phase.
     * ``lat_acc_max_mps2``: max |V psi'| over the phase
       (:func:`~pipeline.metrics.driving.frenet_kinematics`).
@@ -364,11 +399,10 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
         fs = float("nan")
     else:
         fs = 1.0 / (median_time_step_s(t) if median_dt_s is None else median_dt_s)
-    # the kinematics need the whole run for their derivatives; TLC only where a phase needs it
-    kin = frenet_kinematics(t, ch["station"], ch["lateral"], ch["curvature"])
+    kin = phase_kinematics(t, ch["station"], ch["lateral"], ch["curvature"], phases)
     lateral = phases.take(ch["lateral"])
-    tlc = time_to_line_crossing(lateral, phases.take(kin.heading_error_rad), phases.take(kin.heading_error_rate_radps),
-                                phases.take(kin.speed_mps), lane_width_m, car_width_m, cfg.tlc_cap_s)
+    tlc = time_to_line_crossing_from_rates(lateral, kin.lateral_rate_mps, kin.along_rate_mps, kin.heading_error_rate_radps,
+                                           lane_width_m, car_width_m, cfg.tlc_cap_s)
     steer_deg = np.degrees(ch["steer"])
     interval_s = cfg.entropy_interval_s
     if entropy_alpha_deg is None:
@@ -387,7 +421,7 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
                                                     cfg.srr_window)
         cols["tlc_min_s"] = phases.reduce(np.minimum, tlc)
         cols["sdlp_m"] = np.where(n_phase > 1, phases.per_row(sd_lateral_position(lateral, starts=phases.first)), np.nan)
-        cols["lat_acc_max_mps2"] = phases.reduce(np.maximum, np.abs(phases.take(kin.lateral_acc_mps2)))
+        cols["lat_acc_max_mps2"] = phases.reduce(np.maximum, np.abs(kin.lateral_acc_mps2))
         count, duration = lane_exceedances(lateral, fs, lane_width_m, car_width_m, starts=phases.first)
         cols["lane_exceedances"] = phases.per_row(count)
         cols["lane_exceedance_s"] = phases.per_row(duration)

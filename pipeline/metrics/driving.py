@@ -29,6 +29,7 @@ __all__ = [
     "FrenetKinematics",
     "frenet_kinematics",
     "time_to_line_crossing",
+    "time_to_line_crossing_from_rates",
     "sd_lateral_position",
 ]
 
@@ -394,7 +395,8 @@ class FrenetKinematics:
 
     ``heading_error_rad``: psi_e, car heading minus road heading (positive = pointing left of
     the road direction); ``heading_error_rate_radps``: d psi_e / dt; ``speed_mps``: the car's
-    speed V; ``yaw_rate_radps``: d psi / dt of the car; ``lateral_acc_mps2``: V * d psi / dt.
+    speed V; ``yaw_rate_radps``: d psi / dt of the car; ``lateral_acc_mps2``: V * d psi / dt;
+    ``lateral_rate_mps``: y' (= V sin psi_e); ``along_rate_mps``: s' (1 - kappa y) (= V cos psi_e).
     """
 
     heading_error_rad: np.ndarray
@@ -402,6 +404,8 @@ class FrenetKinematics:
     speed_mps: np.ndarray
     yaw_rate_radps: np.ndarray
     lateral_acc_mps2: np.ndarray
+    lateral_rate_mps: np.ndarray
+    along_rate_mps: np.ndarray
 
 
 def time_derivative(t_s: np.ndarray):
@@ -466,11 +470,12 @@ def frenet_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndar
     s_dot = derivative(s)
     y_dot = derivative(y)
     along = s_dot * (1.0 - kappa * y)
-    speed = np.hypot(along, y_dot)
+    # not np.hypot: its overflow guard costs 4x, and a car's rates are far from overflowing
+    speed = np.sqrt(along * along + y_dot * y_dot)
     psi_e = np.arctan2(y_dot, along)
     psi_e_dot = derivative(psi_e)
     yaw_rate = kappa * s_dot + psi_e_dot
-    return FrenetKinematics(psi_e, psi_e_dot, speed, yaw_rate, speed * yaw_rate)
+    return FrenetKinematics(psi_e, psi_e_dot, speed, yaw_rate, speed * yaw_rate, y_dot, along)
 
 
 # --------------------------------------------------------------------------------------------
@@ -525,15 +530,44 @@ def time_to_line_crossing(
     >>> round(float(tlc[0]), 4)  # 0.9 m margin / (22.22 m/s * sin 0.02)
     2.0253
     """
-    y0 = np.asarray(lateral_m, dtype=float)
     psi = np.asarray(heading_error_rad, dtype=float)
-    psi_dot = np.asarray(heading_error_rate_radps, dtype=float)
     v = np.asarray(speed_mps, dtype=float)
+    return time_to_line_crossing_from_rates(lateral_m, v * np.sin(psi), v * np.cos(psi), heading_error_rate_radps,
+                                            lane_width_m, car_width_m, cap_s)
+
+
+def time_to_line_crossing_from_rates(
+    lateral_m: np.ndarray,
+    lateral_rate_mps: np.ndarray,
+    along_rate_mps: np.ndarray,
+    heading_error_rate_radps: np.ndarray,
+    lane_width_m: float = 3.6,
+    car_width_m: float = 1.8,
+    cap_s: float = 20.0,
+) -> np.ndarray:
+    """:func:`time_to_line_crossing` from the car's rates in road coordinates.
+
+    V sin(psi_e) = y' and V cos(psi_e) = s' (1 - kappa y) (:class:`FrenetKinematics`'s
+    ``lateral_rate_mps`` and ``along_rate_mps``), so with them the prediction
+
+        y(tau) - y0 = y' tau + 1/2 s' (1 - kappa y) psi_e' tau^2
+
+    needs no sine or cosine (the per-sample TLC of a whole dataset is a third cheaper). The same
+    margins, roots and cap as :func:`time_to_line_crossing`, which calls this function.
+
+    Examples
+    --------
+    >>> tlc = time_to_line_crossing_from_rates([0.0], [22.22 * np.sin(0.02)], [22.22 * np.cos(0.02)], [0.0])
+    >>> round(float(tlc[0]), 4)
+    2.0253
+    """
+    y0 = np.asarray(lateral_m, dtype=float)
+    psi_dot = np.asarray(heading_error_rate_radps, dtype=float)
     half_margin = (lane_width_m - car_width_m) / 2.0
     d_left = half_margin - y0
     d_right = half_margin + y0
-    a = 0.5 * v * np.cos(psi) * psi_dot
-    b = v * np.sin(psi)
+    a = 0.5 * np.asarray(along_rate_mps, dtype=float) * psi_dot
+    b = np.asarray(lateral_rate_mps, dtype=float)
     tlc = np.fmin(_first_positive_root(a, b, -d_left), _first_positive_root(a, b, d_right))
     tlc = np.where((d_left <= 0) | (d_right <= 0), 0.0, tlc)
     return np.minimum(tlc, cap_s)

@@ -131,3 +131,27 @@ def test_sdlp_by_hand():
     assert sd_lateral_position(np.array([1.0, 2.0, 3.0, 4.0])) == pytest.approx(np.sqrt(5 / 3))
     rows = np.array([[0.0, 2.0, np.nan], [1.0, 1.0, 1.0]])
     np.testing.assert_allclose(sd_lateral_position(rows, axis=1), [np.sqrt(2.0), 0.0])
+
+
+def test_tlc_from_the_kinematics_rates_equals_tlc_from_heading_and_speed():
+    """The curve metrics take TLC from y' and s'(1 - kappa y): the same prediction as from psi_e and V."""
+    from pipeline.metrics.driving import time_to_line_crossing_from_rates
+
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 60, 0.01)
+    y = 0.6 * np.sin(0.8 * t) + 0.3 * np.sin(2.3 * t + 1) + 0.002 * rng.normal(size=t.size).cumsum()
+    kappa = 0.005 * np.sin(0.2 * t)
+    k = frenet_kinematics(t, 22.0 * t, y, kappa)
+    want = time_to_line_crossing(y, k.heading_error_rad, k.heading_error_rate_radps, k.speed_mps, 3.6, 1.8, 20.0)
+    got = time_to_line_crossing_from_rates(y, k.lateral_rate_mps, k.along_rate_mps, k.heading_error_rate_radps, 3.6, 1.8, 20.0)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=0)
+    capped = time_to_line_crossing_from_rates(y, k.lateral_rate_mps, k.along_rate_mps, k.heading_error_rate_radps, 3.6, 1.8, 2.0)
+    assert (want == 0).any() and ((want > 0) & (want < 20)).mean() > 0.5 and (capped == 2.0).any()
+
+
+def test_tlc_from_rates_on_a_straight_path_is_margin_over_lateral_rate():
+    from pipeline.metrics.driving import time_to_line_crossing_from_rates
+
+    # to the left edge from 0.2 m; to the left edge from -0.3 m; to the right edge from -0.3 m; parallel
+    tlc = time_to_line_crossing_from_rates([0.2, -0.3, -0.3, 0.1], [0.5, 0.25, -0.25, 0.0], [22.0] * 4, [0.0] * 4)
+    np.testing.assert_allclose(tlc, [(0.9 - 0.2) / 0.5, (0.9 + 0.3) / 0.25, (0.9 - 0.3) / 0.25, 20.0], rtol=1e-12)

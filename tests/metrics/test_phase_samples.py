@@ -118,3 +118,42 @@ def test_manual_run_has_nan_conflicts_in_every_row(layout):
     for columns in got.values():
         for values in columns.values():
             assert values.shape == (8,) and np.isnan(values).all()
+
+
+def _wavy_run(n, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.009, 0.011, n))  # jittered: numpy.gradient's non-uniform path
+    station = 22.0 * t + 0.01 * rng.normal(size=n).cumsum()
+    lateral = 0.4 * np.sin(0.7 * t) + 0.01 * rng.normal(size=n)
+    curvature = 0.004 * np.sin(0.1 * t)
+    return t, station, lateral, curvature
+
+
+@pytest.mark.parametrize("segments", [
+    SEGMENTS,
+    # two curves one sample apart (their reaches overlap), the last phase ends at the run's end
+    {"i_prep_start": np.array([5, 101]), "i_curve_start": np.array([50, 150]), "i_curve_end": np.array([100, N])},
+    # blocks separated by exactly one sample outside both reaches; a one-sample phase at sample 1
+    {"i_prep_start": np.array([1, 2, 200]), "i_curve_start": np.array([1, 150, 240]), "i_curve_end": np.array([2, 195, 398])},
+])
+def test_phase_kinematics_equal_the_whole_run_kinematics_bit_for_bit(segments):
+    from pipeline.metrics.curves import phase_kinematics
+    from pipeline.metrics.driving import frenet_kinematics
+
+    run = _wavy_run(N)
+    phases = phase_samples(curve_windows(segments, N))
+    got = phase_kinematics(*run, phases)
+    whole = frenet_kinematics(*run)
+    for name in ("heading_error_rad", "heading_error_rate_radps", "speed_mps", "yaw_rate_radps", "lateral_acc_mps2",
+                 "lateral_rate_mps", "along_rate_mps"):
+        np.testing.assert_array_equal(getattr(got, name), phases.take(getattr(whole, name)), err_msg=name)
+
+
+def test_phase_kinematics_of_a_short_run_fall_back_to_the_whole_run():
+    from pipeline.metrics.curves import phase_kinematics
+    from pipeline.metrics.driving import frenet_kinematics
+
+    run = _wavy_run(2)
+    phases = phase_samples(curve_windows({"i_prep_start": np.array([0]), "i_curve_start": np.array([1]),
+                                          "i_curve_end": np.array([2])}, 2))
+    np.testing.assert_array_equal(phase_kinematics(*run, phases).speed_mps, frenet_kinematics(*run).speed_mps)
