@@ -69,9 +69,11 @@ def conflict_summary(mask: np.ndarray, torque_driver: np.ndarray, torque_hsc: np
 # --------------------------------------------------------------------------------------------
 # Named conflict definitions on a curve's window (prepositioning + curve phase)
 # --------------------------------------------------------------------------------------------
-# Every definition works on 2-D arrays, one row per curve window and one column per sample
-# (shorter windows padded with NaN), so that all curves of a run -- or of many runs -- are
-# evaluated in one vectorised pass.
+# Every definition is elementwise, plus two reductions over a window that the layout of its
+# samples provides (WindowTorques.window_max_abs, prep_mean_abs): here 2-D arrays, one row per
+# curve window and one column per sample (shorter windows padded with NaN), so that all curves
+# of a run -- or of many runs -- are evaluated in one vectorised pass; the curve metrics lay
+# the windows end to end instead (pipeline.metrics.curves.FlatWindowTorques).
 
 
 @dataclass(frozen=True)
@@ -96,6 +98,22 @@ class WindowTorques:
     @property
     def valid(self) -> np.ndarray:
         return self.prep | self.curve
+
+    def window_max_abs(self, values: np.ndarray) -> np.ndarray:
+        """max |values| over each window's samples, broadcastable against ``values``."""
+        return np.max(np.where(self.valid, np.abs(values), 0.0), axis=-1, keepdims=True)
+
+    def prep_mean_abs(self, values: np.ndarray) -> np.ndarray:
+        """mean |values| over each window's prepositioning samples (NaN where it has none),
+        broadcastable against ``values``."""
+        n = self.prep.sum(axis=-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.prep, np.abs(values), 0.0).sum(axis=-1, keepdims=True) / n
+
+    def per_window(self, run_max: np.ndarray | float) -> np.ndarray:
+        """A value per window (a scalar or one per window), broadcastable against the torques."""
+        value = np.asarray(run_max, dtype=float)
+        return np.broadcast_to(value, (self.driver.shape[0], 1)) if self.driver.ndim == 2 else value
 
 
 @dataclass(frozen=True)
@@ -126,27 +144,17 @@ class ConflictIndicator:
     opponent: np.ndarray
 
 
-def _window_max_abs(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    return np.max(np.where(valid, np.abs(values), 0.0), axis=-1, keepdims=True)
-
-
 def _threshold_max(values: np.ndarray, run_max, w: WindowTorques, p: ConflictParams, name: str) -> np.ndarray:
     """max |values| of the Weber threshold: over each window, or over each window's run."""
     if p.max_window == "curve_window":
-        return _window_max_abs(values, w.valid)
+        return w.window_max_abs(values)
     if p.max_window != "run":
         raise PipelineError(f"unknown conflict max window {p.max_window!r}", column="metrics.conflict_max_window",
                             hint=f"use one of {', '.join(MAX_WINDOWS)}")
     if run_max is None:
         raise PipelineError(f"max|{name}| over the run is not known for these windows", column="metrics.conflict_max_window",
                             hint="lay the windows out with pipeline.metrics.curves.window_torques, which records it")
-    return np.broadcast_to(np.asarray(run_max, dtype=float), (values.shape[0], 1)) if values.ndim == 2 else np.asarray(run_max, dtype=float)
-
-
-def _phase_mean_abs(values: np.ndarray, phase: np.ndarray) -> np.ndarray:
-    n = phase.sum(axis=-1, keepdims=True)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(phase, np.abs(values), 0.0).sum(axis=-1, keepdims=True) / n
+    return w.per_window(run_max)
 
 
 def conflict_thesis(w: WindowTorques, p: ConflictParams) -> ConflictIndicator:
@@ -166,9 +174,8 @@ def rescaled_feedforward(w: WindowTorques) -> np.ndarray:
     whole window). The scaling keeps zero and sign, so "the feedforward asks for no torque"
     maps to "the driver applies none" and only the *shape* of the two torques is compared.
     """
-    valid = w.valid
-    max_dr = _window_max_abs(w.driver, valid)
-    max_ff = _window_max_abs(w.ff, valid)
+    max_dr = w.window_max_abs(w.driver)
+    max_ff = w.window_max_abs(w.ff)
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = np.where(max_ff > 0, max_dr / max_ff, 0.0)
     return w.ff * scale
@@ -184,7 +191,7 @@ def conflict_appendix_e_area(w: WindowTorques, p: ConflictParams) -> ConflictInd
     """
     ff_scaled = rescaled_feedforward(w)
     gap = np.abs(w.driver - ff_scaled)
-    mask = (gap > p.weber_fraction * _window_max_abs(w.driver, w.valid)) & w.valid
+    mask = (gap > p.weber_fraction * w.window_max_abs(w.driver)) & w.valid
     return ConflictIndicator(mask, ff_scaled)
 
 
@@ -198,7 +205,7 @@ def conflict_appendix_e_threshold(w: WindowTorques, p: ConflictParams) -> Confli
     Opponent: T_hsc.
     """
     base = conflict_thesis(w, p)
-    prep_level = _phase_mean_abs(w.driver, w.prep)
+    prep_level = w.prep_mean_abs(w.driver)
     above = np.abs(w.driver) > (1.0 + p.curve_threshold_fraction) * np.nan_to_num(prep_level, nan=0.0)
     mask = base.mask & (w.prep | (w.curve & above))
     return ConflictIndicator(mask, w.hsc)

@@ -253,6 +253,14 @@ def sample_rate_hz(t_s: np.ndarray) -> float:
     return 1.0 / median_time_step_s(t_s)
 
 
+def _run_max_abs(df, name: str) -> float:
+    """max |channel| over the whole run (NaN without the channel or a finite sample)."""
+    if name not in df:
+        return float("nan")
+    values = np.abs(np.asarray(df[name], dtype=float))
+    return float(np.nanmax(values)) if np.isfinite(values).any() else float("nan")
+
+
 def window_torques(df, windows: CurveWindows, run_maxima: bool = True) -> WindowTorques:
     """The run's torques (DataFrame or mapping of arrays) laid out as windows; missing
     controller channels become NaN. ``run_maxima``: also record max |T_hsc| and max |T_fb| over
@@ -261,16 +269,51 @@ def window_torques(df, windows: CurveWindows, run_maxima: bool = True) -> Window
     def channel(name: str) -> np.ndarray:
         return windows.take(np.asarray(df[name], dtype=float)) if name in df else np.full(windows.index.shape, np.nan)
 
-    def run_max(name: str) -> float | None:
-        if not run_maxima:
-            return None
-        if name not in df:
-            return float("nan")
-        values = np.abs(np.asarray(df[name], dtype=float))
-        return float(np.nanmax(values)) if np.isfinite(values).any() else float("nan")
-
+    maxima = (_run_max_abs(df, "torque_hsc"), _run_max_abs(df, "torque_fb")) if run_maxima else (None, None)
     return WindowTorques(channel("torque_driver"), channel("torque_hsc"), channel("torque_ff"), channel("torque_fb"),
-                         windows.prep, windows.curve, run_max("torque_hsc"), run_max("torque_fb"))
+                         windows.prep, windows.curve, *maxima)
+
+
+@dataclass(frozen=True)
+class FlatWindowTorques(WindowTorques):
+    """:class:`~pipeline.metrics.conflict.WindowTorques` of a run's windows laid end to end, in
+    the flat layout of ``phases`` (a window = its prepositioning row followed by its curve row).
+
+    The arrays are 1-D, with no padding; the two window reductions are ``ufunc.reduceat``s over
+    the windows' samples, spread back over them. The conflict definitions give the same
+    indicator on the window's samples as on the 2-D layout (tests/metrics/test_phase_samples.py).
+    """
+
+    phases: PhaseSamples | None = None
+
+    def _windows(self) -> tuple[np.ndarray, np.ndarray]:
+        length = self.phases.length[0::2] + self.phases.length[1::2]
+        return (np.cumsum(length) - length)[length > 0], length[length > 0]
+
+    def window_max_abs(self, values: np.ndarray) -> np.ndarray:
+        first, length = self._windows()
+        return np.repeat(np.maximum.reduceat(np.abs(values), first), length)
+
+    def prep_mean_abs(self, values: np.ndarray) -> np.ndarray:
+        n_prep = self.phases.length[0::2]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            level = self.phases.sum(np.abs(values))[0::2] / n_prep
+        return np.repeat(level, n_prep + self.phases.length[1::2])
+
+    def per_window(self, run_max: np.ndarray | float) -> np.ndarray:
+        return np.asarray(run_max, dtype=float)
+
+
+def flat_window_torques(df, phases: PhaseSamples, run_maxima: bool = True) -> FlatWindowTorques:
+    """:func:`window_torques` in the flat layout of ``phases``."""
+
+    def channel(name: str) -> np.ndarray:
+        return phases.take(df[name]) if name in df else np.full(phases.index.size, np.nan)
+
+    prep = np.repeat(np.arange(phases.length.size) % 2 == 0, phases.length)
+    maxima = (_run_max_abs(df, "torque_hsc"), _run_max_abs(df, "torque_fb")) if run_maxima else (None, None)
+    return FlatWindowTorques(channel("torque_driver"), channel("torque_hsc"), channel("torque_ff"), channel("torque_fb"),
+                             prep, ~prep, *maxima, phases=phases)
 
 
 def conflict_params(cfg) -> ConflictParams:
@@ -285,8 +328,9 @@ def conflict_tables(torques: WindowTorques, phases: PhaseSamples, params: Confli
     of each, summed over the flat layout)."""
     n_rows = phases.length.size
     haptic = bool(np.isfinite(torques.hsc).any())
-    valid = torques.valid
-    driver = torques.driver[valid]
+    # the 2-D layout's valid samples, row by row, are the flat layout
+    flat = (lambda values: values) if isinstance(torques, FlatWindowTorques) else (lambda values: values[torques.valid])
+    driver = flat(torques.driver)
     out = {}
     for name in definitions or list(DEFINITIONS):
         definition = get_definition(name)
@@ -294,8 +338,8 @@ def conflict_tables(torques: WindowTorques, phases: PhaseSamples, params: Confli
             out[name] = {c: np.full(n_rows, np.nan) for c in CONFLICT_COLUMNS}
             continue
         indicator = definition(torques, params)
-        in_conflict = indicator.mask[valid]
-        diff = np.abs(indicator.opponent[valid] - driver)
+        in_conflict = flat(indicator.mask)
+        diff = np.abs(flat(indicator.opponent) - driver)
         out[name] = conflict_columns(phases.length, phases.sum(in_conflict), phases.sum(np.where(in_conflict, diff, 0.0)),
                                      phases.sum(diff), params.torque)
     return out
@@ -389,7 +433,7 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
     n = len(ch["t"])
     windows = curve_windows(segments, n)
     phases = phase_samples(windows)
-    torques = window_torques(ch, windows, run_maxima=cfg.conflict_max_window == "run")
+    torques = flat_window_torques(ch, phases, run_maxima=cfg.conflict_max_window == "run")
     haptic = bool(np.isfinite(torques.hsc).any())
     names = list(DEFINITIONS) if all_definitions else [definition]
     conflicts = conflict_tables(torques, phases, conflict_params(cfg), names)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, get_definition, phase_conflict
-from pipeline.metrics.curves import conflict_tables, curve_windows, phase_samples, window_torques
+from pipeline.metrics.curves import conflict_tables, curve_windows, flat_window_torques, phase_samples, window_torques
 from pipeline.metrics.driving import lane_exceedances, sd_lateral_position
 
 N = 400
@@ -93,13 +93,16 @@ def test_lane_exceedances_of_rows_are_those_of_each_row():
 
 @pytest.mark.parametrize("max_window", ["curve_window", "run"])
 @pytest.mark.parametrize("torque", ["mean_in_conflict", "time_weighted"])
-def test_conflict_tables_equal_phase_conflict_per_window(layout, max_window, torque):
+@pytest.mark.parametrize("flat", [False, True], ids=["windows", "flat"])
+def test_conflict_tables_equal_phase_conflict_per_window(layout, max_window, torque, flat):
+    """Both layouts of the torques (2-D windows, windows end to end) give each definition's
+    phase_conflict of the 2-D windows."""
     windows, phases = layout
     rng = np.random.default_rng(2)
     channels = {"t": np.arange(N) / 100.0, **{c: rng.normal(size=N) for c in ("torque_driver", "torque_hsc", "torque_ff", "torque_fb")}}
     torques = window_torques(channels, windows)
     params = ConflictParams(max_window=max_window, torque=torque)
-    got = conflict_tables(torques, phases, params)
+    got = conflict_tables(flat_window_torques(channels, phases) if flat else torques, phases, params)
     assert set(got) == set(DEFINITIONS)
     for name, columns in got.items():
         indicator = get_definition(name)(torques, params)
@@ -109,6 +112,22 @@ def test_conflict_tables_equal_phase_conflict_per_window(layout, max_window, tor
             want = np.stack([prep[column], curve[column]], axis=1).reshape(-1)
             np.testing.assert_allclose(values, want, rtol=1e-12, atol=1e-12, err_msg=f"{name} {column}")
         assert np.nanmax(columns["conflict_time_pct"]) > 0
+
+
+@pytest.mark.parametrize("max_window", ["curve_window", "run"])
+def test_flat_indicators_are_the_window_indicators_on_the_windows_samples(layout, max_window):
+    windows, phases = layout
+    rng = np.random.default_rng(5)
+    channels = {c: rng.normal(size=N) for c in ("torque_driver", "torque_hsc", "torque_ff", "torque_fb")}
+    channels["torque_ff"][90:130] = 0.0  # a window part without feedforward
+    torques, flat = window_torques(channels, windows), flat_window_torques(channels, phases)
+    assert flat.driver.shape == (phases.length.sum(),)
+    params = ConflictParams(max_window=max_window)
+    for name, definition in DEFINITIONS.items():
+        want, got = definition(torques, params), definition(flat, params)
+        np.testing.assert_array_equal(got.mask, want.mask[torques.valid], err_msg=name)
+        np.testing.assert_array_equal(got.opponent, want.opponent[torques.valid], err_msg=name)
+        assert got.mask.any() and not got.mask.all(), name
 
 
 def test_manual_run_has_nan_conflicts_in_every_row(layout):
