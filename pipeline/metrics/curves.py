@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -98,15 +99,16 @@ def _phase_bounds(segments) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
     # prepositioning = [i_prep_start, i_curve_start), curve = [i_curve_start, i_curve_end).
     # Read as columns, not row by row, because this runs once per run of a large dataset.
     i0, i1, i2 = (np.asarray(segments[c], dtype=np.int64) for c in ("i_prep_start", "i_curve_start", "i_curve_end"))
-    return i0, i1 - i0, i1, i2 - i1
+    prep_len, curve_len = i1 - i0, i2 - i1
+    if len(i0) and ((prep_len < 0).any() or (curve_len < 0).any()):
+        raise PipelineError("segmentation gives non-contiguous phases", hint="the curve phase must start where prepositioning ends")
+    return i0, prep_len, i1, curve_len
 
 
 def curve_windows(segments, n_samples: int) -> CurveWindows:
     """Window layout of the segmented curves of a run with ``n_samples`` samples (``segments``:
     :func:`pipeline.segment.segment_run`'s table or :func:`~pipeline.segment.segment_columns`)."""
     prep_start, prep_len, curve_start, curve_len = _phase_bounds(segments)
-    if len(prep_start) and ((curve_start != prep_start + prep_len).any() or (prep_len < 0).any() or (curve_len < 0).any()):
-        raise PipelineError("segmentation gives non-contiguous phases", hint="the curve phase must start where prepositioning ends")
     total = prep_len + curve_len
     n_cols = int(total.max()) if len(total) else 0
     col = np.arange(n_cols)[None, :]
@@ -139,14 +141,16 @@ class PhaseSamples:
         return np.asarray(values, dtype=float)[self.index]
 
     def reduce(self, ufunc: np.ufunc, flat: np.ndarray, empty: float = np.nan) -> np.ndarray:
-        """``ufunc`` reduced over each row's samples of ``flat``; ``empty`` for an empty row."""
-        return self.per_row(ufunc.reduceat(flat, self.first), empty)
+        """``ufunc`` reduced over each row's samples of ``flat`` (its last axis: several flat
+        arrays stacked are reduced at once); ``empty`` for an empty row."""
+        return self.per_row(ufunc.reduceat(flat, self.first, axis=-1), empty)
 
     def per_row(self, nonempty_values: np.ndarray, empty: float = np.nan) -> np.ndarray:
         """One value per row from one per non-empty row (a reduction over :attr:`first`, such as
         :func:`~pipeline.metrics.driving.lane_exceedances` with ``starts``); ``empty`` elsewhere."""
-        out = np.full(self.length.size, empty, dtype=float)
-        out[self.nonempty] = nonempty_values
+        values = np.asarray(nonempty_values)
+        out = np.full((*values.shape[:-1], self.length.size), empty, dtype=float)
+        out[..., self.nonempty] = values
         return out
 
     def sum(self, flat: np.ndarray) -> np.ndarray:
@@ -157,11 +161,17 @@ class PhaseSamples:
         return np.repeat(per_row, self.length)
 
 
-def phase_samples(windows: CurveWindows) -> PhaseSamples:
+def phase_samples(windows: CurveWindows | Any) -> PhaseSamples:
     """The phases of ``windows`` as :class:`PhaseSamples` (the row-major order of the windows'
-    valid samples: a window is its prepositioning followed by its curve phase)."""
-    start = _interleave(windows.prep_start, windows.curve_start).astype(np.int64)
-    length = _interleave(windows.prep_len, windows.curve_len).astype(np.int64)
+    valid samples: a window is its prepositioning followed by its curve phase). ``windows``
+    may also be the run's segments (:func:`curve_windows`'s input), without laying out windows."""
+    if isinstance(windows, CurveWindows):
+        bounds = windows.prep_start, windows.prep_len, windows.curve_start, windows.curve_len
+    else:
+        bounds = _phase_bounds(windows)
+    prep_start, prep_len, curve_start, curve_len = bounds
+    start = _interleave(prep_start, curve_start).astype(np.int64)
+    length = _interleave(prep_len, curve_len).astype(np.int64)
     offsets = np.cumsum(length) - length
     index = np.arange(int(length.sum()), dtype=np.int64) - np.repeat(offsets - start, length)
     nonempty = length > 0
@@ -330,18 +340,17 @@ def conflict_tables(torques: WindowTorques, phases: PhaseSamples, params: Confli
     haptic = bool(np.isfinite(torques.hsc).any())
     # the 2-D layout's valid samples, row by row, are the flat layout
     flat = (lambda values: values) if isinstance(torques, FlatWindowTorques) else (lambda values: values[torques.valid])
-    driver = flat(torques.driver)
-    out = {}
-    for name in definitions or list(DEFINITIONS):
-        definition = get_definition(name)
-        if not haptic:  # no controller, no conflict: NaN without computing it (a manual run)
-            out[name] = {c: np.full(n_rows, np.nan) for c in CONFLICT_COLUMNS}
-            continue
-        indicator = definition(torques, params)
-        in_conflict = flat(indicator.mask)
-        diff = np.abs(flat(indicator.opponent) - driver)
-        out[name] = conflict_columns(phases.length, phases.sum(in_conflict), phases.sum(np.where(in_conflict, diff, 0.0)),
-                                     phases.sum(diff), params.torque)
+    names = definitions or list(DEFINITIONS)
+    definitions_used = [get_definition(name) for name in names]
+    if not haptic:  # no controller, no conflict: NaN without computing it (a manual run)
+        return {name: {c: np.full(n_rows, np.nan) for c in CONFLICT_COLUMNS} for name in names}
+    indicators = [definition(torques, params) for definition in definitions_used]
+    # every definition's sums in one reduction each: one row per definition
+    in_conflict = np.stack([flat(indicator.mask) for indicator in indicators])
+    diff = np.abs(np.stack([flat(indicator.opponent) for indicator in indicators]) - flat(torques.driver))
+    columns = conflict_columns(phases.length, phases.sum(in_conflict), phases.sum(np.where(in_conflict, diff, 0.0)),
+                               phases.sum(diff), params.torque)
+    out = {name: {c: values[i] for c, values in columns.items()} for i, name in enumerate(names)}
     return out
 
 
@@ -431,8 +440,7 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
     # one conversion per channel: pandas column access costs more than most metrics below
     ch = {c: np.asarray(df[c], dtype=float) for c in CHANNELS_USED if c in df}
     n = len(ch["t"])
-    windows = curve_windows(segments, n)
-    phases = phase_samples(windows)
+    phases = phase_samples(segments)
     torques = flat_window_torques(ch, phases, run_maxima=cfg.conflict_max_window == "run")
     haptic = bool(np.isfinite(torques.hsc).any())
     names = list(DEFINITIONS) if all_definitions else [definition]

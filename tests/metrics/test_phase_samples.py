@@ -176,3 +176,19 @@ def test_phase_kinematics_of_a_short_run_fall_back_to_the_whole_run():
     phases = phase_samples(curve_windows({"i_prep_start": np.array([0]), "i_curve_start": np.array([1]),
                                           "i_curve_end": np.array([2])}, 2))
     np.testing.assert_array_equal(phase_kinematics(*run, phases).speed_mps, frenet_kinematics(*run).speed_mps)
+
+
+def test_phase_samples_of_the_segments_are_those_of_their_windows(layout):
+    _, phases = layout
+    direct = phase_samples(SEGMENTS)
+    for field in ("start", "length", "index", "first", "nonempty"):
+        np.testing.assert_array_equal(getattr(direct, field), getattr(phases, field), err_msg=field)
+
+
+def test_a_curve_phase_before_its_prepositioning_is_an_error():
+    from pipeline.errors import PipelineError
+
+    bad = {"i_prep_start": np.array([50]), "i_curve_start": np.array([40]), "i_curve_end": np.array([90])}
+    for make in (lambda: curve_windows(bad, N), lambda: phase_samples(bad)):
+        with pytest.raises(PipelineError, match="non-contiguous"):
+            make()
