@@ -97,8 +97,9 @@ def run_simulation_grid(cfg: Config, out_dir: str | Path = "reports", figures: b
         jobs = [FigureJob(figure_stem(FIGURE_STEMS["scenarios"], True), sim_figures.scenarios_figure,
                           (result, cfg.weber_fraction, figures_cfg)),
                 FigureJob(figure_stem(FIGURE_STEMS["grid"], True), sim_figures.grid_figure, (result.table, figures_cfg))]
-        # two figures: drawn here, a worker process would cost more than it saves
-        render_figures(jobs, out_dir / "figures" / "simulation", "simulate", force=force, workers=1, cfg=figures_cfg)
+        # the two figures in two processes: 2.39 s instead of 2.60 s for the whole command on
+        # 2 cores (benchmarks/bench_sim.py), the fork costing less than the smaller figure
+        render_figures(jobs, out_dir / "figures" / "simulation", "simulate", force=force, cfg=figures_cfg)
     return result.table
 
 
