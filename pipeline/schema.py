@@ -162,9 +162,12 @@ def read_run_arrays(path: str | Path, columns: list[str] | None = None,
     path = Path(path)
     try:
         # one file, not a dataset: pq.read_table with columns goes through the dataset scanner,
-        # ~1 ms more per run; ParquetFile.read leaves out a column the file lacks
-        with pq.ParquetFile(path) as file:
-            table = file.read(columns=columns)
+        # ~1 ms more per run; ParquetFile.read leaves out a column the file lacks. A local file
+        # gains nothing from pre-buffering (coalesced reads are for object stores), and a pool
+        # worker (one Arrow thread) nothing from handing its columns to Arrow's thread pool:
+        # ~0.2 ms of a 1.1 ms read in a worker
+        with pq.ParquetFile(path, pre_buffer=False) as file:
+            table = file.read(columns=columns, use_threads=pa.cpu_count() > 1)
     except (OSError, pa.ArrowInvalid) as err:
         raise PipelineError(f"cannot read canonical run: {err}", file=path,
                             hint="run `hsc run` (or `hsc ingest`): the run is made anew") from None

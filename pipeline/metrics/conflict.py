@@ -22,7 +22,7 @@ The thesis tried other definitions (its Appendix E); they are registered by name
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -94,6 +94,9 @@ class WindowTorques:
     #: needed by ``max_window="run"`` only
     run_max_hsc: np.ndarray | float | None = None
     run_max_fb: np.ndarray | float | None = None
+    #: results computed once for every definition that asks (the window maxima of the torques
+    #: above; the thesis indicator, which appendix_e_threshold refines)
+    memo: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def valid(self) -> np.ndarray:
@@ -101,6 +104,15 @@ class WindowTorques:
 
     def window_max_abs(self, values: np.ndarray) -> np.ndarray:
         """max |values| over each window's samples, broadcastable against ``values``."""
+        own = next((name for name in ("driver", "hsc", "ff", "fb") if getattr(self, name) is values), None)
+        if own is None:
+            return self._window_max_abs(values)
+        key = ("window_max_abs", own)
+        if key not in self.memo:
+            self.memo[key] = self._window_max_abs(values)
+        return self.memo[key]
+
+    def _window_max_abs(self, values: np.ndarray) -> np.ndarray:
         return np.max(np.where(self.valid, np.abs(values), 0.0), axis=-1, keepdims=True)
 
     def prep_mean_abs(self, values: np.ndarray) -> np.ndarray:
@@ -163,8 +175,11 @@ def conflict_thesis(w: WindowTorques, p: ConflictParams) -> ConflictIndicator:
     The maximum is over the curve's prepositioning + curve window (both phases share it), or
     over the whole run with ``p.max_window = "run"``. Opponent: T_hsc.
     """
-    mask = thesis_conflict_mask(w.driver, w.hsc, p.weber_fraction, _threshold_max(w.hsc, w.run_max_hsc, w, p, "T_hsc")) & w.valid
-    return ConflictIndicator(mask, w.hsc)
+    key = ("thesis", p)
+    if key not in w.memo:
+        mask = thesis_conflict_mask(w.driver, w.hsc, p.weber_fraction, _threshold_max(w.hsc, w.run_max_hsc, w, p, "T_hsc")) & w.valid
+        w.memo[key] = ConflictIndicator(mask, w.hsc)
+    return w.memo[key]
 
 
 def rescaled_feedforward(w: WindowTorques) -> np.ndarray:

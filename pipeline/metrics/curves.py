@@ -300,7 +300,7 @@ class FlatWindowTorques(WindowTorques):
         length = self.phases.length[0::2] + self.phases.length[1::2]
         return (np.cumsum(length) - length)[length > 0], length[length > 0]
 
-    def window_max_abs(self, values: np.ndarray) -> np.ndarray:
+    def _window_max_abs(self, values: np.ndarray) -> np.ndarray:
         first, length = self._windows()
         return np.repeat(np.maximum.reduceat(np.abs(values), first), length)
 

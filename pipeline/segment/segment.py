@@ -122,14 +122,17 @@ def segment_columns(df: Any, cfg: Any, road: Road | None = None, median_dt_s: fl
                 number = on_road.astype(int)
 
     s_phase = s_arc if cfg.curve_start == "arc_start" else s_start
-    reached = s_phase <= station.max()
-    t_start = np.where(reached, time_at_station(t, station, np.minimum(s_phase, station.max())), np.inf)
-    t_prep_start = t_start - cfg.prepositioning_s
+    s_max = station.max()
+    reached = s_phase <= s_max
     if cfg.curve_window == "to_curve_end":
-        ends = s_end <= station.max()
-        t_curve_end = np.where(ends, time_at_station(t, station, np.minimum(s_end, station.max())), np.inf)
+        # both stations in one search of the run (the running maximum of a whole run is the cost)
+        t_both = time_at_station(t, station, np.minimum(np.concatenate([s_phase, s_end]), s_max))
+        t_start = np.where(reached, t_both[:s_phase.size], np.inf)
+        t_curve_end = np.where(s_end <= s_max, t_both[s_phase.size:], np.inf)
     else:
+        t_start = np.where(reached, time_at_station(t, station, np.minimum(s_phase, s_max)), np.inf)
         t_curve_end = t_start + cfg.curve_s
+    t_prep_start = t_start - cfg.prepositioning_s
     half_dt = 0.5 * (float(np.median(np.diff(t))) if median_dt_s is None else median_dt_s)
     return {
         "curve": number.astype(int),

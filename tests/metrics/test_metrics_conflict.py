@@ -141,3 +141,19 @@ def test_registry_names_and_unknown_name():
     assert {"thesis", "appendix_e_area", "appendix_e_threshold", "feedback"} <= set(DEFINITIONS)
     with pytest.raises(PipelineError, match="thesis"):
         get_definition("nope")
+
+
+def test_results_shared_between_definitions_do_not_leak_between_parameters_or_arrays():
+    """WindowTorques.memo: the thesis indicator and the torques' window maxima are computed once
+    per window layout and parameters; other parameters and other arrays get their own."""
+    w = window(DRIVER, HSC, 5)
+    strict, loose = ConflictParams(weber_fraction=0.3), ConflictParams(weber_fraction=0.1)
+    fresh = lambda p: get_definition("thesis")(window(DRIVER, HSC, 5), p).mask  # noqa: E731
+    for p in (strict, loose, strict):
+        np.testing.assert_array_equal(get_definition("thesis")(w, p).mask, fresh(p))
+        np.testing.assert_array_equal(get_definition("appendix_e_threshold")(w, p).mask,
+                                      get_definition("appendix_e_threshold")(window(DRIVER, HSC, 5), p).mask)
+    assert fresh(strict).sum() < fresh(loose).sum()
+    assert float(w.window_max_abs(w.hsc)[0, 0]) == 4.0
+    assert float(w.window_max_abs(w.hsc * 3)[0, 0]) == 12.0  # not a field of w: not remembered
+    assert float(w.window_max_abs(w.driver)[0, 0]) == 2.0
