@@ -4,7 +4,7 @@ Uses data/processed/runs if it holds runs, otherwise generates N runs of 18,000 
 (180 s at 100 Hz on the default road) into a temporary folder. Prints both times and their
 ratio (target: metrics within 2x of the plain read).
 
-    python benchmarks/bench_metrics.py [--n 100] [--workers 0] [--runs DIR] [--repeat 5]
+    python benchmarks/bench_metrics.py [--n 100] [--workers 0] [--runs DIR] [--repeat 9]
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def main() -> int:
     ap.add_argument("--n", type=int, default=100, help="runs to generate when no dataset is present")
     ap.add_argument("--workers", type=int, default=0, help="metrics worker processes (0 = cores)")
     ap.add_argument("--runs", default=str(ROOT / "data/processed/runs"))
-    ap.add_argument("--repeat", type=int, default=5, help="rounds of the three timings (the median round is reported)")
+    ap.add_argument("--repeat", type=int, default=9, help="rounds of the three timings (the median round is reported)")
     args = ap.parse_args()
     params = load_params(ROOT / "params.yaml")
     runs_dir = Path(args.runs)
