@@ -29,6 +29,16 @@ FF_CHANGE_COLUMNS = ["measure", "direction", "phase", "group", "ff_low", "ff_hig
 ALL_GROUPS = "all"
 
 
+def analysis_subsets(conditions: pd.DataFrame, measures: list[str], design: Any = None) -> list[tuple[dict, pd.DataFrame, str | None]]:
+    """(label, subset with ordered levels, between factor or None) per measure x direction x phase,
+    each checked for balance (:func:`pipeline.objective.anova.check_balanced`)."""
+    return list(_analyses(conditions, measures, design))
+
+
+def _given(analyses: list | None, conditions: pd.DataFrame, measures: list[str], design: Any):
+    return analyses if analyses is not None else _analyses(conditions, measures, design)
+
+
 def _analyses(conditions: pd.DataFrame, measures: list[str], design: Any):
     """(label, subset with ordered levels, between factor or None) per measure x direction x phase."""
     from pipeline.objective.anova import check_balanced
@@ -54,7 +64,7 @@ def _analyses(conditions: pd.DataFrame, measures: list[str], design: Any):
 
 
 def objective_posthoc(conditions: pd.DataFrame, measures: list[str], specs: list[str], padjust: str = "holm",
-                      design: Any = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+                      design: Any = None, analyses: list | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Pairwise comparisons and marginal means of every measure x direction x phase.
 
     Returns ``(pairwise, emmeans)``: ``measure, direction, phase`` then the columns of
@@ -63,7 +73,8 @@ def objective_posthoc(conditions: pd.DataFrame, measures: list[str], specs: list
     e.g. ``t(83) = -4.12, p < .001``); and the columns of
     :func:`pipeline.stats.posthoc.marginal_means`. Each SPEC, and each ``by`` level of it, is
     one family of ``padjust`` within one analysis (as emmeans). No SPEC (empty list): two empty
-    tables with these columns.
+    tables with these columns. ``analyses``: :func:`analysis_subsets` of the same arguments, when
+    the caller has them (the stage makes them once for its three tables).
     """
     from pipeline.stats.apa import apa_t
     from pipeline.stats.posthoc import EMMEANS_COLUMNS, PAIRWISE_COLUMNS, posthoc
@@ -71,7 +82,7 @@ def objective_posthoc(conditions: pd.DataFrame, measures: list[str], specs: list
     specs = effective_specs(specs, design)
     pairs, means = [], []
     if specs:
-        for label, subset, between in _analyses(conditions, measures, design):
+        for label, subset, between in _given(analyses, conditions, measures, design):
             p, m = posthoc(subset, label["measure"], SUBJECT, WITHIN, between, specs, padjust)
             pairs.append(p.assign(**label))
             means.append(m.assign(**label))
@@ -92,7 +103,8 @@ def _describe(values: np.ndarray) -> dict:
                 median=float(median), q1=float(q1), q3=float(q3), iqr=float(q3 - q1))
 
 
-def objective_descriptives(conditions: pd.DataFrame, measures: list[str], design: Any = None) -> pd.DataFrame:
+def objective_descriptives(conditions: pd.DataFrame, measures: list[str], design: Any = None,
+                           analyses: list | None = None) -> pd.DataFrame:
     """Per measure x direction x phase x group x HCR x FF: n, mean, SD, median, Q1, Q3, IQR.
 
     SD with n - 1; quartiles by linear interpolation (R type 7, numpy's default); groups in
@@ -101,7 +113,7 @@ def objective_descriptives(conditions: pd.DataFrame, measures: list[str], design
     """
     design = _design(design)
     rows = []
-    for label, subset, _ in _analyses(conditions, measures, design):
+    for label, subset, _ in _given(analyses, conditions, measures, design):
         groups = [g for g in design.groups if g in set(subset[BETWEEN].astype(str))]
         for group in groups:
             in_group = subset[subset[BETWEEN].astype(str) == group]
@@ -113,7 +125,7 @@ def objective_descriptives(conditions: pd.DataFrame, measures: list[str], design
     return pd.DataFrame(rows, columns=[*ANALYSIS_KEYS, BETWEEN, *WITHIN, *DESCRIPTIVE_COLUMNS])
 
 
-def ff_change(conditions: pd.DataFrame, measures: list[str], design: Any = None) -> pd.DataFrame:
+def ff_change(conditions: pd.DataFrame, measures: list[str], design: Any = None, analyses: list | None = None) -> pd.DataFrame:
     """Change of each measure from the first to the last FF level of the design, in percent.
 
     For group g: mean_low = (1/H) sum_h mean_{i in g}(y_i(h, ff_low)), the mean over the H HCR
@@ -131,7 +143,7 @@ def ff_change(conditions: pd.DataFrame, measures: list[str], design: Any = None)
                             column="design.within", hint="declare ff in design.within")
     low, high = design.within["ff"][0], design.within["ff"][-1]
     rows = []
-    for label, subset, _ in _analyses(conditions, measures, design):
+    for label, subset, _ in _given(analyses, conditions, measures, design):
         measure = label["measure"]
         means = {}
         for level, key in ((low, "low"), (high, "high")):

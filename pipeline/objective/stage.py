@@ -87,13 +87,15 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
 
     anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source,
                                         design=design)
-    from pipeline.objective.posthoc import ff_change, objective_descriptives, objective_posthoc, pairwise_specs
+    from pipeline.objective.posthoc import analysis_subsets, ff_change, objective_descriptives, objective_posthoc, pairwise_specs
 
     thesis = thesis_table(anova)
     measures = list(cfg.measures)
-    pairwise, emmeans = objective_posthoc(conditions, measures, pairwise_specs(cfg, design), cfg.padjust, design)
-    descriptives = objective_descriptives(conditions, measures, design)
-    change = ff_change(conditions, measures, design) if design is None or "ff" in design.within else None
+    # the subsets of the analyses once for the three tables (each checked for balance)
+    analyses = analysis_subsets(conditions, measures, design)
+    pairwise, emmeans = objective_posthoc(conditions, measures, pairwise_specs(cfg, design), cfg.padjust, design, analyses)
+    descriptives = objective_descriptives(conditions, measures, design, analyses)
+    change = ff_change(conditions, measures, design, analyses) if design is None or "ff" in design.within else None
     synthetic = _is_synthetic(conditions)
     # a table copied out of the report must still say where its numbers come from
     written = {

@@ -184,3 +184,30 @@ def test_default_specs_follow_the_design():
     assert default_specs(params.design) == ["assist", "assist|gain", "assist|group"]
     assert pairwise_specs(params.objective, params.design) == ["assist", "assist|gain", "assist|group"]
     assert pairwise_specs(Config(), DesignConfig()) == ["hcr", "hcr|ff", "hcr|group"]
+
+
+def test_tables_from_shared_analysis_subsets_equal_those_made_alone():
+    """The stage makes the analyses' subsets once for its three tables (analysis_subsets)."""
+    from pipeline.objective.posthoc import analysis_subsets, ff_change, objective_descriptives, objective_posthoc
+
+    conditions, design = _conditions(), DesignConfig()
+    analyses = analysis_subsets(conditions, MEASURES, design)
+    assert len(analyses) == len(MEASURES) * 4
+    for shared, alone in (
+        (objective_posthoc(conditions, MEASURES, ["hcr", "hcr|ff"], "holm", design, analyses),
+         objective_posthoc(conditions, MEASURES, ["hcr", "hcr|ff"], "holm", design)),
+        ((objective_descriptives(conditions, MEASURES, design, analyses),), (objective_descriptives(conditions, MEASURES, design),)),
+        ((ff_change(conditions, MEASURES, design, analyses),), (ff_change(conditions, MEASURES, design),)),
+    ):
+        for a, b in zip(shared, alone):
+            pd.testing.assert_frame_equal(a, b)
+
+
+def test_an_unbalanced_analysis_is_named_before_any_table_is_made():
+    from pipeline.objective.posthoc import analysis_subsets
+
+    conditions = _conditions()
+    conditions = conditions.drop(conditions.index[(conditions["participant"] == "3") & (conditions["hcr"] == "R2L1")
+                                                  & (conditions["direction"] == "right")])
+    with pytest.raises(PipelineError, match="participant 3 has no value"):
+        analysis_subsets(conditions, MEASURES, DesignConfig())
