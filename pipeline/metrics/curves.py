@@ -463,9 +463,11 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
     n_phase = phases.length
     with np.errstate(invalid="ignore", divide="ignore"):
         cols = {"n_samples": n_phase, "duration_s": n_phase / fs}
+        # the torques in the flat layout are the conflict definitions' (gathered once)
+        flat_torques = {"torque_driver": torques.driver, "torque_hsc": torques.hsc, "torque_ff": torques.ff, "torque_fb": torques.fb}
         for column, channel in _TORQUE_CHANNELS.items():
             if channel in ch and (haptic or column == "driver_torque_nm"):
-                cols[column] = phases.sum(np.abs(phases.take(ch[channel]))) / n_phase
+                cols[column] = phases.sum(np.abs(flat_torques[channel])) / n_phase
             else:
                 cols[column] = np.full(n_phase.size, np.nan)
         cols.update(conflicts[definition])
