@@ -124,6 +124,14 @@ class RunMeta:
         return cls(**values)
 
 
+def median_time_step_s(t_s: Any) -> float:
+    """A run's time step [s]: the median of its successive differences of ``t``, the convention
+    of ingest's rate check, the segmentation and the metrics (robust to a few dropped samples)."""
+    import numpy as np
+
+    return float(np.median(np.diff(np.asarray(t_s, dtype=float))))
+
+
 def write_run(df: pd.DataFrame, meta: RunMeta, path: str | Path, float32: bool = True) -> Path:
     """Write a canonical run atomically; channels in float32 unless in FLOAT64_CHANNELS.
 

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.errors import PipelineError
-from pipeline.schema import DERIVABLE, HAPTIC_REQUIRED, MANUAL_REQUIRED
+from pipeline.schema import DERIVABLE, HAPTIC_REQUIRED, MANUAL_REQUIRED, median_time_step_s
 
 _MAP_HINT = "map it in ingest.columns of params.yaml: {channel: {column: <name in the log>, unit: <unit>}}"
 
@@ -111,7 +111,7 @@ def check_sample_rate(t_s: np.ndarray, declared_hz: float, tolerance: float, fil
     """Median sampling rate [Hz]; error if it is off the declared one by more than ``tolerance``."""
     if t_s.size < 2:
         raise PipelineError("the log has fewer than 2 samples", file=file, hint="re-export the log")
-    rate = 1.0 / float(np.median(np.diff(t_s)))
+    rate = 1.0 / median_time_step_s(t_s)
     if abs(rate - declared_hz) > tolerance * declared_hz:
         raise PipelineError(
             f"median sampling rate {rate:.4g} Hz, but {declared_hz:g} Hz is declared (ingest.sample_rate_hz)",

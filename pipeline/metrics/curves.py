@@ -34,6 +34,7 @@ from pipeline.metrics.driving import (
     time_to_line_crossing_from_rates,
     windowed_reversal_rates,
 )
+from pipeline.schema import median_time_step_s
 
 PHASES = ("prepositioning", "curve")
 
@@ -100,8 +101,15 @@ def _phase_bounds(segments) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
     # Read as columns, not row by row, because this runs once per run of a large dataset.
     i0, i1, i2 = (np.asarray(segments[c], dtype=np.int64) for c in ("i_prep_start", "i_curve_start", "i_curve_end"))
     prep_len, curve_len = i1 - i0, i2 - i1
-    if len(i0) and ((prep_len < 0).any() or (curve_len < 0).any()):
-        raise PipelineError("segmentation gives non-contiguous phases", hint="the curve phase must start where prepositioning ends")
+    backwards = np.flatnonzero((prep_len < 0) | (curve_len < 0))
+    if backwards.size:
+        k = int(backwards[0])
+        curve = np.asarray(segments["curve"])[k] if "curve" in segments else k + 1
+        raise PipelineError(
+            f"segmentation gives curve {curve} a phase that ends before it starts (samples: prepositioning from "
+            f"{i0[k]}, curve phase from {i1[k]} to {i2[k]}; {backwards.size} curve(s) so)",
+            column="i_prep_start, i_curve_start, i_curve_end",
+            hint="segments must come from pipeline.segment.segment_run / segment_columns; re-run `hsc segment`")
     return i0, prep_len, i1, curve_len
 
 
@@ -156,20 +164,12 @@ class PhaseSamples:
     def sum(self, flat: np.ndarray) -> np.ndarray:
         return self.reduce(np.add, flat, 0.0)
 
-    def spread(self, per_row: np.ndarray) -> np.ndarray:
-        """One value per row repeated over the row's samples (the flat layout)."""
-        return np.repeat(per_row, self.length)
 
-
-def phase_samples(windows: CurveWindows | Any) -> PhaseSamples:
-    """The phases of ``windows`` as :class:`PhaseSamples` (the row-major order of the windows'
-    valid samples: a window is its prepositioning followed by its curve phase). ``windows``
-    may also be the run's segments (:func:`curve_windows`'s input), without laying out windows."""
-    if isinstance(windows, CurveWindows):
-        bounds = windows.prep_start, windows.prep_len, windows.curve_start, windows.curve_len
-    else:
-        bounds = _phase_bounds(windows)
-    prep_start, prep_len, curve_start, curve_len = bounds
+def phase_samples(segments: Any) -> PhaseSamples:
+    """The phases of a run's segments (:func:`curve_windows`'s input) as :class:`PhaseSamples`:
+    the row-major order of the valid samples of :func:`curve_windows`, a window being its
+    prepositioning followed by its curve phase."""
+    prep_start, prep_len, curve_start, curve_len = _phase_bounds(segments)
     start = _interleave(prep_start, curve_start).astype(np.int64)
     length = _interleave(prep_len, curve_len).astype(np.int64)
     offsets = np.cumsum(length) - length
@@ -252,10 +252,6 @@ def _phase_entropies(steer_deg: np.ndarray, start: np.ndarray, length: np.ndarra
 def run_entropy_alpha(steer_rad: np.ndarray, fs_hz: float, interval_s: float = 0.15, percentile: float = 90.0) -> float:
     """alpha of the steering entropy from one whole run: the ``percentile`` of |prediction error| [deg]."""
     return entropy_alpha(steering_prediction_errors(np.degrees(np.asarray(steer_rad, dtype=float)), fs_hz, interval_s), percentile)
-
-
-def median_time_step_s(t_s: np.ndarray) -> float:
-    return float(np.median(np.diff(np.asarray(t_s, dtype=float))))
 
 
 def sample_rate_hz(t_s: np.ndarray) -> float:

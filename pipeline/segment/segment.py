@@ -43,6 +43,7 @@ import pandas as pd
 
 from pipeline.errors import PipelineError
 from pipeline.road.geometry import Road, default_road
+from pipeline.schema import median_time_step_s
 
 #: Columns of :func:`segment_run`'s table, in order.
 SEGMENT_COLUMNS = [
@@ -133,7 +134,7 @@ def segment_columns(df: Any, cfg: Any, road: Road | None = None, median_dt_s: fl
         t_start = np.where(reached, time_at_station(t, station, np.minimum(s_phase, s_max)), np.inf)
         t_curve_end = t_start + cfg.curve_s
     t_prep_start = t_start - cfg.prepositioning_s
-    half_dt = 0.5 * (float(np.median(np.diff(t))) if median_dt_s is None else median_dt_s)
+    half_dt = 0.5 * (median_time_step_s(t) if median_dt_s is None else median_dt_s)
     return {
         "curve": number.astype(int),
         "direction": direction,

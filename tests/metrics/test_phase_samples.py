@@ -25,7 +25,7 @@ SEGMENTS = {
 @pytest.fixture
 def layout():
     windows = curve_windows(SEGMENTS, N)
-    return windows, phase_samples(windows)
+    return windows, phase_samples(SEGMENTS)
 
 
 def _slices():
@@ -160,7 +160,7 @@ def test_phase_kinematics_equal_the_whole_run_kinematics_bit_for_bit(segments):
     from pipeline.metrics.driving import frenet_kinematics
 
     run = _wavy_run(N)
-    phases = phase_samples(curve_windows(segments, N))
+    phases = phase_samples(segments)
     got = phase_kinematics(*run, phases)
     whole = frenet_kinematics(*run)
     for name in ("heading_error_rad", "heading_error_rate_radps", "speed_mps", "yaw_rate_radps", "lateral_acc_mps2",
@@ -173,16 +173,17 @@ def test_phase_kinematics_of_a_short_run_fall_back_to_the_whole_run():
     from pipeline.metrics.driving import frenet_kinematics
 
     run = _wavy_run(2)
-    phases = phase_samples(curve_windows({"i_prep_start": np.array([0]), "i_curve_start": np.array([1]),
-                                          "i_curve_end": np.array([2])}, 2))
+    phases = phase_samples({"i_prep_start": np.array([0]), "i_curve_start": np.array([1]), "i_curve_end": np.array([2])})
     np.testing.assert_array_equal(phase_kinematics(*run, phases).speed_mps, frenet_kinematics(*run).speed_mps)
 
 
-def test_phase_samples_of_the_segments_are_those_of_their_windows(layout):
-    _, phases = layout
-    direct = phase_samples(SEGMENTS)
-    for field in ("start", "length", "index", "first", "nonempty"):
-        np.testing.assert_array_equal(getattr(direct, field), getattr(phases, field), err_msg=field)
+def test_the_flat_layout_is_the_windows_valid_samples_row_by_row(layout):
+    """conflict_tables relies on it: a 2-D layout's valid samples, row-major, are the flat layout."""
+    windows, phases = layout
+    values = np.random.default_rng(4).normal(size=N)
+    np.testing.assert_array_equal(windows.take(values)[windows.prep | windows.curve], phases.take(values))
+    np.testing.assert_array_equal(windows.prep[windows.prep | windows.curve],
+                                  np.repeat(np.arange(phases.length.size) % 2 == 0, phases.length))
 
 
 def test_a_curve_phase_before_its_prepositioning_is_an_error():
@@ -190,5 +191,6 @@ def test_a_curve_phase_before_its_prepositioning_is_an_error():
 
     bad = {"i_prep_start": np.array([50]), "i_curve_start": np.array([40]), "i_curve_end": np.array([90])}
     for make in (lambda: curve_windows(bad, N), lambda: phase_samples(bad)):
-        with pytest.raises(PipelineError, match="non-contiguous"):
+        with pytest.raises(PipelineError, match=r"curve 1 a phase that ends before it starts .*curve phase from 40 to 90") as err:
             make()
+        assert "hsc segment" in err.value.hint
