@@ -95,10 +95,16 @@ def _parent_death_signal(signum: int) -> bool:
     if not sys.platform.startswith("linux"):
         return False
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        return libc.prctl(_PR_SET_PDEATHSIG, signum, 0, 0, 0) == 0
+        return _libc().prctl(_PR_SET_PDEATHSIG, signum, 0, 0, 0) == 0
     except (OSError, AttributeError):
         return False
+
+
+@functools.lru_cache(maxsize=1)
+def _libc() -> ctypes.CDLL:
+    # found once per process: ctypes.util.find_library runs `ldconfig -p` (~1.5 ms), and every
+    # pool worker asks twice (prctl, mallopt); a forked worker inherits the parent's answer
+    return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
 
 
 #: glibc's mallopt parameters (malloc.h)
@@ -127,8 +133,7 @@ def tune_allocator() -> bool:
     if not sys.platform.startswith("linux"):
         return False
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        mallopt = libc.mallopt
+        mallopt = _libc().mallopt
     except (OSError, AttributeError):
         return False
     mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
@@ -286,6 +291,9 @@ def map_runs(
         call = functools.partial(_call_inherited, func, token)
     else:
         call = _with_shared(func, shared)
+    if sys.platform.startswith("linux") and context.get_start_method() == "fork":
+        with contextlib.suppress(OSError):
+            _libc()  # found here once, not in every worker
     pool = ProcessPoolExecutor(max_workers=n, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),))
     size = chunk_size(len(items), n)
     try:

@@ -184,7 +184,7 @@ KINEMATICS_REACH = 2
 
 
 def phase_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndarray, curvature_1pm: np.ndarray,
-                     phases: PhaseSamples) -> FrenetKinematics:
+                     phases: PhaseSamples, fields: tuple[str, ...] | None = None) -> FrenetKinematics:
     """:func:`~pipeline.metrics.driving.frenet_kinematics` of the run, in the flat layout of
     ``phases``: bit for bit what computing them over the whole run and taking the phases' samples gives.
 
@@ -192,12 +192,18 @@ def phase_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndarr
     ~60 % of a demo run), as the blocks they form laid end to end. Where two blocks meet, the
     differences mix the two blocks, but only in the reach, whose values no phase sample reads;
     a block at the run's first or last sample keeps numpy's one-sided edge formula there.
+
+    ``fields``: the :class:`~pipeline.metrics.driving.FrenetKinematics` fields wanted (default
+    all); the others are None. Each field is a gather of the phases' samples (the curve
+    metrics use four of the seven).
     """
+    wanted = _kinematics_fields(fields)
     n = len(t_s)
     nonempty = phases.length > 0
     if n < 3 or not nonempty.any():
         kin = frenet_kinematics(t_s, station_m, lateral_m, curvature_1pm)
-        return FrenetKinematics(*(phases.take(getattr(kin, f.name)) for f in dataclasses.fields(kin)))
+        return FrenetKinematics(**{name: phases.take(getattr(kin, name)) if name in wanted else None
+                                   for name in _KINEMATICS_FIELDS})
     start = phases.start[nonempty]
     edges = np.zeros(n + 1, dtype=np.int64)
     np.add.at(edges, np.maximum(start - KINEMATICS_REACH, 0), 1)
@@ -207,7 +213,21 @@ def phase_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndarr
     kin = frenet_kinematics(*(np.asarray(v, dtype=float)[block] for v in (t_s, station_m, lateral_m, curvature_1pm)))
     position = np.cumsum(needed) - 1
     at = position[phases.index]
-    return FrenetKinematics(*(getattr(kin, f.name)[at] for f in dataclasses.fields(kin)))
+    return FrenetKinematics(**{name: getattr(kin, name)[at] if name in wanted else None for name in _KINEMATICS_FIELDS})
+
+
+_KINEMATICS_FIELDS = tuple(f.name for f in dataclasses.fields(FrenetKinematics))
+#: the kinematics :func:`curve_metric_columns` reads (TLC from the rates, the peak lateral acceleration)
+_METRIC_KINEMATICS = ("lateral_rate_mps", "along_rate_mps", "heading_error_rate_radps", "lateral_acc_mps2")
+
+
+def _kinematics_fields(fields: tuple[str, ...] | None) -> tuple[str, ...]:
+    if fields is None:
+        return _KINEMATICS_FIELDS
+    unknown = [f for f in fields if f not in _KINEMATICS_FIELDS]
+    if unknown:
+        raise ValueError(f"unknown kinematics field(s) {unknown}; FrenetKinematics has {list(_KINEMATICS_FIELDS)}")
+    return tuple(fields)
 
 
 def _stacked_phase(values: np.ndarray, start: np.ndarray, length: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -447,7 +467,7 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
         fs = float("nan")
     else:
         fs = 1.0 / (median_time_step_s(t) if median_dt_s is None else median_dt_s)
-    kin = phase_kinematics(t, ch["station"], ch["lateral"], ch["curvature"], phases)
+    kin = phase_kinematics(t, ch["station"], ch["lateral"], ch["curvature"], phases, fields=_METRIC_KINEMATICS)
     lateral = phases.take(ch["lateral"])
     tlc = time_to_line_crossing_from_rates(lateral, kin.lateral_rate_mps, kin.along_rate_mps, kin.heading_error_rate_radps,
                                            lane_width_m, car_width_m, cfg.tlc_cap_s)

@@ -481,20 +481,28 @@ def frenet_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndar
 # --------------------------------------------------------------------------------------------
 # Time to line crossing
 # --------------------------------------------------------------------------------------------
-def _first_positive_root(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+def _first_positive_root(a: np.ndarray, b: np.ndarray, c: np.ndarray, b_squared: np.ndarray | None = None,
+                         four_a: np.ndarray | None = None) -> np.ndarray:
     """Smallest tau > 0 with a tau^2 + b tau + c = 0 (inf where there is none), elementwise.
 
     Numerically stable pair of roots q / a and c / q with q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2;
     for a = 0 the second is the linear root -c / b and the first is +-inf, so no special case.
+    ``b_squared`` and ``four_a``: b * b and 4 * a when the caller solves several c for one a, b
+    (TLC's two lane edges); the result is the same, bit for bit.
     """
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        disc = b * b - 4.0 * a * c
-        q = -0.5 * (b + np.copysign(np.sqrt(np.maximum(disc, 0.0)), b))
+        disc = (b * b if b_squared is None else b_squared) - (4.0 * a if four_a is None else four_a) * c
+        q = np.sqrt(np.maximum(disc, 0.0))
+        np.copysign(q, b, out=q)
+        q += b
+        q *= -0.5
         r1 = q / a
-        r2 = c / q
-        r1 = np.where(r1 > 0, r1, np.inf)  # NaN compares False -> inf
-        r2 = np.where(r2 > 0, r2, np.inf)
-    return np.where(disc >= 0, np.minimum(r1, r2), np.inf)
+        r2 = np.divide(c, q, out=q)
+        np.copyto(r1, np.inf, where=~(r1 > 0))  # NaN compares False -> inf
+        np.copyto(r2, np.inf, where=~(r2 > 0))
+        np.minimum(r1, r2, out=r1)
+        np.copyto(r1, np.inf, where=~(disc >= 0))
+    return r1
 
 
 def time_to_line_crossing(
@@ -568,7 +576,9 @@ def time_to_line_crossing_from_rates(
     d_right = half_margin + y0
     a = 0.5 * np.asarray(along_rate_mps, dtype=float) * psi_dot
     b = np.asarray(lateral_rate_mps, dtype=float)
-    tlc = np.fmin(_first_positive_root(a, b, -d_left), _first_positive_root(a, b, d_right))
+    with np.errstate(over="ignore", invalid="ignore"):  # as inside _first_positive_root
+        shared = {"b_squared": b * b, "four_a": 4.0 * a}
+    tlc = np.fmin(_first_positive_root(a, b, -d_left, **shared), _first_positive_root(a, b, d_right, **shared))
     tlc = np.where((d_left <= 0) | (d_right <= 0), 0.0, tlc)
     return np.minimum(tlc, cap_s)
 

@@ -155,3 +155,29 @@ def test_tlc_from_rates_on_a_straight_path_is_margin_over_lateral_rate():
     # to the left edge from 0.2 m; to the left edge from -0.3 m; to the right edge from -0.3 m; parallel
     tlc = time_to_line_crossing_from_rates([0.2, -0.3, -0.3, 0.1], [0.5, 0.25, -0.25, 0.0], [22.0] * 4, [0.0] * 4)
     np.testing.assert_allclose(tlc, [(0.9 - 0.2) / 0.5, (0.9 + 0.3) / 0.25, (0.9 - 0.3) / 0.25, 20.0], rtol=1e-12)
+
+
+def test_first_positive_root_with_the_shared_terms_is_the_plain_one_bit_for_bit():
+    # TLC passes b*b and 4a, computed once for both lane edges; the roots must not change, also
+    # where the quadratic degenerates (a = 0, b = 0), has no real root, or meets NaN and inf
+    from pipeline.metrics.driving import _first_positive_root
+
+    rng = np.random.default_rng(3)
+    n = 20_000
+
+    def values():
+        x = rng.standard_normal(n) * rng.choice([1e-200, 1e-6, 1.0, 1e6], n)
+        x[rng.random(n) < 0.05] = 0.0
+        x[rng.random(n) < 0.01] = np.nan
+        x[rng.random(n) < 0.01] = np.inf
+        return x
+
+    a, b, c = values(), values(), values()
+    with np.errstate(all="ignore"):
+        shared = _first_positive_root(a, b, c, b_squared=b * b, four_a=4.0 * a)
+    plain = _first_positive_root(a, b, c)
+    np.testing.assert_array_equal(shared, plain)
+    assert not np.isnan(plain).any() and (plain > 0).all()  # a root is positive, or inf
+    # by hand: tau^2 - 3 tau + 2 = (tau - 1)(tau - 2); tau^2 + 1 has no real root; 2 tau - 4 = 0
+    np.testing.assert_array_equal(_first_positive_root(np.array([1.0, 1.0, 0.0]), np.array([-3.0, 0.0, 2.0]),
+                                                       np.array([2.0, 1.0, -4.0])), [1.0, np.inf, 2.0])

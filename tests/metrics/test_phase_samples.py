@@ -194,3 +194,19 @@ def test_a_curve_phase_before_its_prepositioning_is_an_error():
         with pytest.raises(PipelineError, match=r"curve 1 a phase that ends before it starts .*curve phase from 40 to 90") as err:
             make()
         assert "hsc segment" in err.value.hint
+
+
+def test_phase_kinematics_gathers_only_the_fields_asked_for():
+    from pipeline.metrics.curves import phase_kinematics
+
+    run = _wavy_run(N)
+    phases = phase_samples(SEGMENTS)
+    every = phase_kinematics(*run, phases)
+    some = phase_kinematics(*run, phases, fields=("lateral_rate_mps", "lateral_acc_mps2"))
+    np.testing.assert_array_equal(some.lateral_rate_mps, every.lateral_rate_mps)
+    np.testing.assert_array_equal(some.lateral_acc_mps2, every.lateral_acc_mps2)
+    assert some.speed_mps is None and some.heading_error_rad is None
+    short = phase_samples({"i_prep_start": np.array([0]), "i_curve_start": np.array([1]), "i_curve_end": np.array([2])})
+    assert phase_kinematics(*_wavy_run(2), short, fields=("speed_mps",)).yaw_rate_radps is None
+    with pytest.raises(ValueError, match="speed_mp"):
+        phase_kinematics(*run, phases, fields=("speed_mp",))
