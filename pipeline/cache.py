@@ -187,7 +187,7 @@ def write_rows(frame: Any, path: str | Path) -> Path:
 
 
 def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables: int = 1, workers: int = 0,
-                     desc: str = "runs", shared: Any = None, prepare=None) -> tuple[list[list[Any]], int]:
+                     desc: str = "runs", shared: Any = None, prepare=None, batched: bool = False) -> tuple[list[list[Any]], int]:
     """Per-run tables: ``func(job)`` for runs whose key is new, the previous rows otherwise.
 
     Parameters
@@ -197,6 +197,7 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
         :func:`stack_rows`; cheaper).
     jobs, keys : one job and one content key (:func:`run_keys`) per run, in run order.
     shared : an argument common to every job (``func(job, shared)``; :func:`pipeline.parallel.map_runs`).
+    batched : ``func`` takes a list of jobs and returns their results in order (:func:`pipeline.parallel.map_runs`).
     prepare : called once in this process before the workers start, only when a run is computed
         (imports every worker would otherwise repeat; an up-to-date stage skips them).
     previous : the tables of an earlier call (a DataFrame, a tuple of ``tables`` of them in
@@ -223,7 +224,7 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
     todo = [i for i, r in enumerate(reuse) if not r]
     if todo and prepare is not None:
         prepare()
-    results = map_runs(func, [jobs[i] for i in todo], workers=workers, desc=desc, shared=shared)
+    results = map_runs(func, [jobs[i] for i in todo], workers=workers, desc=desc, shared=shared, batched=batched)
     computed = {i: (tuple(res) if tables > 1 else (res,)) for i, res in zip(todo, results)}
     parts: list[list[Any]] = [[] for _ in range(tables)]
     for i, key in enumerate(keys):

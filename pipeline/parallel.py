@@ -183,6 +183,14 @@ def _run_chunk(func: Callable[..., T], items: Sequence[Any]) -> list[T]:
     return [_run_one(func, it) for it in items]
 
 
+def _run_batch(func: Callable[..., list[T]], items: Sequence[Any]) -> list[T]:
+    """``func(items)``, a batched function's results of a chunk (checked: one per item)."""
+    results = _run_one(func, list(items))
+    if len(results) != len(items):
+        raise RuntimeError(f"a batched function returned {len(results)} results for {len(items)} items")
+    return list(results)
+
+
 # -- in the parent ----------------------------------------------------------------------------
 #: Most items sent to a local worker at once. A task costs ~0.3 ms of pickling and queueing in
 #: the parent, which shares the cores with the workers: per-run stages whose runs take a few
@@ -256,6 +264,7 @@ def map_runs(
     scheduler: str | None = None,
     progress: bool = True,
     shared: Any = None,
+    batched: bool = False,
 ) -> list[T]:
     """``[func(item) for item in items]``, in parallel, results in the order of ``items``.
 
@@ -268,18 +277,34 @@ def map_runs(
     past a bad item, let ``func`` catch and return its error (as the ingest stage does, to
     report every bad run at once). A :class:`~pipeline.errors.ResourceError` (disk full,
     read-only folder, missing permission) always stops the stage, even when ``func`` caught it.
+
+    ``batched``: ``func`` takes a list of items (and ``shared``) and returns their results in
+    order; it is called once per chunk (:func:`chunk_size`, at most :data:`MAX_CHUNK` items),
+    for work whose per-call overhead a batch shares (the curve metrics).
     """
     items = list(items)
     if not items:
         return []
     address = scheduler or _SCHEDULER
     show = progress_shown(progress)
-    if address:
-        return _map_dask(func if shared is None else _with_shared(func, shared), items, address, desc, show)
     n = min(default_workers(workers), len(items))
+    if address:
+        call = func if shared is None else _with_shared(func, shared)
+        if not batched:
+            return _map_dask(call, items, address, desc, show)
+        chunks = [items[i:i + MAX_CHUNK] for i in range(0, len(items), MAX_CHUNK)]
+        return [r for chunk in _map_dask(functools.partial(_run_batch, call), chunks, address, desc, show) for r in chunk]
     if n == 1:
         tune_allocator()
         call = func if shared is None else _with_shared(func, shared)
+        if batched:
+            size = min(MAX_CHUNK, len(items))
+            results = []
+            with tqdm(total=len(items), desc=desc, unit="run", disable=not show, file=sys.stderr) as bar:
+                for i in range(0, len(items), size):
+                    results.extend(_run_batch(call, items[i:i + size]))
+                    bar.update(min(size, len(items) - i))
+            return results
         return [_run_one(call, it) for it in tqdm(items, desc=desc, unit="run", disable=not show, file=sys.stderr)]
     results: list[Any] = [None] * len(items)
     context = _local_context()
@@ -296,8 +321,9 @@ def map_runs(
             _libc()  # found here once, not in every worker
     pool = ProcessPoolExecutor(max_workers=n, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),))
     size = chunk_size(len(items), n)
+    run_chunk = _run_batch if batched else _run_chunk
     try:
-        futures = {pool.submit(_run_chunk, call, items[i:i + size]): i for i in range(0, len(items), size)}
+        futures = {pool.submit(run_chunk, call, items[i:i + size]): i for i in range(0, len(items), size)}
         with tqdm(total=len(items), desc=desc, unit="run", disable=not show, file=sys.stderr) as bar:
             for fut in as_completed(futures):
                 chunk = fut.result()

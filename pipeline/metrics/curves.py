@@ -165,13 +165,17 @@ class PhaseSamples:
         return self.reduce(np.add, flat, 0.0)
 
 
-def phase_samples(segments: Any) -> PhaseSamples:
+def phase_samples(segments: Any, sample_offset: int | np.ndarray = 0) -> PhaseSamples:
     """The phases of a run's segments (:func:`curve_windows`'s input) as :class:`PhaseSamples`:
     the row-major order of the valid samples of :func:`curve_windows`, a window being its
-    prepositioning followed by its curve phase."""
+    prepositioning followed by its curve phase. ``sample_offset`` is added to every sample
+    index (one per curve: the segments of several runs laid end to end)."""
     prep_start, prep_len, curve_start, curve_len = _phase_bounds(segments)
-    start = _interleave(prep_start, curve_start).astype(np.int64)
-    length = _interleave(prep_len, curve_len).astype(np.int64)
+    start = _interleave(prep_start + sample_offset, curve_start + sample_offset).astype(np.int64)
+    return _phase_rows(start, _interleave(prep_len, curve_len).astype(np.int64))
+
+
+def _phase_rows(start: np.ndarray, length: np.ndarray) -> PhaseSamples:
     offsets = np.cumsum(length) - length
     index = np.arange(int(length.sum()), dtype=np.int64) - np.repeat(offsets - start, length)
     nonempty = length > 0
@@ -184,33 +188,47 @@ KINEMATICS_REACH = 2
 
 
 def phase_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndarray, curvature_1pm: np.ndarray,
-                     phases: PhaseSamples, fields: tuple[str, ...] | None = None) -> FrenetKinematics:
+                     phases: PhaseSamples, fields: tuple[str, ...] | None = None,
+                     run_starts: np.ndarray | None = None) -> FrenetKinematics:
     """:func:`~pipeline.metrics.driving.frenet_kinematics` of the run, in the flat layout of
     ``phases``: bit for bit what computing them over the whole run and taking the phases' samples gives.
 
     Only the samples within :data:`KINEMATICS_REACH` of a phase are computed (the phases cover
-    ~60 % of a demo run), as the blocks they form laid end to end. Where two blocks meet, the
-    differences mix the two blocks, but only in the reach, whose values no phase sample reads;
-    a block at the run's first or last sample keeps numpy's one-sided edge formula there.
+    ~60 % of a demo run): each stretch of them is differentiated as a series of its own, with
+    the one-sided formula at its ends. That formula is the whole run's where a stretch ends at
+    the run's first or last sample; elsewhere it differs, but only in the reach, whose values
+    no phase sample reads.
 
     ``fields``: the :class:`~pipeline.metrics.driving.FrenetKinematics` fields wanted (default
     all); the others are None. Each field is a gather of the phases' samples (the curve
-    metrics use four of the seven).
+    metrics use four of the seven). ``run_starts``: the arrays are several runs laid end to end,
+    beginning at these samples (sorted, the first 0, each run at least 3 samples long); each
+    run's kinematics are its own.
     """
     wanted = _kinematics_fields(fields)
     n = len(t_s)
     nonempty = phases.length > 0
-    if n < 3 or not nonempty.any():
+    if run_starts is None and (n < 3 or not nonempty.any()):
         kin = frenet_kinematics(t_s, station_m, lateral_m, curvature_1pm)
         return FrenetKinematics(**{name: phases.take(getattr(kin, name)) if name in wanted else None
                                    for name in _KINEMATICS_FIELDS})
-    start = phases.start[nonempty]
+    runs = np.zeros(1, dtype=np.int64) if run_starts is None else np.asarray(run_starts, dtype=np.int64)
+    run_ends = np.append(runs[1:], n)
+    start, length = phases.start[nonempty], phases.length[nonempty]
+    run = np.searchsorted(runs, start, side="right") - 1
     edges = np.zeros(n + 1, dtype=np.int64)
-    np.add.at(edges, np.maximum(start - KINEMATICS_REACH, 0), 1)
-    np.add.at(edges, np.minimum(start + phases.length[nonempty] + KINEMATICS_REACH, n), -1)
+    np.add.at(edges, np.maximum(start - KINEMATICS_REACH, runs[run]), 1)
+    np.add.at(edges, np.minimum(start + length + KINEMATICS_REACH, run_ends[run]), -1)
     needed = np.cumsum(edges[:-1]) > 0
     block = np.flatnonzero(needed)
-    kin = frenet_kinematics(*(np.asarray(v, dtype=float)[block] for v in (t_s, station_m, lateral_m, curvature_1pm)))
+    # a stretch begins after a sample not needed, or at a run's first sample
+    begins = np.ones(block.size, dtype=bool)
+    begins[1:] = np.diff(block) > 1
+    at_run_start = np.zeros(n, dtype=bool)
+    at_run_start[runs] = True
+    begins |= at_run_start[block]
+    kin = frenet_kinematics(*(np.asarray(v, dtype=float)[block] for v in (t_s, station_m, lateral_m, curvature_1pm)),
+                            starts=np.flatnonzero(begins))
     position = np.cumsum(needed) - 1
     at = position[phases.index]
     return FrenetKinematics(**{name: getattr(kin, name)[at] if name in wanted else None for name in _KINEMATICS_FIELDS})
@@ -448,73 +466,234 @@ def curve_metric_columns(df, segments, cfg, lane_width_m: float = 3.6, car_width
     """:func:`curve_metrics` as dicts of column arrays (cheap to concatenate over many runs);
     ``df`` and ``segments`` may be DataFrames or mappings of arrays; ``median_dt_s``: the run's
     :func:`median_time_step_s` when the caller has it."""
+    run = MetricRun(df, segments, entropy_alpha_deg, median_dt_s)
+    return curve_metric_columns_of_runs([run], cfg, lane_width_m, car_width_m, definition, all_definitions)[0]
+
+
+@dataclass(frozen=True)
+class MetricRun:
+    """One run's inputs to :func:`curve_metric_columns_of_runs` (the arguments of
+    :func:`curve_metric_columns` that differ from run to run)."""
+
+    channels: Any
+    segments: Any
+    entropy_alpha_deg: float | None = None
+    median_dt_s: float | None = None
+
+
+@dataclass
+class _Run:
+    """A run prepared for the batch: float64 channels, sampling rate, phase bounds and keys."""
+
+    ch: dict
+    n: int
+    fs: float
+    alpha: float
+    bounds: tuple
+    curve: np.ndarray
+    direction: np.ndarray
+    complete: np.ndarray
+
+    @property
+    def regular(self) -> bool:
+        """Batched with other runs: 3 samples or more and a phase with samples (else alone,
+        where the kinematics fall back to the whole run)."""
+        return self.n >= 3 and bool(((self.bounds[1] > 0) | (self.bounds[3] > 0)).any())
+
+
+def _prepare(run: MetricRun, cfg) -> _Run:
+    df, segments = run.channels, run.segments
     missing = [c for c in _NEEDED if c not in df]
     if missing:
         raise PipelineError(f"run lacks channel(s) {missing}", hint="re-run `hsc ingest` with a column mapping for them")
-    definition = definition or cfg.conflict_definition
-    get_definition(definition)
     # one conversion per channel: pandas column access costs more than most metrics below
     ch = {c: np.asarray(df[c], dtype=float) for c in CHANNELS_USED if c in df}
     n = len(ch["t"])
-    phases = phase_samples(segments)
-    torques = flat_window_torques(ch, phases, run_maxima=cfg.conflict_max_window == "run")
-    haptic = bool(np.isfinite(torques.hsc).any())
-    names = list(DEFINITIONS) if all_definitions else [definition]
-    conflicts = conflict_tables(torques, phases, conflict_params(cfg), names)
+    fs = float("nan") if n < 2 else 1.0 / (median_time_step_s(ch["t"]) if run.median_dt_s is None else run.median_dt_s)
+    alpha = run.entropy_alpha_deg
+    if alpha is None:
+        alpha = run_entropy_alpha(ch["steer"], fs, cfg.entropy_interval_s, cfg.entropy_alpha_percentile) if n > 1 else float("nan")
+    n_curves = len(segments["curve"])
+    complete = np.asarray(segments["complete"], dtype=bool) if "complete" in segments else np.ones(n_curves, bool)
+    return _Run(ch, n, fs, alpha, _phase_bounds(segments), np.asarray(segments["curve"]),
+                np.asarray(segments["direction"], dtype=object), complete)
 
-    t = ch["t"]
-    if n < 2:
-        fs = float("nan")
-    else:
-        fs = 1.0 / (median_time_step_s(t) if median_dt_s is None else median_dt_s)
-    kin = phase_kinematics(t, ch["station"], ch["lateral"], ch["curvature"], phases, fields=_METRIC_KINEMATICS)
+
+def curve_metric_columns_of_runs(runs: list[MetricRun], cfg, lane_width_m: float = 3.6, car_width_m: float = 1.8,
+                                 definition: str | None = None, all_definitions: bool = False) -> list[tuple[dict, dict | None]]:
+    """:func:`curve_metric_columns` of each of several runs, computed together: bit for bit the
+    columns each run gives alone.
+
+    The runs are laid end to end and every metric is computed once over all their phases (a
+    per-phase metric is a reduction over its own samples; a run's kinematics, filter and
+    thresholds stay its own). A run costs ~1,000 numpy calls alone, most on arrays of its ~24
+    phase rows: computed 16 at a time, the metrics of a demo run take about a third less time.
+    A run with fewer than 3 samples or no phase sample is computed alone.
+    """
+    definition = definition or cfg.conflict_definition
+    get_definition(definition)
+    names = list(DEFINITIONS) if all_definitions else [definition]
+    prepared = [_prepare(run, cfg) for run in runs]
+    batch = [k for k, run in enumerate(prepared) if run.regular] if len(prepared) > 1 else [0] if prepared else []
+    out: list[Any] = [None] * len(prepared)
+    if batch:
+        for k, columns in zip(batch, _columns_of_runs([prepared[k] for k in batch], cfg, definition, names,
+                                                       lane_width_m, car_width_m)):
+            out[k] = columns
+    for k in range(len(prepared)):
+        if out[k] is None:
+            out[k] = _columns_of_runs([prepared[k]], cfg, definition, names, lane_width_m, car_width_m)[0]
+    return [(table, long if all_definitions else None) for table, long in out]
+
+
+def _columns_of_runs(runs: list[_Run], cfg, definition: str, names: list[str], lane_width_m: float,
+                     car_width_m: float) -> list[tuple[dict, dict]]:
+    n_runs = len(runs)
+    lengths = np.array([run.n for run in runs], dtype=np.int64)
+    run_starts = np.cumsum(lengths) - lengths
+    n_curves = np.array([len(run.curve) for run in runs], dtype=np.int64)
+
+    def channel(name: str) -> np.ndarray:
+        if n_runs == 1:
+            return runs[0].ch[name] if name in runs[0].ch else np.full(runs[0].n, np.nan)
+        return np.concatenate([run.ch[name] if name in run.ch else np.full(run.n, np.nan) for run in runs])
+
+    ch = {name: channel(name) for name in CHANNELS_USED}
+    bounds = [np.concatenate([run.bounds[i] for run in runs]) if n_runs > 1 else runs[0].bounds[i] for i in range(4)]
+    sample_offset = np.repeat(run_starts, n_curves)
+    phases = _phase_rows(_interleave(bounds[0] + sample_offset, bounds[2] + sample_offset).astype(np.int64),
+                         _interleave(bounds[1], bounds[3]).astype(np.int64))
+    n_phase = phases.length
+    run_of_row = np.repeat(np.arange(n_runs), 2 * n_curves)
+    fs = np.array([run.fs for run in runs])
+    fs_row = fs[run_of_row]
+    run_maxima = cfg.conflict_max_window == "run"
+
+    torques = _batch_torques(ch, phases, runs, run_of_row, run_maxima)
+    haptic = np.bincount(run_of_row, weights=phases.sum(np.isfinite(torques.hsc)), minlength=n_runs) > 0
+    haptic_row = haptic[run_of_row]
+    conflicts = _batch_conflicts(torques, phases, haptic_row, conflict_params(cfg), names)
+
+    kin = phase_kinematics(ch["t"], ch["station"], ch["lateral"], ch["curvature"], phases, fields=_METRIC_KINEMATICS,
+                           run_starts=run_starts if n_runs > 1 else None)
     lateral = phases.take(ch["lateral"])
     tlc = time_to_line_crossing_from_rates(lateral, kin.lateral_rate_mps, kin.along_rate_mps, kin.heading_error_rate_radps,
                                            lane_width_m, car_width_m, cfg.tlc_cap_s)
     steer_deg = np.degrees(ch["steer"])
-    interval_s = cfg.entropy_interval_s
-    if entropy_alpha_deg is None:
-        entropy_alpha_deg = run_entropy_alpha(ch["steer"], fs, interval_s, cfg.entropy_alpha_percentile) if n > 1 else float("nan")
+    row_starts = np.cumsum(2 * n_curves) - 2 * n_curves
 
-    n_phase = phases.length
     with np.errstate(invalid="ignore", divide="ignore"):
-        cols = {"n_samples": n_phase, "duration_s": n_phase / fs}
+        cols = {"n_samples": n_phase, "duration_s": n_phase / (fs_row if n_runs > 1 else fs[0])}
         # the torques in the flat layout are the conflict definitions' (gathered once)
         flat_torques = {"torque_driver": torques.driver, "torque_hsc": torques.hsc, "torque_ff": torques.ff, "torque_fb": torques.fb}
-        for column, channel in _TORQUE_CHANNELS.items():
-            if channel in ch and (haptic or column == "driver_torque_nm"):
-                cols[column] = phases.sum(np.abs(flat_torques[channel])) / n_phase
-            else:
-                cols[column] = np.full(n_phase.size, np.nan)
+        for column, name in _TORQUE_CHANNELS.items():
+            mean = phases.sum(np.abs(flat_torques[name])) / n_phase
+            cols[column] = mean if column == "driver_torque_nm" else np.where(haptic_row, mean, np.nan)
         cols.update(conflicts[definition])
-        cols["srr_per_min"] = _phase_reversal_rates(steer_deg, phases.start, n_phase, fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz,
-                                                    cfg.srr_window)
+        cols["srr_per_min"] = _batch_reversal_rates(steer_deg, phases, runs, run_starts, row_starts, n_curves, fs_row, cfg)
         cols["tlc_min_s"] = phases.reduce(np.minimum, tlc)
         cols["sdlp_m"] = np.where(n_phase > 1, phases.per_row(sd_lateral_position(lateral, starts=phases.first)), np.nan)
         cols["lat_acc_max_mps2"] = phases.reduce(np.maximum, np.abs(kin.lateral_acc_mps2))
-        count, duration = lane_exceedances(lateral, fs, lane_width_m, car_width_m, starts=phases.first)
+        count, duration = lane_exceedances(lateral, fs_row[phases.nonempty] if n_runs > 1 else fs[0], lane_width_m,
+                                           car_width_m, starts=phases.first)
         cols["lane_exceedances"] = phases.per_row(count)
         cols["lane_exceedance_s"] = phases.per_row(duration)
-        cols["steering_entropy"] = _phase_entropies(steer_deg, phases.start, n_phase, fs, entropy_alpha_deg, interval_s)
+        cols["steering_entropy"] = _batch_entropies(steer_deg, phases, runs, row_starts, n_curves, cfg.entropy_interval_s)
 
-    n_curves = len(segments["curve"])
-    keys = {
-        "curve": np.repeat(np.asarray(segments["curve"]), 2),
-        "direction": np.repeat(np.asarray(segments["direction"], dtype=object), 2),
-        "phase": np.tile(np.array(PHASES, dtype=object), n_curves),
-        "complete": np.repeat(np.asarray(segments["complete"], dtype=bool) if "complete" in segments else np.ones(n_curves, bool), 2),
-    }
-    table = dict(keys)
-    for c in ["n_samples", "duration_s", *METRIC_COLUMNS]:
-        table[c] = cols[c]
-    table["conflict_definition"] = np.full(2 * n_curves, definition, dtype=object)
-    if not all_definitions:
-        return table, None
-    long = {k: np.tile(v, len(names)) for k, v in keys.items()}
-    long["conflict_definition"] = np.repeat(np.array(names, dtype=object), 2 * n_curves)
-    for c in CONFLICT_COLUMNS:
-        long[c] = np.concatenate([conflicts[name][c] for name in names])
-    return table, long
+    out = []
+    for k, run in enumerate(runs):
+        rows = slice(int(row_starts[k]), int(row_starts[k] + 2 * n_curves[k]))
+        keys = {
+            "curve": np.repeat(run.curve, 2),
+            "direction": np.repeat(run.direction, 2),
+            "phase": np.tile(np.array(PHASES, dtype=object), int(n_curves[k])),
+            "complete": np.repeat(run.complete, 2),
+        }
+        table = dict(keys)
+        for c in ["n_samples", "duration_s", *METRIC_COLUMNS]:
+            table[c] = cols[c][rows]
+        table["conflict_definition"] = np.full(2 * int(n_curves[k]), definition, dtype=object)
+        long = {key: np.tile(v, len(names)) for key, v in keys.items()}
+        long["conflict_definition"] = np.repeat(np.array(names, dtype=object), 2 * int(n_curves[k]))
+        for c in CONFLICT_COLUMNS:
+            long[c] = np.concatenate([conflicts[name][c][rows] for name in names])
+        out.append((table, long))
+    return out
+
+
+def _batch_torques(ch: dict, phases: PhaseSamples, runs: list[_Run], run_of_row: np.ndarray,
+                   run_maxima: bool) -> FlatWindowTorques:
+    """The runs' torques in the flat layout; with ``run_maxima``, max |T_hsc| and max |T_fb| of
+    each sample's run (one value when there is one run)."""
+    maxima = (None, None)
+    if run_maxima:
+        maxima = tuple(np.array([_run_max_abs(run.ch, name) for run in runs]) for name in ("torque_hsc", "torque_fb"))
+        if len(runs) == 1:
+            maxima = tuple(float(m[0]) for m in maxima)
+        else:
+            samples_of_run = np.bincount(run_of_row, weights=phases.length, minlength=len(runs)).astype(np.int64)
+            maxima = tuple(np.repeat(m, samples_of_run) for m in maxima)
+    prep = np.repeat(np.arange(phases.length.size) % 2 == 0, phases.length)
+    return FlatWindowTorques(*(phases.take(ch[name]) for name in ("torque_driver", "torque_hsc", "torque_ff", "torque_fb")),
+                             prep, ~prep, *maxima, phases=phases)
+
+
+def _batch_conflicts(torques: FlatWindowTorques, phases: PhaseSamples, haptic_row: np.ndarray, params: ConflictParams,
+                     names: list[str]) -> dict[str, dict[str, np.ndarray]]:
+    """:func:`conflict_tables` of the haptic runs' rows; NaN on the rows of runs without a controller."""
+    if haptic_row.all():
+        return conflict_tables(torques, phases, params, names)
+    out = {name: {c: np.full(haptic_row.size, np.nan) for c in CONFLICT_COLUMNS} for name in names}
+    if not haptic_row.any():
+        return out
+    kept = np.repeat(haptic_row, phases.length)
+    sub_phases = _phase_rows(phases.start[haptic_row], phases.length[haptic_row])
+
+    def sub(values):
+        return values[kept] if isinstance(values, np.ndarray) and values.ndim else values
+
+    sub_torques = FlatWindowTorques(sub(torques.driver), sub(torques.hsc), sub(torques.ff), sub(torques.fb),
+                                    sub(torques.prep), sub(torques.curve), sub(torques.run_max_hsc),
+                                    sub(torques.run_max_fb), phases=sub_phases)
+    for name, columns in conflict_tables(sub_torques, sub_phases, params, names).items():
+        for c, values in columns.items():
+            out[name][c][haptic_row] = values
+    return out
+
+
+def _batch_reversal_rates(steer_deg: np.ndarray, phases: PhaseSamples, runs: list[_Run], run_starts: np.ndarray,
+                          row_starts: np.ndarray, n_curves: np.ndarray, fs_row: np.ndarray, cfg) -> np.ndarray:
+    """:func:`_phase_reversal_rates` of every run's phase rows (the whole-run filter of each run;
+    ``window``: phases of equal length and sampling rate filtered together)."""
+    if cfg.srr_window == "window" and len(runs) > 1:
+        out = np.full(phases.length.size, np.nan)
+        for fs in np.unique(fs_row):
+            rows = np.flatnonzero(fs_row == fs)
+            out[rows] = _phase_reversal_rates(steer_deg, phases.start[rows], phases.length[rows], fs, cfg.srr_gap_deg,
+                                              cfg.srr_cutoff_hz, "window")
+        return out
+    parts = []
+    for k, run in enumerate(runs):
+        rows = slice(int(row_starts[k]), int(row_starts[k] + 2 * n_curves[k]))
+        first = int(run_starts[k])
+        parts.append(_phase_reversal_rates(steer_deg[first:first + run.n], phases.start[rows] - first, phases.length[rows],
+                                           run.fs, cfg.srr_gap_deg, cfg.srr_cutoff_hz, cfg.srr_window))
+    return np.concatenate(parts) if len(parts) > 1 else parts[0]
+
+
+def _batch_entropies(steer_deg: np.ndarray, phases: PhaseSamples, runs: list[_Run], row_starts: np.ndarray,
+                     n_curves: np.ndarray, interval_s: float) -> np.ndarray:
+    """:func:`_phase_entropies` of every run's phase rows, runs of one sampling rate and alpha together."""
+    if len(runs) == 1:
+        return _phase_entropies(steer_deg, phases.start, phases.length, runs[0].fs, runs[0].alpha, interval_s)
+    out = np.full(phases.length.size, np.nan)
+    by_rate_and_alpha: dict[tuple[float, float], list[int]] = {}
+    for k, run in enumerate(runs):
+        by_rate_and_alpha.setdefault((run.fs, run.alpha), []).append(k)
+    for (fs, alpha), members in by_rate_and_alpha.items():
+        rows = np.concatenate([np.arange(row_starts[k], row_starts[k] + 2 * n_curves[k]) for k in members])
+        out[rows] = _phase_entropies(steer_deg, phases.start[rows], phases.length[rows], fs, alpha, interval_s)
+    return out
 
 
 def conflict_indicator(df: pd.DataFrame, segments: pd.DataFrame, cfg, definition: str | None = None) -> np.ndarray:

@@ -408,40 +408,51 @@ class FrenetKinematics:
     along_rate_mps: np.ndarray
 
 
-def time_derivative(t_s: np.ndarray):
+def time_derivative(t_s: np.ndarray, starts: np.ndarray | None = None):
     """``f -> numpy.gradient(f, t_s, edge_order=2)`` (``edge_order=1`` for 2 samples), bit for bit,
     with the non-uniform-spacing coefficients computed once for every signal of the run.
 
     numpy recomputes the coefficients from ``t`` on every call; the Frenet kinematics take three
     derivatives of each run, so sharing them makes the three ~3x faster (the same formulas, in
     numpy's order of operations: the test compares against ``numpy.gradient`` exactly).
+
+    ``starts``: ``t_s`` holds several series laid end to end, beginning at these positions
+    (sorted, the first 0, each series at least 3 samples long); each is differentiated on its
+    own, as ``numpy.gradient`` of that series alone would, with the one-sided formula at both
+    of its ends.
     """
     t = np.asarray(t_s, dtype=float)
-    if t.size <= 2:
+    if starts is None and t.size <= 2:
         order = 2 if t.size > 2 else 1
         return lambda f: np.gradient(np.asarray(f, dtype=float), t, edge_order=order)
     dx = np.diff(t)
-    dx1, dx2 = dx[:-1], dx[1:]
-    a = -(dx2) / (dx1 * (dx1 + dx2))
-    b = (dx2 - dx1) / (dx1 * dx2)
-    c = dx1 / (dx2 * (dx1 + dx2))
-    h1, h2 = dx[0], dx[1]
+    # between two series the central coefficients mix them (and may divide by zero); those
+    # samples are each series' first and last, which the one-sided formulas below overwrite
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dx1, dx2 = dx[:-1], dx[1:]
+        a = -(dx2) / (dx1 * (dx1 + dx2))
+        b = (dx2 - dx1) / (dx1 * dx2)
+        c = dx1 / (dx2 * (dx1 + dx2))
+    first_at = np.zeros(1, dtype=np.int64) if starts is None else np.asarray(starts, dtype=np.int64)
+    last_at = np.append(first_at[1:] - 1, t.size - 1)
+    h1, h2 = dx[first_at], dx[first_at + 1]
     first = (-(2.0 * h1 + h2) / (h1 * (h1 + h2)), (h1 + h2) / (h1 * h2), -h1 / (h2 * (h1 + h2)))
-    h1, h2 = dx[-2], dx[-1]
+    h1, h2 = dx[last_at - 2], dx[last_at - 1]
     last = (h2 / (h1 * (h1 + h2)), -(h2 + h1) / (h1 * h2), (2.0 * h2 + h1) / (h2 * (h1 + h2)))
 
     def derivative(f: np.ndarray) -> np.ndarray:
         f = np.asarray(f, dtype=float)
         out = np.empty_like(f)
         out[1:-1] = a * f[:-2] + b * f[1:-1] + c * f[2:]
-        out[0] = first[0] * f[0] + first[1] * f[1] + first[2] * f[2]
-        out[-1] = last[0] * f[-3] + last[1] * f[-2] + last[2] * f[-1]
+        out[first_at] = first[0] * f[first_at] + first[1] * f[first_at + 1] + first[2] * f[first_at + 2]
+        out[last_at] = last[0] * f[last_at - 2] + last[1] * f[last_at - 1] + last[2] * f[last_at]
         return out
 
     return derivative
 
 
-def frenet_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndarray, curvature_1pm: np.ndarray) -> FrenetKinematics:
+def frenet_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndarray, curvature_1pm: np.ndarray,
+                      starts: np.ndarray | None = None) -> FrenetKinematics:
     """Heading error, yaw rate, speed and lateral acceleration from station, lateral and curvature.
 
     In road (Frenet) coordinates with centreline curvature kappa, a car at lateral offset y
@@ -452,7 +463,8 @@ def frenet_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndar
 
     Derivatives are second-order finite differences in time (``numpy.gradient``,
     ``edge_order=2``), so a constant-offset ride on an arc of radius R gives exactly
-    a_lat = V^2 / (R - y) and a straight line gives exactly psi_e = its angle.
+    a_lat = V^2 / (R - y) and a straight line gives exactly psi_e = its angle. ``starts``: the
+    arrays hold several series laid end to end (:func:`time_derivative`), each its own.
 
     Examples
     --------
@@ -466,7 +478,7 @@ def frenet_kinematics(t_s: np.ndarray, station_m: np.ndarray, lateral_m: np.ndar
     s = np.asarray(station_m, dtype=float)
     y = np.asarray(lateral_m, dtype=float)
     kappa = np.asarray(curvature_1pm, dtype=float)
-    derivative = time_derivative(t)
+    derivative = time_derivative(t, starts)
     s_dot = derivative(s)
     y_dot = derivative(y)
     along = s_dot * (1.0 - kappa * y)

@@ -19,7 +19,6 @@ import pandas as pd
 
 from pipeline.errors import PipelineError
 from pipeline.metrics.aggregate import aggregate_conditions
-from pipeline.metrics.curves import curve_metric_columns
 from pipeline.schema import list_runs
 
 #: Run metadata columns put in front of the metric columns.
@@ -30,24 +29,43 @@ def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane
                    definition: str | None = None, entropy_alpha_deg: float | None = None) -> tuple[dict, dict]:
     """Curve columns and all-definitions conflict columns of one canonical run file (dicts of
     arrays; the run's metadata, :data:`RUN_COLUMNS`, as one value each)."""
-    from pipeline.metrics.curves import CHANNELS_USED, CONTROLLER_CHANNELS, median_time_step_s
+    return metrics_of_runs([path], cfg, segment_cfg, road, lane_width_m, car_width_m, definition, [entropy_alpha_deg])[0]
+
+
+def metrics_of_runs(paths: list[str | Path], cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float,
+                    car_width_m: float, definition: str | None = None,
+                    entropy_alphas_deg: list[float | None] | None = None) -> list[tuple[dict, dict]]:
+    """:func:`metrics_of_run` of several run files, their metrics computed together
+    (:func:`~pipeline.metrics.curves.curve_metric_columns_of_runs`: the same values, a third
+    cheaper per run). An error names the file it comes from."""
+    from pipeline.metrics.curves import CHANNELS_USED, CONTROLLER_CHANNELS, MetricRun, curve_metric_columns_of_runs, median_time_step_s
     from pipeline.schema import read_run_arrays
     from pipeline.segment import segment_columns, segment_run
 
-    # x, y and psi are never used: not reading them saves a quarter of the read; a manual run
-    # has no controller torques
-    channels, meta = read_run_arrays(path, columns=list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
+    alphas = entropy_alphas_deg if entropy_alphas_deg is not None else [None] * len(paths)
+    runs, metas = [], []
+    for path, alpha in zip(paths, alphas, strict=True):
+        # x, y and psi are never used: not reading them saves a quarter of the read; a manual run
+        # has no controller torques
+        channels, meta = read_run_arrays(path, columns=list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
+        try:
+            dt = median_time_step_s(channels["t"]) if len(channels["t"]) > 1 else None
+            segments = segment_columns(channels, segment_cfg, road, median_dt_s=dt)
+            if segments is None:
+                segments = segment_run(channels, segment_cfg, road)
+        except PipelineError as err:
+            raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
+        runs.append(MetricRun(channels, segments, alpha, dt))
+        metas.append({c: getattr(meta, c) for c in RUN_COLUMNS})
     try:
-        dt = median_time_step_s(channels["t"]) if len(channels["t"]) > 1 else None
-        segments = segment_columns(channels, segment_cfg, road, median_dt_s=dt)
-        if segments is None:
-            segments = segment_run(channels, segment_cfg, road)
-        table, conflicts = curve_metric_columns(channels, segments, cfg, lane_width_m, car_width_m, definition, all_definitions=True,
-                                                entropy_alpha_deg=entropy_alpha_deg, median_dt_s=dt)
+        columns = curve_metric_columns_of_runs(runs, cfg, lane_width_m, car_width_m, definition, all_definitions=True)
     except PipelineError as err:
-        raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-    values = {c: getattr(meta, c) for c in RUN_COLUMNS}
-    return {"meta": values, "columns": table}, {"meta": values, "columns": conflicts}
+        if len(runs) > 1:  # find the run it belongs to: each alone, the first bad one raises with its file
+            for path, alpha in zip(paths, alphas):
+                metrics_of_run(path, cfg, segment_cfg, road, lane_width_m, car_width_m, definition, alpha)
+        raise PipelineError(err.message, file=paths[0] if len(paths) == 1 else None, column=err.column, hint=err.hint) from None
+    return [({"meta": values, "columns": table}, {"meta": values, "columns": conflicts})
+            for values, (table, conflicts) in zip(metas, columns)]
 
 
 #: Bump when the metrics of the same run and parameters change, so earlier results are redone.
@@ -134,10 +152,10 @@ def _import_filters() -> None:
     import scipy.signal  # noqa: F401  (~1 s: once here, not in every forked worker)
 
 
-def _metrics_task(job: tuple, shared: tuple) -> tuple[dict, dict]:
-    path, alpha = job
+def _metrics_task(jobs: list[tuple], shared: tuple) -> list[tuple[dict, dict]]:
     cfg, segment_cfg, road, lane_width_m, car_width_m, definition = shared
-    return metrics_of_run(path, cfg, segment_cfg, road, lane_width_m, car_width_m, definition, alpha)
+    return metrics_of_runs([path for path, _ in jobs], cfg, segment_cfg, road, lane_width_m, car_width_m, definition,
+                           [alpha for _, alpha in jobs])
 
 
 def _concat(parts: list) -> pd.DataFrame:
@@ -184,7 +202,7 @@ def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, la
         alphas = [None] * len(files)
     (tables, conflicts), n_computed = map_runs_reusing(
         _metrics_task, list(zip(files, alphas)), keys, previous, tables=2, workers=workers, desc="metrics",
-        shared=(cfg, segment_cfg, road, lane_width_m, car_width_m, definition), prepare=_import_filters)
+        shared=(cfg, segment_cfg, road, lane_width_m, car_width_m, definition), prepare=_import_filters, batched=True)
     if n_computed < len(files):
         print(f"hsc metrics: {n_computed} run(s) computed, {len(files) - n_computed} up to date", file=sys.stderr)
     return _concat(tables), _concat(conflicts)

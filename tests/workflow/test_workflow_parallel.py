@@ -164,3 +164,35 @@ def test_workers_take_run_sized_arrays_from_the_heap():
     assert set(map_runs(_mmapped_blocks_for_a_2mb_array, [0, 1, 2, 3], workers=2)) == {0}
     assert map_runs(_mmapped_blocks_for_a_2mb_array, [0], workers=1) == [0]
     assert parallel.tune_allocator() is True
+
+
+def _batch_work(xs, shared):
+    import os
+
+    return [(math.sqrt(x) + x + shared, len(xs), os.getpid()) for x in xs]
+
+
+def test_a_batched_function_gets_whole_chunks_serial_pool_and_dask():
+    """``batched``: one call per chunk (at most MAX_CHUNK items), results in item order."""
+    from pipeline.parallel import MAX_CHUNK
+
+    items = list(range(211))
+    want = [math.sqrt(x) + x + 1.0 for x in items]
+    for workers in (1, 2):
+        got = map_runs(_batch_work, items, workers=workers, shared=1.0, batched=True)
+        assert [v for v, _, _ in got] == want
+        sizes = [n for _, n, _ in got]
+        assert max(sizes) <= MAX_CHUNK and max(sizes) > 1  # several items per call
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        got = map_runs(_batch_work, items[:40], scheduler=cluster.scheduler_address, shared=1.0, batched=True)
+    assert [v for v, _, _ in got] == want[:40] and max(n for _, n, _ in got) > 1
+
+
+def _drops_one(xs):
+    return xs[:-1]
+
+
+def test_a_batched_function_must_return_one_result_per_item():
+    with pytest.raises(RuntimeError, match="returned 15 results for 16 items"):
+        map_runs(_drops_one, list(range(40)), workers=1, batched=True)
