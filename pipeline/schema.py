@@ -167,6 +167,44 @@ def read_run_arrays(path: str | Path, columns: list[str] | None = None,
     A channel of ``columns`` the run lacks is an error naming the file and the channel, unless
     it is in ``optional`` (then it is left out: the controller torques of a manual run).
     """
+    import numpy as np
+
+    table, meta = _read_run_table(path, columns, optional)
+    # the columns go to float64 numpy arrays straight, without pandas' Arrow conversion and a
+    # second float64 copy
+    channels = {name: np.asarray(table.column(i).to_numpy(), dtype=np.float64) for i, name in enumerate(table.column_names)}
+    return channels, meta
+
+
+def read_runs_end_to_end(paths: list[str | Path], columns: list[str],
+                         optional: tuple[str, ...] = ()) -> tuple[dict[str, Any], list[int], list[dict[str, Any]], list[RunMeta]]:
+    """Several runs' ``columns`` laid end to end in one float64 array each, as read (the metrics
+    of a batch of runs: no second copy to lay them so).
+
+    Returns ``(channels, lengths, runs, metas)``: ``channels[name]`` holds every run's samples in
+    turn (NaN where a run lacks an ``optional`` channel), ``lengths`` each run's number of
+    samples, ``runs[k]`` run k's channels as views of them (the channels it has), as
+    :func:`read_run_arrays` gives them.
+    """
+    import numpy as np
+
+    read = [_read_run_table(path, columns, optional) for path in paths]
+    lengths = [table.num_rows for table, _ in read]
+    starts = np.cumsum([0, *lengths])
+    channels = {name: np.empty(int(starts[-1])) for name in columns}
+    runs = []
+    for k, (table, _) in enumerate(read):
+        lo, hi = int(starts[k]), int(starts[k + 1])
+        for name in columns:
+            if name in table.column_names:
+                np.copyto(channels[name][lo:hi], table.column(name).to_numpy())
+            else:
+                channels[name][lo:hi] = np.nan
+        runs.append({name: channels[name][lo:hi] for name in table.column_names})
+    return channels, lengths, runs, [meta for _, meta in read]
+
+
+def _read_run_table(path: str | Path, columns: list[str] | None, optional: tuple[str, ...]) -> tuple[pa.Table, RunMeta]:
     path = Path(path)
     try:
         # one file, not a dataset: pq.read_table with columns goes through the dataset scanner,
@@ -184,15 +222,11 @@ def read_run_arrays(path: str | Path, columns: list[str] | None = None,
         raise PipelineError(f"run lacks channel(s) {missing}", file=path, column=missing[0],
                             hint="map them in params.yaml ingest.columns (docs/ingest.md) and re-run `hsc ingest`")
     # the metadata is in the table's schema already (no second open of the file for it, even
-    # when only some columns were read); the columns go to float64 numpy arrays straight, without
-    # pandas' Arrow conversion and a second float64 copy
+    # when only some columns were read)
     meta_raw = (table.schema.metadata or {}).get(META_KEY)
     if meta_raw is None:
         raise PipelineError("no run metadata (not written by hsc ingest)", file=path, hint="re-run `hsc ingest`")
-    import numpy as np
-
-    channels = {name: np.asarray(table.column(i).to_numpy(), dtype=np.float64) for i, name in enumerate(table.column_names)}
-    return channels, RunMeta.from_json(meta_raw)
+    return table, RunMeta.from_json(meta_raw)
 
 
 #: read_run_meta's answers in this process, by (path, size, modification time, inode): the

@@ -519,8 +519,19 @@ def _prepare(run: MetricRun, cfg) -> _Run:
                 np.asarray(segments["direction"], dtype=object), complete)
 
 
+@dataclass(frozen=True)
+class RunsEndToEnd:
+    """The channels of :func:`curve_metric_columns_of_runs`'s runs, already laid end to end in
+    their order (:func:`pipeline.schema.read_runs_end_to_end`; NaN where a run lacks a channel),
+    with each run's number of samples: the batch then uses them instead of copying the runs' own."""
+
+    channels: dict
+    lengths: list
+
+
 def curve_metric_columns_of_runs(runs: list[MetricRun], cfg, lane_width_m: float = 3.6, car_width_m: float = 1.8,
-                                 definition: str | None = None, all_definitions: bool = False) -> list[tuple[dict, dict | None]]:
+                                 definition: str | None = None, all_definitions: bool = False,
+                                 end_to_end: RunsEndToEnd | None = None) -> list[tuple[dict, dict | None]]:
     """:func:`curve_metric_columns` of each of several runs, computed together: bit for bit the
     columns each run gives alone.
 
@@ -528,7 +539,8 @@ def curve_metric_columns_of_runs(runs: list[MetricRun], cfg, lane_width_m: float
     per-phase metric is a reduction over its own samples; a run's kinematics, filter and
     thresholds stay its own). A run costs ~1,000 numpy calls alone, most on arrays of its ~24
     phase rows: computed 16 at a time, the metrics of a demo run take about a third less time.
-    A run with fewer than 3 samples or no phase sample is computed alone.
+    A run with fewer than 3 samples or no phase sample is computed alone. ``end_to_end``: the
+    runs' channels as the caller laid them end to end (each run's channels are views of them).
     """
     definition = definition or cfg.conflict_definition
     get_definition(definition)
@@ -537,8 +549,11 @@ def curve_metric_columns_of_runs(runs: list[MetricRun], cfg, lane_width_m: float
     batch = [k for k, run in enumerate(prepared) if run.regular] if len(prepared) > 1 else [0] if prepared else []
     out: list[Any] = [None] * len(prepared)
     if batch:
+        laid = end_to_end.channels if end_to_end is not None and len(batch) == len(prepared) > 1 else None
+        if laid is not None and list(end_to_end.lengths) != [run.n for run in prepared]:
+            raise ValueError("end_to_end does not hold these runs: its run lengths differ")
         for k, columns in zip(batch, _columns_of_runs([prepared[k] for k in batch], cfg, definition, names,
-                                                       lane_width_m, car_width_m)):
+                                                       lane_width_m, car_width_m, laid)):
             out[k] = columns
     for k in range(len(prepared)):
         if out[k] is None:
@@ -547,13 +562,15 @@ def curve_metric_columns_of_runs(runs: list[MetricRun], cfg, lane_width_m: float
 
 
 def _columns_of_runs(runs: list[_Run], cfg, definition: str, names: list[str], lane_width_m: float,
-                     car_width_m: float) -> list[tuple[dict, dict]]:
+                     car_width_m: float, laid: dict | None = None) -> list[tuple[dict, dict]]:
     n_runs = len(runs)
     lengths = np.array([run.n for run in runs], dtype=np.int64)
     run_starts = np.cumsum(lengths) - lengths
     n_curves = np.array([len(run.curve) for run in runs], dtype=np.int64)
 
     def channel(name: str) -> np.ndarray:
+        if laid is not None and name in laid:
+            return np.asarray(laid[name], dtype=float)
         if n_runs == 1:
             return runs[0].ch[name] if name in runs[0].ch else np.full(runs[0].n, np.nan)
         return np.concatenate([run.ch[name] if name in run.ch else np.full(run.n, np.nan) for run in runs])

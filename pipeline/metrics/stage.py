@@ -38,16 +38,23 @@ def metrics_of_runs(paths: list[str | Path], cfg: Any, segment_cfg: Any, road: A
     """:func:`metrics_of_run` of several run files, their metrics computed together
     (:func:`~pipeline.metrics.curves.curve_metric_columns_of_runs`: the same values, a third
     cheaper per run). An error names the file it comes from."""
-    from pipeline.metrics.curves import CHANNELS_USED, CONTROLLER_CHANNELS, MetricRun, curve_metric_columns_of_runs, median_time_step_s
-    from pipeline.schema import read_run_arrays
+    from pipeline.metrics.curves import (
+        CHANNELS_USED,
+        CONTROLLER_CHANNELS,
+        MetricRun,
+        RunsEndToEnd,
+        curve_metric_columns_of_runs,
+        median_time_step_s,
+    )
+    from pipeline.schema import read_runs_end_to_end
     from pipeline.segment import segment_columns, segment_run
 
     alphas = entropy_alphas_deg if entropy_alphas_deg is not None else [None] * len(paths)
+    # x, y and psi are never used: not reading them saves a quarter of the read; a manual run
+    # has no controller torques
+    laid, lengths, channels_of_run, run_metas = read_runs_end_to_end(paths, list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
     runs, metas = [], []
-    for path, alpha in zip(paths, alphas, strict=True):
-        # x, y and psi are never used: not reading them saves a quarter of the read; a manual run
-        # has no controller torques
-        channels, meta = read_run_arrays(path, columns=list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
+    for path, alpha, channels, meta in zip(paths, alphas, channels_of_run, run_metas, strict=True):
         try:
             dt = median_time_step_s(channels["t"]) if len(channels["t"]) > 1 else None
             segments = segment_columns(channels, segment_cfg, road, median_dt_s=dt)
@@ -58,7 +65,8 @@ def metrics_of_runs(paths: list[str | Path], cfg: Any, segment_cfg: Any, road: A
         runs.append(MetricRun(channels, segments, alpha, dt))
         metas.append({c: getattr(meta, c) for c in RUN_COLUMNS})
     try:
-        columns = curve_metric_columns_of_runs(runs, cfg, lane_width_m, car_width_m, definition, all_definitions=True)
+        columns = curve_metric_columns_of_runs(runs, cfg, lane_width_m, car_width_m, definition, all_definitions=True,
+                                               end_to_end=RunsEndToEnd(laid, lengths))
     except PipelineError as err:
         if len(runs) > 1:  # find the run it belongs to: each alone, the first bad one raises with its file
             for path, alpha in zip(paths, alphas):

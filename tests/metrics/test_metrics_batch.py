@@ -138,3 +138,37 @@ def test_a_bad_run_in_a_batch_is_named_by_its_file(tmp_path, monkeypatch):
     with pytest.raises(PipelineError) as err:
         metrics_of_runs([good[0], odd, good[1]], cfg, SEG, road, 3.6, 1.8)
     assert "odd.parquet" in str(err.value) and "ends before it starts" in str(err.value)
+
+
+def test_runs_read_end_to_end_are_the_runs_read_alone(tmp_path):
+    from pipeline.metrics.curves import CHANNELS_USED, CONTROLLER_CHANNELS, RunsEndToEnd
+    from pipeline.schema import RunMeta, read_run_arrays, read_runs_end_to_end, write_run
+
+    haptic, road = known_run(True)
+    manual, _ = known_run(False)
+    paths = [write_run(df, RunMeta(participant=str(k), day=day, trial=1, hcr=hcr, ff=ff), tmp_path / f"{k}.parquet")
+             for k, (df, day, hcr, ff) in enumerate([(haptic, 2, "R2L1", 0.5), (manual.iloc[:3000], 1, None, None),
+                                                     (haptic.iloc[:4000], 2, "R4L4", 0.92)])]
+    laid, lengths, runs, metas = read_runs_end_to_end(paths, list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
+    assert lengths == [len(haptic), 3000, 4000] and [m.participant for m in metas] == ["0", "1", "2"]
+    for path, run, first in zip(paths, runs, np.cumsum([0, *lengths[:-1]])):
+        alone, _ = read_run_arrays(path, columns=list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)
+        assert list(run) == list(alone)  # a manual run has no controller channels
+        for name in CHANNELS_USED:
+            part = laid[name][first:first + len(run["t"])]
+            if name in alone:
+                np.testing.assert_array_equal(run[name], alone[name])
+                np.testing.assert_array_equal(part, alone[name])
+            else:
+                assert np.isnan(part).all()
+    metric_runs = [MetricRun(run, segment_columns(run, SEG, road), 1.7) for run in runs]
+    cfg = Config()
+    laid_out = curve_metric_columns_of_runs(metric_runs, cfg, all_definitions=True, end_to_end=RunsEndToEnd(laid, lengths))
+    copied = curve_metric_columns_of_runs(metric_runs, cfg, all_definitions=True)
+    for (a, a_long), (b, b_long) in zip(laid_out, copied):
+        for column in a:
+            np.testing.assert_array_equal(a[column], b[column], err_msg=column)
+        for column in a_long:
+            np.testing.assert_array_equal(a_long[column], b_long[column], err_msg=column)
+    with pytest.raises(ValueError, match="run lengths differ"):
+        curve_metric_columns_of_runs(metric_runs[:2], cfg, end_to_end=RunsEndToEnd(laid, lengths))
