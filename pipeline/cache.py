@@ -194,7 +194,7 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
     ----------
     func : picklable ``job -> table`` (``tables=1``) or ``job -> tuple of tables``: one run's
         rows of each table, as a DataFrame or as run rows (``{"meta": ..., "columns": ...}``,
-        :func:`stack_rows`; cheaper).
+        :func:`stack_rows`; cheaper), or a batched task's :class:`ChunkRowsOfRun`.
     jobs, keys : one job and one content key (:func:`run_keys`) per run, in run order.
     shared : an argument common to every job (``func(job, shared)``; :func:`pipeline.parallel.map_runs`).
     batched : ``func`` takes a list of jobs and returns their results in order (:func:`pipeline.parallel.map_runs`).
@@ -233,6 +233,8 @@ def map_runs_reusing(func, jobs: list[Any], keys: list[str], previous, *, tables
                 parts[t].append(ReusedRows(prev[t], by_key[t][key]))
             elif isinstance(computed[i][t], dict):
                 parts[t].append({**computed[i][t], "key": key})
+            elif isinstance(computed[i][t], ChunkRowsOfRun):
+                parts[t].append(computed[i][t].keyed(key))
             else:
                 parts[t].append(computed[i][t].assign(**{RUN_KEY: key}))
     return parts, len(todo)
@@ -251,6 +253,58 @@ class ReusedRows:
         return len(self.positions)
 
 
+class ChunkRows:
+    """The run rows of several consecutive runs stacked, as a batched task returns them: one
+    array per column for the whole chunk instead of one per run (a chunk's results are pickled
+    to the parent and stacked there ~16 times cheaper). Each run's share is a :class:`ChunkRowsOfRun`.
+    """
+
+    __slots__ = ("meta", "columns", "offsets")
+
+    def __init__(self, runs: list[dict]):
+        import numpy as np
+
+        names = list(runs[0]["columns"]) if runs else []
+        lengths = [len(run["columns"][names[0]]) if names else 0 for run in runs]
+        self.meta = [run["meta"] for run in runs]
+        self.columns = {name: np.concatenate([np.asarray(run["columns"][name]) for run in runs]) for name in names}
+        self.offsets = np.concatenate([[0], np.cumsum(lengths, dtype=np.int64)]).astype(np.int64)
+
+    def __getstate__(self):
+        return self.meta, self.columns, self.offsets
+
+    def __setstate__(self, state):
+        self.meta, self.columns, self.offsets = state
+
+    def of_runs(self) -> list[ChunkRowsOfRun]:
+        """Each run's rows, in the chunk's order."""
+        return [ChunkRowsOfRun(self, k) for k in range(len(self.meta))]
+
+
+class ChunkRowsOfRun:
+    """Run ``index``'s rows of a :class:`ChunkRows` (and, once keyed, its run key)."""
+
+    __slots__ = ("chunk", "index", "key")
+
+    def __init__(self, chunk: ChunkRows, index: int, key: str | None = None):
+        self.chunk, self.index, self.key = chunk, index, key
+
+    def __getstate__(self):
+        return self.chunk, self.index, self.key
+
+    def __setstate__(self, state):
+        self.chunk, self.index, self.key = state
+
+    def keyed(self, key: str) -> ChunkRowsOfRun:
+        return ChunkRowsOfRun(self.chunk, self.index, key)
+
+    def as_run_rows(self) -> dict:
+        """The run rows (:func:`stack_rows`) this stands for."""
+        lo, hi = self.chunk.offsets[self.index], self.chunk.offsets[self.index + 1]
+        return {"meta": self.chunk.meta[self.index], "columns": {n: v[lo:hi] for n, v in self.chunk.columns.items()},
+                "key": self.key}
+
+
 def stack_rows(parts: list[Any]) -> Any:
     """One DataFrame of the per-run parts of :func:`map_runs_reusing`, in order (None if none).
 
@@ -260,7 +314,8 @@ def stack_rows(parts: list[Any]) -> Any:
     arrays. Consecutive run rows become one frame (each column concatenated once), and
     consecutive reused rows of one table one ``take``: a DataFrame per run would cost the
     per-run stages more than their computation. Columns: metadata, then the arrays', then
-    ``run_key``.
+    ``run_key``. A part may also be a :class:`ChunkRowsOfRun`: consecutive runs of one chunk
+    are taken as one slice of its arrays.
     """
     import numpy as np
     import pandas as pd
@@ -274,29 +329,59 @@ def stack_rows(parts: list[Any]) -> Any:
             frames.append(reused[0].table.take(np.concatenate([r.positions for r in reused])))
             reused.clear()
 
+    def pieces() -> tuple[list[dict], list[int], list[Any], dict[str, list]]:
+        """The pending runs' metadata, lengths and keys, and each column's arrays to concatenate."""
+        metas, lengths, keys = [], [], []
+        first = pending[0]
+        names = list(first.chunk.columns if isinstance(first, ChunkRowsOfRun) else first["columns"])
+        arrays: dict[str, list] = {name: [] for name in names}
+        i = 0
+        while i < len(pending):
+            part = pending[i]
+            if isinstance(part, ChunkRowsOfRun):
+                j = i  # the stretch of runs that follow each other in one chunk
+                while (j + 1 < len(pending) and isinstance(pending[j + 1], ChunkRowsOfRun)
+                       and pending[j + 1].chunk is part.chunk and pending[j + 1].index == pending[j].index + 1):
+                    j += 1
+                chunk, lo, hi = part.chunk, part.index, pending[j].index + 1
+                metas += chunk.meta[lo:hi]
+                lengths += np.diff(chunk.offsets[lo:hi + 1]).tolist()
+                keys += [p.key for p in pending[i:j + 1]]
+                for name in names:
+                    arrays[name].append(chunk.columns[name][chunk.offsets[lo]:chunk.offsets[hi]])
+                i = j + 1
+                continue
+            metas.append(part["meta"])
+            lengths.append(len(next(iter(part["columns"].values()))) if part["columns"] else 0)
+            keys.append(part["key"])
+            for name in names:
+                arrays[name].append(np.asarray(part["columns"][name]))
+            i += 1
+        return metas, lengths, keys, arrays
+
     def flush() -> None:
         flush_reused()
         if not pending:
             return
-        lengths = [len(next(iter(p["columns"].values()))) if p["columns"] else 0 for p in pending]
+        metas, lengths, keys, arrays = pieces()
         columns: dict[str, Any] = {}
         lengths = np.asarray(lengths, dtype=np.int64)
-        rows = [p for p, n in zip(pending, lengths) if n]  # a run without rows gives no value
-        for name in pending[0]["meta"]:
-            values = [p["meta"][name] for p in rows]
+        rows = [m for m, n in zip(metas, lengths) if n]  # a run without rows gives no value
+        for name in metas[0]:
+            values = [m[name] for m in rows]
             # the dtype run-by-run frames get once concatenated: a run's None makes the column object
             # (a frame of Nones is object), else pandas infers it from the values as from each run's
             # (inferred from one value per run: the types are those of the repeated values)
             per_run = pd.Series(values, dtype=object) if any(v is None for v in values) else pd.Series(values)
             columns[name] = pd.Series(np.repeat(per_run.to_numpy(), lengths[lengths > 0]), dtype=per_run.dtype)
-        for name in pending[0]["columns"]:
-            columns[name] = np.concatenate([np.asarray(p["columns"][name]) for p in pending])
-        columns[RUN_KEY] = np.repeat(np.array([p["key"] for p in pending], dtype=object), lengths)
+        for name, values in arrays.items():
+            columns[name] = np.concatenate(values)
+        columns[RUN_KEY] = np.repeat(np.array(keys, dtype=object), lengths)
         frames.append(pd.DataFrame(columns))
         pending.clear()
 
     for part in parts:
-        if isinstance(part, dict):
+        if isinstance(part, (dict, ChunkRowsOfRun)):
             flush_reused()
             pending.append(part)
         elif isinstance(part, ReusedRows):

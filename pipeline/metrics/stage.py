@@ -160,10 +160,15 @@ def _import_filters() -> None:
     import scipy.signal  # noqa: F401  (~1 s: once here, not in every forked worker)
 
 
-def _metrics_task(jobs: list[tuple], shared: tuple) -> list[tuple[dict, dict]]:
+def _metrics_task(jobs: list[tuple], shared: tuple) -> list[tuple[Any, Any]]:
+    from pipeline.cache import ChunkRows
+
     cfg, segment_cfg, road, lane_width_m, car_width_m, definition = shared
-    return metrics_of_runs([path for path, _ in jobs], cfg, segment_cfg, road, lane_width_m, car_width_m, definition,
+    rows = metrics_of_runs([path for path, _ in jobs], cfg, segment_cfg, road, lane_width_m, car_width_m, definition,
                            [alpha for _, alpha in jobs])
+    # the chunk's rows stacked once here: one pickle of each table's columns for the whole chunk
+    tables, conflicts = (ChunkRows([run[t] for run in rows]).of_runs() for t in (0, 1))
+    return list(zip(tables, conflicts))
 
 
 def _concat(parts: list) -> pd.DataFrame:

@@ -171,3 +171,29 @@ def test_reused_rows_stack_in_run_order_between_computed_ones():
     assert out["participant"].tolist() == ["3", "9", "1", "1", "2"]
     assert out["x"].tolist() == [4.0, 9.0, 1.0, 2.0, 3.0] and out[RUN_KEY].tolist() == ["c", "z", "a", "a", "b"]
     assert out.index.tolist() == list(range(5))
+
+
+def test_a_chunks_stacked_rows_stack_as_its_runs_rows_would():
+    """A batched task's ChunkRows (one array per column for its runs) gives the frame its runs'
+    own rows give: whole chunks, a chunk cut by a reused run, runs out of chunk order, and
+    through a pickle (how the rows reach the parent)."""
+    import pickle
+
+    from pipeline.cache import ChunkRows, ReusedRows, stack_rows
+
+    def run(k, n):
+        return {"meta": {"participant": str(k), "hcr": None if k % 3 == 0 else "R3L5", "day": 1 + k % 2},
+                "columns": {"curve": np.arange(n), "x": np.arange(n) + 0.25 * k}}
+
+    runs = [run(k, n) for k, n in enumerate([2, 0, 3, 1, 4, 2])]
+    first, second = ChunkRows(runs[:4]), ChunkRows(runs[4:])
+    first, second = pickle.loads(pickle.dumps((first, second)))
+    refs = [r.keyed(f"k{k}") for k, r in enumerate(first.of_runs() + second.of_runs())]
+    plain = [{**r, "key": f"k{k}"} for k, r in enumerate(runs)]
+    pd.testing.assert_frame_equal(stack_rows(refs), stack_rows(plain))
+    previous = stack_rows(plain[2:3])
+    cut = [refs[0], refs[1], ReusedRows(previous, np.arange(3)), refs[3], refs[4], refs[5]]
+    pd.testing.assert_frame_equal(stack_rows(cut), stack_rows(plain))
+    shuffled = [refs[3], refs[0], plain[5], refs[4], refs[2]]
+    pd.testing.assert_frame_equal(stack_rows(shuffled), stack_rows([plain[3], plain[0], plain[5], plain[4], plain[2]]))
+    assert refs[2].as_run_rows()["columns"]["x"].tolist() == [0.5, 1.5, 2.5]
