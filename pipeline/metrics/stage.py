@@ -36,7 +36,7 @@ def metrics_of_runs(paths: list[str | Path], cfg: Any, segment_cfg: Any, road: A
                     car_width_m: float, definition: str | None = None,
                     entropy_alphas_deg: list[float | None] | None = None) -> list[tuple[dict, dict]]:
     """:func:`metrics_of_run` of several run files, their metrics computed together
-    (:func:`~pipeline.metrics.curves.curve_metric_columns_of_runs`: the same values, a third
+    (:func:`~pipeline.metrics.curves.curve_metric_columns_of_runs`: the same values, ~15 %
     cheaper per run). An error names the file it comes from."""
     from pipeline.metrics.curves import (
         CHANNELS_USED,
