@@ -566,6 +566,9 @@ def curve_metric_columns_of_runs(runs: list[MetricRun], cfg, lane_width_m: float
 
 def _columns_of_runs(runs: list[_Run], cfg, definition: str, names: list[str], lane_width_m: float,
                      car_width_m: float, laid: dict | None = None) -> list[tuple[dict, dict]]:
+    """The curve table's and the long conflict table's columns of each run, computed over the
+    runs laid end to end (``laid``: their channels so laid already, else they are copied so); a
+    phase row's sample indices are into that layout, each run's rows contiguous in run order."""
     n_runs = len(runs)
     lengths = np.array([run.n for run in runs], dtype=np.int64)
     run_starts = np.cumsum(lengths) - lengths
