@@ -270,12 +270,6 @@ class ChunkRows:
         self.columns = {name: np.concatenate([np.asarray(run["columns"][name]) for run in runs]) for name in names}
         self.offsets = np.concatenate([[0], np.cumsum(lengths, dtype=np.int64)]).astype(np.int64)
 
-    def __getstate__(self):
-        return self.meta, self.columns, self.offsets
-
-    def __setstate__(self, state):
-        self.meta, self.columns, self.offsets = state
-
     def of_runs(self) -> list[ChunkRowsOfRun]:
         """Each run's rows, in the chunk's order."""
         return [ChunkRowsOfRun(self, k) for k in range(len(self.meta))]
@@ -289,20 +283,8 @@ class ChunkRowsOfRun:
     def __init__(self, chunk: ChunkRows, index: int, key: str | None = None):
         self.chunk, self.index, self.key = chunk, index, key
 
-    def __getstate__(self):
-        return self.chunk, self.index, self.key
-
-    def __setstate__(self, state):
-        self.chunk, self.index, self.key = state
-
     def keyed(self, key: str) -> ChunkRowsOfRun:
         return ChunkRowsOfRun(self.chunk, self.index, key)
-
-    def as_run_rows(self) -> dict:
-        """The run rows (:func:`stack_rows`) this stands for."""
-        lo, hi = self.chunk.offsets[self.index], self.chunk.offsets[self.index + 1]
-        return {"meta": self.chunk.meta[self.index], "columns": {n: v[lo:hi] for n, v in self.chunk.columns.items()},
-                "key": self.key}
 
 
 def stack_rows(parts: list[Any]) -> Any:

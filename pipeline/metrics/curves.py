@@ -347,6 +347,18 @@ class FlatWindowTorques(WindowTorques):
     def per_window(self, run_max: np.ndarray | float) -> np.ndarray:
         return np.asarray(run_max, dtype=float)
 
+    def of_rows(self, rows: np.ndarray) -> tuple[FlatWindowTorques, PhaseSamples]:
+        """The torques and phases of the phase rows ``rows`` (a mask keeping both rows of each
+        window it keeps), in a flat layout of their own."""
+        kept = np.repeat(rows, self.phases.length)
+        phases = _phase_rows(self.phases.start[rows], self.phases.length[rows])
+
+        def sub(values):
+            return values[kept] if isinstance(values, np.ndarray) and values.ndim else values
+
+        return FlatWindowTorques(sub(self.driver), sub(self.hsc), sub(self.ff), sub(self.fb), sub(self.prep), sub(self.curve),
+                                 sub(self.run_max_hsc), sub(self.run_max_fb), phases=phases), phases
+
 
 def flat_window_torques(df, phases: PhaseSamples, run_maxima: bool = True) -> FlatWindowTorques:
     """:func:`window_torques` in the flat layout of ``phases``."""
@@ -366,25 +378,38 @@ def conflict_params(cfg) -> ConflictParams:
 
 
 def conflict_tables(torques: WindowTorques, phases: PhaseSamples, params: ConflictParams,
-                    definitions: list[str] | None = None) -> dict[str, dict[str, np.ndarray]]:
+                    definitions: list[str] | None = None, haptic_rows: np.ndarray | None = None) -> dict[str, dict[str, np.ndarray]]:
     """definition -> {conflict_time_pct, conflict_torque_nm, conflict_torque_all_nm}, one value per
     phase row of ``phases`` (the windows' phases: :func:`~pipeline.metrics.conflict.phase_conflict`
-    of each, summed over the flat layout)."""
+    of each, summed over the flat layout).
+
+    A row without a controller is NaN, without computing it. ``haptic_rows``: which rows have
+    one (several runs laid end to end, some manual; the flat layout); default: all of them when
+    T_hsc has a finite sample, else none (one run).
+    """
     n_rows = phases.length.size
-    haptic = bool(np.isfinite(torques.hsc).any())
-    # the 2-D layout's valid samples, row by row, are the flat layout
-    flat = (lambda values: values) if isinstance(torques, FlatWindowTorques) else (lambda values: values[torques.valid])
     names = definitions or list(DEFINITIONS)
     definitions_used = [get_definition(name) for name in names]
-    if not haptic:  # no controller, no conflict: NaN without computing it (a manual run)
-        return {name: {c: np.full(n_rows, np.nan) for c in CONFLICT_COLUMNS} for name in names}
+    if haptic_rows is None:
+        haptic_rows = np.full(n_rows, bool(np.isfinite(torques.hsc).any()))
+    out = {name: {c: np.full(n_rows, np.nan) for c in CONFLICT_COLUMNS} for name in names}
+    if not haptic_rows.any():  # no controller, no conflict (a manual run)
+        return out
+    if not haptic_rows.all():
+        if not isinstance(torques, FlatWindowTorques):
+            raise ValueError("rows without a controller among others need the flat layout (flat_window_torques)")
+        torques, phases = torques.of_rows(haptic_rows)
+    # the 2-D layout's valid samples, row by row, are the flat layout
+    flat = (lambda values: values) if isinstance(torques, FlatWindowTorques) else (lambda values: values[torques.valid])
     indicators = [definition(torques, params) for definition in definitions_used]
     # every definition's sums in one reduction each: one row per definition
     in_conflict = np.stack([flat(indicator.mask) for indicator in indicators])
     diff = np.abs(np.stack([flat(indicator.opponent) for indicator in indicators]) - flat(torques.driver))
     columns = conflict_columns(phases.length, phases.sum(in_conflict), phases.sum(np.where(in_conflict, diff, 0.0)),
                                phases.sum(diff), params.torque)
-    out = {name: {c: values[i] for c, values in columns.items()} for i, name in enumerate(names)}
+    for i, name in enumerate(names):
+        for c, values in columns.items():
+            out[name][c][haptic_rows] = values[i]
     return out
 
 
@@ -593,9 +618,10 @@ def _columns_of_runs(runs: list[_Run], cfg, definition: str, names: list[str], l
     run_maxima = cfg.conflict_max_window == "run"
 
     torques = _batch_torques(ch, phases, runs, run_of_row, run_maxima)
+    # a run has a controller when T_hsc has a finite sample in its phases
     haptic = np.bincount(run_of_row, weights=phases.sum(np.isfinite(torques.hsc)), minlength=n_runs) > 0
     haptic_row = haptic[run_of_row]
-    conflicts = _batch_conflicts(torques, phases, haptic_row, conflict_params(cfg), names)
+    conflicts = conflict_tables(torques, phases, conflict_params(cfg), names, haptic_rows=haptic_row)
 
     kin = phase_kinematics(ch["t"], ch["station"], ch["lateral"], ch["curvature"], phases, fields=_METRIC_KINEMATICS,
                            run_starts=run_starts if n_runs > 1 else None)
@@ -646,42 +672,16 @@ def _columns_of_runs(runs: list[_Run], cfg, definition: str, names: list[str], l
 
 def _batch_torques(ch: dict, phases: PhaseSamples, runs: list[_Run], run_of_row: np.ndarray,
                    run_maxima: bool) -> FlatWindowTorques:
-    """The runs' torques in the flat layout; with ``run_maxima``, max |T_hsc| and max |T_fb| of
-    each sample's run (one value when there is one run)."""
-    maxima = (None, None)
-    if run_maxima:
-        maxima = tuple(np.array([_run_max_abs(run.ch, name) for run in runs]) for name in ("torque_hsc", "torque_fb"))
-        if len(runs) == 1:
-            maxima = tuple(float(m[0]) for m in maxima)
-        else:
-            samples_of_run = np.bincount(run_of_row, weights=phases.length, minlength=len(runs)).astype(np.int64)
-            maxima = tuple(np.repeat(m, samples_of_run) for m in maxima)
-    prep = np.repeat(np.arange(phases.length.size) % 2 == 0, phases.length)
-    return FlatWindowTorques(*(phases.take(ch[name]) for name in ("torque_driver", "torque_hsc", "torque_ff", "torque_fb")),
-                             prep, ~prep, *maxima, phases=phases)
-
-
-def _batch_conflicts(torques: FlatWindowTorques, phases: PhaseSamples, haptic_row: np.ndarray, params: ConflictParams,
-                     names: list[str]) -> dict[str, dict[str, np.ndarray]]:
-    """:func:`conflict_tables` of the haptic runs' rows; NaN on the rows of runs without a controller."""
-    if haptic_row.all():
-        return conflict_tables(torques, phases, params, names)
-    out = {name: {c: np.full(haptic_row.size, np.nan) for c in CONFLICT_COLUMNS} for name in names}
-    if not haptic_row.any():
-        return out
-    kept = np.repeat(haptic_row, phases.length)
-    sub_phases = _phase_rows(phases.start[haptic_row], phases.length[haptic_row])
-
-    def sub(values):
-        return values[kept] if isinstance(values, np.ndarray) and values.ndim else values
-
-    sub_torques = FlatWindowTorques(sub(torques.driver), sub(torques.hsc), sub(torques.ff), sub(torques.fb),
-                                    sub(torques.prep), sub(torques.curve), sub(torques.run_max_hsc),
-                                    sub(torques.run_max_fb), phases=sub_phases)
-    for name, columns in conflict_tables(sub_torques, sub_phases, params, names).items():
-        for c, values in columns.items():
-            out[name][c][haptic_row] = values
-    return out
+    """The runs' torques in the flat layout (:func:`flat_window_torques`); with ``run_maxima``,
+    max |T_hsc| and max |T_fb| of each sample's own run."""
+    if len(runs) == 1:
+        return flat_window_torques(ch, phases, run_maxima)
+    torques = flat_window_torques(ch, phases, run_maxima=False)
+    if not run_maxima:
+        return torques
+    samples_of_run = np.bincount(run_of_row, weights=phases.length, minlength=len(runs)).astype(np.int64)
+    hsc, fb = (np.repeat([_run_max_abs(run.ch, name) for run in runs], samples_of_run) for name in ("torque_hsc", "torque_fb"))
+    return dataclasses.replace(torques, run_max_hsc=hsc, run_max_fb=fb)
 
 
 def _batch_reversal_rates(steer_deg: np.ndarray, phases: PhaseSamples, runs: list[_Run], run_starts: np.ndarray,

@@ -210,3 +210,26 @@ def test_phase_kinematics_gathers_only_the_fields_asked_for():
     assert phase_kinematics(*_wavy_run(2), short, fields=("speed_mps",)).yaw_rate_radps is None
     with pytest.raises(ValueError, match="speed_mp"):
         phase_kinematics(*run, phases, fields=("speed_mp",))
+
+
+def test_rows_without_a_controller_are_nan_and_the_others_their_own(layout):
+    """haptic_rows (runs with and without a controller laid end to end): the rows kept are the
+    conflict of those windows alone, the others NaN; the 2-D layout cannot drop rows."""
+    windows, phases = layout
+    rng = np.random.default_rng(4)
+    channels = {c: rng.normal(size=N) for c in ("torque_driver", "torque_hsc", "torque_ff", "torque_fb")}
+    flat = flat_window_torques(channels, phases)
+    params = ConflictParams()
+    haptic = np.array([True, True, False, False, True, True, False, False])  # curves 1 and 3 of 4
+    got = conflict_tables(flat, phases, params, haptic_rows=haptic)
+    kept, kept_phases = flat.of_rows(haptic)
+    alone = conflict_tables(kept, kept_phases, params)
+    all_rows = conflict_tables(flat, phases, params)
+    for name in DEFINITIONS:
+        for column in got[name]:
+            assert np.isnan(got[name][column][~haptic]).all()
+            np.testing.assert_array_equal(got[name][column][haptic], alone[name][column])
+            # a window's conflict is its own: keeping others or not does not change it
+            np.testing.assert_array_equal(got[name][column][haptic], all_rows[name][column][haptic])
+    with pytest.raises(ValueError, match="flat layout"):
+        conflict_tables(window_torques(channels, windows), phases, params, haptic_rows=haptic)

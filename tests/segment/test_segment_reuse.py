@@ -196,4 +196,4 @@ def test_a_chunks_stacked_rows_stack_as_its_runs_rows_would():
     pd.testing.assert_frame_equal(stack_rows(cut), stack_rows(plain))
     shuffled = [refs[3], refs[0], plain[5], refs[4], refs[2]]
     pd.testing.assert_frame_equal(stack_rows(shuffled), stack_rows([plain[3], plain[0], plain[5], plain[4], plain[2]]))
-    assert refs[2].as_run_rows()["columns"]["x"].tolist() == [0.5, 1.5, 2.5]
+    assert stack_rows([refs[2]])["x"].tolist() == [0.5, 1.5, 2.5]  # run 2's own rows: 0.25 * 2 + 0, 1, 2
