@@ -10,7 +10,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
+import secrets
 from collections.abc import Iterator
 from datetime import datetime, timezone
 from pathlib import Path
@@ -65,16 +65,19 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     :class:`~pipeline.errors.ResourceError` naming ``path``.
     """
     path = Path(path)
+    # registered before it exists (then created exclusively, as mkstemp does): a stop signal
+    # between creating and registering it would leave the file behind
+    tmp_path = path.parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
+    _LIVE_TEMPS.add(tmp_path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        fd = os.open(tmp_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     except OSError as err:
+        _LIVE_TEMPS.discard(tmp_path)
         found = _resource(err, path)
         if found is None:
             raise
         raise found from err
-    tmp_path = Path(tmp)
-    _LIVE_TEMPS.add(tmp_path)
     try:
         os.close(fd)
         os.chmod(tmp_path, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs should be as readable as any file
@@ -86,10 +89,10 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             raise
         raise found from err
     finally:
-        _LIVE_TEMPS.discard(tmp_path)
-        with contextlib.suppress(OSError):
+        with contextlib.suppress(OSError):  # removed before it is forgotten (a stop signal between)
             if tmp_path.exists():
                 tmp_path.unlink()
+        _LIVE_TEMPS.discard(tmp_path)
 
 
 def write_csv(df: pd.DataFrame, path: str | Path, **kwargs: Any) -> Path:

@@ -229,3 +229,32 @@ def test_dask_workers_are_not_the_pools_and_stay_up():
         with distributed.Client(cluster) as client:
             assert set(client.run(os.getpid).values()) == pids  # the same worker processes, still up
         assert map_runs(_fail_zero, range(1, 4), scheduler=cluster.scheduler_address) == [1, 2, 3]
+
+
+def test_a_temporary_file_is_registered_before_it_exists(tmp_path, monkeypatch):
+    """A stop signal can run its handler between any two statements: the temporary file must be
+    known to remove_unfinished_files from the moment it is created until after it is gone."""
+    from pipeline import io
+
+    seen = []
+    real_open = os.open
+
+    def checked_open(path, flags, *args):
+        seen.append(Path(path) in io._LIVE_TEMPS and not Path(path).exists())
+        return real_open(path, flags, *args)
+
+    monkeypatch.setattr(io.os, "open", checked_open)
+    target = tmp_path / "out.csv"
+    with io.atomic_path(target) as tmp:
+        tmp.write_text("a\n")
+        assert tmp in io._LIVE_TEMPS and tmp.name.startswith(".out.csv.") and tmp.suffix == ".tmp"
+    assert seen == [True] and target.read_text() == "a\n" and not io._LIVE_TEMPS
+    with pytest.raises(RuntimeError), io.atomic_path(target) as tmp:  # a failed block: removed, then forgotten
+        tmp.write_text("half")
+        raise RuntimeError
+    assert target.read_text() == "a\n" and not list(tmp_path.glob(".*.tmp")) and not io._LIVE_TEMPS
+    # stopped while writing: the handler's cleanup finds the file
+    with pytest.raises(FileNotFoundError), io.atomic_path(tmp_path / "b.csv") as tmp:
+        tmp.write_text("partial")
+        assert io.remove_unfinished_files() == [tmp] and not tmp.exists()  # then the worker exits
+    assert not (tmp_path / "b.csv").exists() and not io._LIVE_TEMPS

@@ -1,7 +1,7 @@
 """Resource errors (disk full, read-only folder, missing permission) are one line, exit 2, nothing half-written.
 
 The tests run as root, for whom chmod does not make a folder read-only; the failures are
-simulated where the operating system would report them (``os.replace``, ``tempfile.mkstemp``,
+simulated where the operating system would report them (``os.replace``, ``os.open``,
 ``os.mkdir``), only for paths inside the test's output folder.
 """
 
@@ -9,7 +9,6 @@ import errno
 import importlib.util
 import os
 import pickle
-import tempfile
 from pathlib import Path
 
 import pytest
@@ -58,7 +57,7 @@ def test_atomic_write_failure_leaves_nothing(tmp_path, monkeypatch, code, what):
 
 
 def test_unwritable_folder_is_a_resource_error(tmp_path, monkeypatch):
-    _fail_inside(monkeypatch, tempfile, "mkstemp", tmp_path / "ro", errno.EROFS)
+    _fail_inside(monkeypatch, os, "open", tmp_path / "ro", errno.EROFS)  # where the temporary file is created
     (tmp_path / "ro").mkdir()
     with pytest.raises(ResourceError, match="read-only file system"):
         with atomic_path(tmp_path / "ro" / "a.txt") as tmp:
