@@ -13,6 +13,8 @@ design:
   groups: [R3L5, curve_cutters]
   # within factors of the haptic session -> their levels, in order (manifest and questionnaire columns of these names)
   within: {hcr: [R4L4, R3L5, R2L1, Personalised], ff: [0.5, 0.92]}
+  # which within factor is the reference trajectory the controller follows and which its feedforward gain (null = none)
+  roles: {reference: hcr, gain: ff}
   # the manifest's `day` values of the manual and the haptic session; manual: null = no manual session
   sessions: {manual: 1, haptic: 2}
   # training conditions of the haptic session (run first by hsc schedule; excluded from the analyses)

@@ -349,8 +349,11 @@ def stack_rows(parts: list[Any]) -> Any:
         columns: dict[str, Any] = {}
         lengths = np.asarray(lengths, dtype=np.int64)
         rows = [m for m, n in zip(metas, lengths) if n]  # a run without rows gives no value
-        for name in metas[0]:
-            values = [m[name] for m in rows]
+        # a run written without a factor (a manual run made by hand) has it missing: None, the
+        # columns in the order of the fullest run's metadata
+        names = list(dict.fromkeys([*max(metas, key=len), *(name for m in metas for name in m)]))
+        for name in names:
+            values = [m.get(name) for m in rows]
             # the dtype run-by-run frames get once concatenated: a run's None makes the column object
             # (a frame of Nones is object), else pandas infers it from the values as from each run's
             # (inferred from one value per run: the types are those of the repeated values)

@@ -61,6 +61,28 @@ def same_level(a, b) -> bool:
     return str(a).strip() == str(b).strip()
 
 
+#: Columns of the pipeline's tables that are not within factors: a factor of one of these names
+#: would give a table two columns of one name, so :class:`DesignConfig` refuses it.
+RESERVED_COLUMNS = (
+    "participant", "group", "day", "trial", "training", "file", "direction", "phase", "run_id", "synthetic",
+    "curve", "kind", "status", "class", "label", "manual_class", "condition", "measure", "effect", "source",
+    "level", "level_a", "level_b", "contrast", "estimate", "n", "mean", "sd", "median", "by", "spec", "family",
+    "value", "session", "group_label", "reading", "quantity", "subset", "hypothesis", "verdict", "reference_file",
+)
+
+
+class RolesConfig(StageConfig):
+    """Which within factor plays which part in haptic shared control (null = no factor does).
+
+    What needs a role uses it and nothing else: the reference-trajectory checks, labels and
+    class-average references of the hcr stage need ``reference``; the gain-change table and the
+    hypotheses' gain tests need ``gain``; the Friedman tests default to ``reference``.
+    """
+
+    reference: str | None = Field(None, description="the within factor whose levels are the reference trajectories the controller follows (e.g. hcr); null = none")
+    gain: str | None = Field(None, description="the within factor whose levels are the controller's feedforward gains (e.g. ff); null = none")
+
+
 class DesignConfig(StageConfig):
     """The experiment's design: between-subject groups, within factors of the haptic session, sessions."""
 
@@ -69,7 +91,8 @@ class DesignConfig(StageConfig):
         description="between-subject groups, 1 or more (values of participants.csv `group`), in table and figure order; 1 group = within-only analyses")
     within: dict[str, list[Level]] = Field(
         default_factory=lambda: {"hcr": ["R4L4", "R3L5", "R2L1", "Personalised"], "ff": [0.5, 0.92]},
-        description="within factors of the haptic session -> their levels, in order (manifest and questionnaire columns of these names)")
+        description="within factors of the haptic session (1 to 3, any names) -> their levels, in order: the order of tables, figures and interactions (manifest and questionnaire columns of these names)")
+    roles: RolesConfig = Field(default_factory=RolesConfig, description="which within factor is the reference trajectory and which the feedforward gain (null = none)")
     sessions: SessionsConfig = Field(default_factory=SessionsConfig, description="the manifest's `day` values of the sessions")
     training: list[dict[str, Level]] = Field(
         default_factory=lambda: [{"hcr": "R4L4", "ff": 0.92}],
@@ -85,17 +108,28 @@ class DesignConfig(StageConfig):
     @model_validator(mode="after")
     def _consistent(self):
         if not self.within:
-            raise ValueError("declare at least one within factor, e.g. within: {hcr: [A, B]}")
-        reserved = {"participant", "group", "day", "trial", "training", "file", "direction", "phase"}
+            raise ValueError("declare at least one within factor, e.g. within: {reference: [A, B]}")
+        if len(self.within) > 3:
+            raise ValueError(f"{len(self.within)} within factors ({', '.join(self.within)}): the analyses support 1 to 3")
         for factor, levels in self.within.items():
-            if factor in reserved:
-                raise ValueError(f"within factor {factor!r} is a reserved column name; choose another name")
+            if not factor.isidentifier():
+                raise ValueError(f"within factor {factor!r} is not an identifier: use letters, digits and _ (e.g. {'_'.join(factor.split()) or 'gain'!r})")
+            if factor in RESERVED_COLUMNS:
+                raise ValueError(f"within factor {factor!r} is the name of a column of the pipeline's tables; "
+                                 f"choose another name (reserved: {', '.join(RESERVED_COLUMNS)})")
             if len(levels) < 2:
                 raise ValueError(f"within factor {factor!r} needs at least 2 levels (got {levels})")
             for i, a in enumerate(levels):
                 for b in levels[i + 1:]:
                     if same_level(a, b):
                         raise ValueError(f"within factor {factor!r} lists the level {a!r} twice")
+        for role in ("reference", "gain"):
+            factor = getattr(self.roles, role)
+            if factor is not None and factor not in self.within:
+                raise ValueError(f"design.roles.{role} names {factor!r}, not a within factor of design.within "
+                                 f"({', '.join(self.within)}); name one of them or null")
+        if self.roles.reference is not None and self.roles.reference == self.roles.gain:
+            raise ValueError(f"design.roles: {self.roles.reference!r} is both the reference and the gain; give each its own factor")
         for condition in self.training:
             unknown = sorted(set(condition) - set(self.within))
             if unknown:
@@ -106,6 +140,36 @@ class DesignConfig(StageConfig):
     @property
     def factors(self) -> list[str]:
         return list(self.within)
+
+    @property
+    def reference_factor(self) -> str | None:
+        """The within factor of the reference trajectories (``roles.reference``), or None."""
+        return self.roles.reference
+
+    @property
+    def gain_factor(self) -> str | None:
+        """The within factor of the feedforward gains (``roles.gain``), or None."""
+        return self.roles.gain
+
+    def condition_text(self, condition: dict) -> str:
+        """A haptic condition as one short text, levels in factor order: ``{hcr: R4L4, ff: 0.92}`` -> ``'R4L4-0.92'``."""
+        return "-".join(level_text(condition[f]) for f in self.factors)
+
+    def is_numeric(self, factor: str) -> bool:
+        """Whether every level of ``factor`` is a number (a gain 0.5 / 0.92): then it is numeric in the tables."""
+        return all(_as_number(v) is not None for v in self.within[factor])
+
+    def typed_levels(self, frame, factors: list[str] | None = None):
+        """``frame`` (a table read from CSV) with its factor columns typed as declared: numeric
+        factors as float, the others as text (missing stays missing)."""
+        import pandas as pd
+
+        for factor in factors if factors is not None else self.factors:
+            if factor in frame:
+                column = frame[factor]
+                frame[factor] = (pd.to_numeric(column) if self.is_numeric(factor)
+                                 else column.map(lambda v: v if v is None or (isinstance(v, float) and math.isnan(v)) else level_text(v)))
+        return frame
 
     def level(self, factor: str, value) -> Level | None:
         """The declared level of ``factor`` that ``value`` names, or None."""

@@ -23,6 +23,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.errors import PipelineError
+from pipeline.experiment import level_text
 from pipeline.io import atomic_path
 
 
@@ -65,13 +66,18 @@ META_KEY = b"hsc_run"
 
 @dataclass(frozen=True)
 class RunMeta:
-    """What a run is: who drove, which day and condition, which trial."""
+    """What a run is: who drove, which day and condition, which trial.
+
+    ``condition`` maps each within factor of ``design.within`` to the run's level, in the
+    design's factor order (``{"hcr": "R4L4", "ff": 0.92}`` in the demo); a manual-session run
+    has every factor at None (``{"hcr": None, "ff": None}``), so that every run of a project
+    carries the same factor columns into the tables.
+    """
 
     participant: str
     day: int
     trial: int
-    hcr: str | None = None  # reference trajectory of a haptic run; None on day 1
-    ff: float | None = None  # feedforward gain K_LoHS of a haptic run; None on day 1
+    condition: dict[str, Any] = field(default_factory=dict)
     training: bool = False
     synthetic: bool = False
     group: str | None = None
@@ -80,33 +86,49 @@ class RunMeta:
 
     @property
     def haptic(self) -> bool:
-        return self.hcr is not None
+        return any(v is not None for v in self.condition.values())
+
+    def level(self, factor: str) -> Any:
+        """The run's level of ``factor`` (None on a manual run or for an undeclared factor)."""
+        return self.condition.get(factor)
+
+    @property
+    def condition_text(self) -> str:
+        """``'manual'`` or the levels joined by ``-`` in factor order (``'R4L4-0.92'``)."""
+        return "-".join(level_text(v) for v in self.condition.values()) if self.haptic else "manual"
 
     @property
     def run_id(self) -> str:
         """A file-name-safe identifier, unique per (participant, day, condition, trial)."""
-        cond = "manual" if self.hcr is None else f"{self.hcr}-{self.ff:g}"
         tr = "train" if self.training else "t"
-        return f"p{self.participant}_d{self.day}_{cond}_{tr}{self.trial}"
+        return f"p{self.participant}_d{self.day}_{self.condition_text}_{tr}{self.trial}"
 
     def to_json(self) -> str:
-        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+        data = dataclasses.asdict(self)
+        data["condition"] = [[k, v] for k, v in self.condition.items()]  # a list: sort_keys must not reorder the factors
+        return json.dumps(data, sort_keys=True)
 
     @classmethod
     def from_json(cls, text: str | bytes) -> RunMeta:
         data = json.loads(text)
+        if isinstance(data.get("condition"), list):
+            data["condition"] = {k: v for k, v in data["condition"]}
+        elif "condition" not in data and data.get("hcr") is not None:  # written before factors had names
+            data["condition"] = {"hcr": data["hcr"], "ff": data.get("ff")}
         known = {f.name for f in dataclasses.fields(cls)}
         return cls(**{k: v for k, v in data.items() if k in known})
 
     @classmethod
-    def from_record(cls, rec: dict[str, Any], **overrides: Any) -> RunMeta:
-        """From a manifest row (``participant, day, hcr, ff, trial, training``...)."""
+    def from_record(cls, rec: dict[str, Any], factors: tuple[str, ...] | list[str] = (), **overrides: Any) -> RunMeta:
+        """From a manifest row (``participant, day, <factors>, trial, training``...).
+
+        ``factors``: the design's within factors, in order; a row's blank factors are None.
+        """
 
         def blank(v: Any) -> bool:
             return v is None or (isinstance(v, float) and math.isnan(v)) or (isinstance(v, str) and not v.strip())
 
-        hcr = None if blank(rec.get("hcr")) else str(rec["hcr"])
-        ff = None if blank(rec.get("ff")) else float(rec["ff"])
+        condition = {f: None if blank(rec.get(f)) else rec[f] for f in factors}
         training = rec.get("training", False)
         if isinstance(training, str):
             training = training.strip().lower() in ("1", "true", "yes", "y")
@@ -114,14 +136,51 @@ class RunMeta:
             participant=str(rec["participant"]),
             day=int(rec["day"]),
             trial=int(rec["trial"]),
-            hcr=hcr,
-            ff=ff,
+            condition=condition,
             training=bool(training),
             synthetic=bool(rec.get("synthetic", False)) and str(rec.get("synthetic")).lower() not in ("false", "0"),
             group=None if blank(rec.get("group")) else str(rec["group"]),
         )
         values.update(overrides)
         return cls(**values)
+
+
+def run_row(meta: RunMeta) -> dict[str, Any]:
+    """A run's metadata as the leading columns of a per-run table, one value each.
+
+    ``run_id, participant, day``, the run's level of each within factor (columns named by the
+    design's factors, None on a manual run), ``trial, training, group, synthetic``.
+    """
+    return {"run_id": meta.run_id, "participant": meta.participant, "day": meta.day, **meta.condition,
+            "trial": meta.trial, "training": meta.training, "group": meta.group, "synthetic": meta.synthetic}
+
+
+def run_row_columns(factors: list[str] | tuple[str, ...]) -> list[str]:
+    """The column names of :func:`run_row` for a design with within ``factors``."""
+    return ["run_id", "participant", "day", *factors, "trial", "training", "group", "synthetic"]
+
+
+def table_factors(table: pd.DataFrame) -> list[str]:
+    """The within-factor columns of a per-run table laid out by :func:`run_row`: those between
+    ``day`` and ``trial`` (a table without that layout has none)."""
+    columns = list(table.columns)
+    if "day" not in columns or "trial" not in columns or columns.index("trial") < columns.index("day"):
+        return []
+    return columns[columns.index("day") + 1:columns.index("trial")]
+
+
+def numeric_levels(frame: pd.DataFrame, factors) -> pd.DataFrame:
+    """``frame`` with each factor column whose values are all numbers (or missing) made float.
+
+    A numeric factor (a gain 0.5 / 0.92) is numeric in the tables, a named one (R4L4) text,
+    whichever way the run metadata carried it.
+    """
+    for factor in factors:
+        if factor in frame:
+            values = frame[factor].dropna()
+            if len(values) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+                frame[factor] = pd.to_numeric(frame[factor])
+    return frame
 
 
 def median_time_step_s(t_s: Any) -> float:

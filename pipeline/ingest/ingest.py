@@ -39,8 +39,10 @@ from pipeline.ingest.validate import (
 from pipeline.road.geometry import Road
 from pipeline.schema import CHANNELS, RunMeta, write_run
 
-INDEX_COLUMNS = ["run_id", "file", "participant", "day", "hcr", "ff", "trial", "training", "group", "synthetic",
-                 "n_samples", "source_file"]
+def index_columns(factors) -> list[str]:
+    """Columns of the ingest's index.csv: the run's identity, its level of each within factor, its size and source."""
+    return ["run_id", "file", "participant", "day", *factors, "trial", "training", "group", "synthetic",
+            "n_samples", "source_file"]
 
 
 @dataclass(frozen=True)
@@ -122,7 +124,7 @@ def ingest_run(raw_path: str | Path, meta: RunMeta, cfg: Any, road: Road) -> pd.
     Parameters
     ----------
     raw_path : the log (text, Parquet, .mat v5 or v7.3); opened read-only.
-    meta : the run's metadata (a haptic run, ``meta.hcr`` set, needs the torque channels).
+    meta : the run's metadata (a haptic run, ``meta.condition`` set, needs the torque channels).
     cfg : the ``ingest`` section of params.
     road : the road (in the pipeline's frame), to derive station / lateral / curvature when
         the log lacks them and to check that the log covers every curve.
@@ -349,7 +351,11 @@ def ingest_manifest(
     from pipeline.io import write_csv
     from pipeline.parallel import map_runs
 
+    from pipeline.experiment import DesignConfig
+
     out_dir = Path(out_dir)
+    design = design if design is not None else DesignConfig()
+    factors = design.factors
     channel_sources(cfg)  # a mapping error concerns every run: stop before starting
     manifests = list(runs_csv) if isinstance(runs_csv, (list, tuple)) else [runs_csv]
     runs: list[ManifestRun] = []
@@ -405,11 +411,11 @@ def ingest_manifest(
             if status == "cached":
                 summary.cached.append(m.run_id)
             index_rows.append(dict(run_id=m.run_id, file=f"{m.run_id}.parquet", participant=m.participant, day=m.day,
-                                   hcr=m.hcr, ff=m.ff, trial=m.trial, training=m.training, group=m.group,
+                                   **{f: m.level(f) for f in factors}, trial=m.trial, training=m.training, group=m.group,
                                    synthetic=m.synthetic, n_samples=value, source_file=m.source_file))
         else:
             summary.failures.append(Failure(run.file_text, value, hint))
-    index = pd.DataFrame(index_rows, columns=INDEX_COLUMNS)
+    index = pd.DataFrame(index_rows, columns=index_columns(factors))
     index["n_samples"] = index["n_samples"].astype(np.int64)
     write_csv(index, summary.index)
     return summary

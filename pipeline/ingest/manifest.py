@@ -1,13 +1,14 @@
 """The run manifest (runs.csv) and the participant table (participants.csv).
 
-runs.csv: one row per run, columns ``file, participant, day, hcr, ff, trial, training`` and
-optionally ``synthetic`` and ``order`` (the run's position in the session as actually run; any
-further column is kept in the run metadata under ``extra``, like those of participants.csv); ``file`` is relative to runs.csv; ``hcr`` and ``ff`` are empty for a
-manual run (always on day 1). participants.csv: ``participant, group`` and any other columns
-(kept in the run metadata under ``extra``).
+runs.csv: one row per run, columns ``file, participant, day``, one column per within factor of
+``design.within`` (in the demo ``hcr, ff``), ``trial, training`` and optionally ``synthetic`` and
+``order`` (the run's position in the session as actually run; any further column is kept in the
+run metadata under ``extra``, like those of participants.csv); ``file`` is relative to runs.csv;
+the factor columns are empty for a manual-session run. participants.csv: ``participant, group``
+and any other columns (kept in the run metadata under ``extra``).
 
 A problem with the whole file (missing, unreadable, a missing column) raises. A problem with
-one row (its log missing, a duplicated run, an unknown participant, a bad day / ff / trial /
+one row (its log missing, a duplicated run, an unknown participant, a bad day / level / trial /
 training value) is returned with that row, so that the other runs can still be ingested.
 """
 
@@ -25,11 +26,14 @@ import pandas as pd
 from pipeline.errors import PipelineError
 from pipeline.schema import RunMeta
 
-RUN_COLUMNS = ["file", "participant", "day", "hcr", "ff", "trial", "training"]
 PARTICIPANT_COLUMNS = ["participant", "group"]
-#: runs.csv columns not copied into the run's metadata ``extra`` (group comes from participants.csv)
-RUN_EXTRA_IGNORED = {*RUN_COLUMNS, "synthetic", "group"}
-DAYS = (1, 2)
+
+
+def run_columns(factors) -> list[str]:
+    """The columns runs.csv must have: ``file, participant, day``, the within ``factors``, ``trial, training``."""
+    return ["file", "participant", "day", *factors, "trial", "training"]
+
+
 _TRUE = {"1", "true", "yes", "y"}
 _FALSE = {"", "0", "false", "no", "n"}
 #: what a participant id or a level name that becomes part of a file name may be made of
@@ -82,9 +86,11 @@ def read_participants(path: str | Path) -> pd.DataFrame:
 
 
 def _row_meta(rec: dict[str, str], participants: dict[str, dict[str, str]], synthetic_default: bool,
-              days: tuple[int, ...] | None = DAYS) -> RunMeta:
+              factors: list[str]) -> RunMeta:
     """RunMeta of a manifest row; raises PipelineError(column=...) for a bad value. ``participants``:
-    participants.csv as participant -> its row (``read_participants(...).to_dict("index")``)."""
+    participants.csv as participant -> its row (``read_participants(...).to_dict("index")``);
+    ``factors``: the design's within factors (the row's levels are checked against the design
+    afterwards, :func:`check_against_design`)."""
     participant = rec["participant"]
     if not participant:
         raise PipelineError("participant is empty", column="participant", hint="give the participant id")
@@ -95,26 +101,12 @@ def _row_meta(rec: dict[str, str], participants: dict[str, dict[str, str]], synt
     try:
         day = int(rec["day"])
     except ValueError:
-        day = None
-    if day is None or (days is not None and day not in days):
-        raise PipelineError(f"day {rec['day']!r} is not one of {days or 'the sessions'}", column="day",
-                            hint="the session's number, as in params.yaml design.sessions (thesis: 1 = manual, 2 = haptic)")
-    hcr, ff_text = rec["hcr"], rec["ff"]
-    if bool(hcr) != bool(ff_text):
-        raise PipelineError(f"hcr {hcr!r} and ff {ff_text!r}: give both (haptic run) or neither (manual run)",
-                            column="ff" if hcr else "hcr", hint="a haptic condition is a reference trajectory and a feedforward gain")
-    if days is not None and day == 1 and hcr:
-        raise PipelineError("day-1 runs are manual: hcr and ff must be empty", column="hcr", hint="clear hcr/ff or set day to 2")
-    if hcr:
-        check_safe_name(hcr, "hcr")
-    ff = None
-    if ff_text:
-        try:
-            ff = float(ff_text)
-        except ValueError:
-            ff = math.nan
-        if not (0 < ff <= 1):
-            raise PipelineError(f"ff {ff_text!r} is not a feedforward gain in (0, 1]", column="ff", hint="e.g. 0.5 or 0.92")
+        raise PipelineError(f"day {rec['day']!r} is not a session number", column="day",
+                            hint="the session's number, as in params.yaml design.sessions (thesis: 1 = manual, 2 = haptic)") from None
+    condition = {factor: rec[factor] or None for factor in factors}
+    for factor, value in condition.items():
+        if value is not None:
+            check_safe_name(value, factor)
     try:
         trial = int(rec["trial"])
     except ValueError:
@@ -130,9 +122,10 @@ def _row_meta(rec: dict[str, str], participants: dict[str, dict[str, str]], synt
     person = participants[participant]
     extra = {k: v for k, v in person.items() if k != "group" and v != ""}
     # further runs.csv columns describe the run (e.g. `order`, its position in the session as run)
-    extra.update({k: v for k, v in rec.items() if k not in RUN_EXTRA_IGNORED and v != ""})
+    ignored = {*run_columns(factors), "synthetic", "group"}
+    extra.update({k: v for k, v in rec.items() if k not in ignored and v != ""})
     return RunMeta(
-        participant=participant, day=day, trial=trial, hcr=hcr or None, ff=ff,
+        participant=participant, day=day, trial=trial, condition=condition,
         training=training_text in _TRUE,
         synthetic=synthetic_text in _TRUE if synthetic_text else synthetic_default,
         group=person["group"] or None, extra=extra,
@@ -185,13 +178,7 @@ def check_condition(day, levels: dict, training: bool, design) -> tuple[int, dic
 def check_against_design(meta: RunMeta, design) -> RunMeta:
     """``meta`` with its levels spelt as ``design`` declares them (:func:`check_condition`); the group of a
     participant with haptic-session runs must be one of ``design.groups``."""
-    other = [f for f in design.within if f not in ("hcr", "ff")]
-    if other:
-        raise PipelineError(f"within factor(s) {other} of design.within: the simulator-log stages know the haptic "
-                            "condition as hcr (reference trajectory) and ff (feedforward gain)", column=other[0],
-                            hint="name the log factors hcr and ff (any levels); other factor names work for the "
-                                 "questionnaires and `hsc anova`, not yet for logs")
-    _, levels = check_condition(meta.day, {"hcr": meta.hcr, "ff": meta.ff}, meta.training, design)
+    _, levels = check_condition(meta.day, meta.condition, meta.training, design)
     group = design.group(meta.group) if meta.group is not None else None
     # the design's groups are those of the haptic session's analyses; a driver of the manual
     # session only (e.g. one not invited back) need not belong to one
@@ -200,19 +187,20 @@ def check_against_design(meta: RunMeta, design) -> RunMeta:
                             f"(design.groups: {', '.join(design.groups)})", column="group",
                             hint="fix the group in participants.csv (a typo makes a new ANOVA group) or declare it in design.groups")
     values = {"group": group} if group is not None else {}
-    if "hcr" in levels:
-        values["hcr"] = str(levels["hcr"])
-    if "ff" in levels:
-        values["ff"] = float(levels["ff"])
-    return dataclasses.replace(meta, **values)
+    condition = {factor: levels.get(factor) for factor in design.factors}
+    return dataclasses.replace(meta, condition=condition, **values)
 
 
 def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = None, design=None) -> list[ManifestRun]:
     """Every row of runs.csv with its metadata or its error (see the module docstring).
 
-    With ``design`` (params.design), each row is checked against it (:func:`check_against_design`)."""
+    Each row is checked against ``design`` (params.design; the default design when None,
+    :func:`check_against_design`)."""
+    from pipeline.experiment import DesignConfig
+
+    design = design if design is not None else DesignConfig()
     runs_csv = Path(runs_csv)
-    table = _read_table(runs_csv, RUN_COLUMNS, "runs.csv")
+    table = _read_table(runs_csv, run_columns(design.factors), "runs.csv")
     participants = read_participants(participants_csv if participants_csv is not None else runs_csv.parent / "participants.csv")
     people = participants.to_dict("index")  # one lookup per run: DataFrame.loc costs ~0.2 ms a row
     base = runs_csv.parent
@@ -222,10 +210,9 @@ def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = No
         try:
             if not rec["file"]:
                 raise PipelineError("file is empty", column="file", hint="give the log's path relative to runs.csv")
-            meta = _row_meta(rec, people, synthetic_default=False, days=None if design is not None else DAYS)
+            meta = _row_meta(rec, people, synthetic_default=False, factors=design.factors)
             meta = dataclasses.replace(meta, source_file=rec["file"])
-            if design is not None:
-                meta = check_against_design(meta, design)
+            meta = check_against_design(meta, design)
             if not path.is_file():
                 raise PipelineError(f"log file {rec['file']!r} not found (looked for {path})", column="file",
                                     hint="fix the path (relative to runs.csv) or remove the row")
@@ -240,7 +227,7 @@ def read_manifest(runs_csv: str | Path, participants_csv: str | Path | None = No
         other = [runs[j].row for j in map(int, (ids == ids[k]).to_numpy().nonzero()[0]) if j != k]
         m = runs[k].meta
         runs[k].error = PipelineError(
-            f"duplicated run (participant {m.participant}, day {m.day}, hcr {m.hcr}, ff {m.ff}, trial {m.trial}, "
+            f"duplicated run (participant {m.participant}, day {m.day}, condition {m.condition_text}, trial {m.trial}, "
             f"training {m.training}) also in row(s) {other}",
             file=runs_csv, row=runs[k].row, hint="give each repetition its own trial number, or remove the extra row",
         )

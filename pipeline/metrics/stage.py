@@ -19,16 +19,14 @@ import pandas as pd
 
 from pipeline.errors import PipelineError
 from pipeline.metrics.aggregate import aggregate_conditions
-from pipeline.schema import list_runs
+from pipeline.schema import list_runs, numeric_levels, run_row, table_factors
 
-#: Run metadata columns put in front of the metric columns.
-RUN_COLUMNS = ["run_id", "participant", "day", "hcr", "ff", "trial", "training", "group", "synthetic"]
 
 
 def metrics_of_run(path: str | Path, cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
                    definition: str | None = None, entropy_alpha_deg: float | None = None) -> tuple[dict, dict]:
     """Curve columns and all-definitions conflict columns of one canonical run file (dicts of
-    arrays; the run's metadata, :data:`RUN_COLUMNS`, as one value each)."""
+    arrays; the run's metadata, :func:`pipeline.schema.run_row`, as one value each)."""
     return metrics_of_runs([path], cfg, segment_cfg, road, lane_width_m, car_width_m, definition, [entropy_alpha_deg])[0]
 
 
@@ -63,7 +61,7 @@ def metrics_of_runs(paths: list[str | Path], cfg: Any, segment_cfg: Any, road: A
         except PipelineError as err:
             raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
         runs.append(MetricRun(channels, segments, alpha, dt))
-        metas.append({c: getattr(meta, c) for c in RUN_COLUMNS})
+        metas.append(run_row(meta))
     try:
         columns = curve_metric_columns_of_runs(runs, cfg, lane_width_m, car_width_m, definition, all_definitions=True,
                                                end_to_end=RunsEndToEnd(laid, lengths))
@@ -109,7 +107,7 @@ def baseline_entropy_alphas(files: list[Path], cfg: Any, workers: int | None = N
     """participant -> alpha [deg] of the steering entropy (``metrics.entropy_baseline: manual``).
 
     alpha = the ``entropy_alpha_percentile`` of |prediction error| pooled over the
-    participant's measured runs without controller (no ``hcr``, not training), each whole run
+    participant's measured runs without controller (manual session, not training), each whole run
     resampled from its first sample (:func:`pipeline.metrics.driving.steering_prediction_errors`).
     A participant's alpha is kept in the metrics cache folder (``entropy_alphas.json``) by the
     content keys of their runs, the two parameters and the code: adding a participant, or a
@@ -125,7 +123,7 @@ def baseline_entropy_alphas(files: list[Path], cfg: Any, workers: int | None = N
     by_participant: dict[str, list[Path]] = {}
     for path in files:
         meta = read_run_meta(path)
-        if meta.hcr is not None or meta.training:
+        if meta.haptic or meta.training:
             continue
         by_participant.setdefault(str(meta.participant), []).append(path)
     kept_file = stage_cache("metrics") / "entropy_alphas.json"
@@ -182,8 +180,7 @@ def _concat(parts: list) -> pd.DataFrame:
     for col in ("training", "synthetic", "complete"):
         if col in frame:
             frame[col] = frame[col].astype(bool)
-    frame["ff"] = pd.to_numeric(frame["ff"])
-    return frame
+    return numeric_levels(frame, table_factors(frame))
 
 
 def compute_metrics(files: list[Path], cfg: Any, segment_cfg: Any, road: Any, lane_width_m: float, car_width_m: float,
@@ -252,6 +249,8 @@ def run_metrics(runs_dir: str | Path, out: str | Path, cfg: Any, segment_cfg: An
     written = {"curve_metrics": write_parquet(table, out)}
     written["conflict_definitions"] = write_parquet(conflicts, conflicts_out)
     conditions_out = Path(conditions_out) if conditions_out else out.with_name("condition_metrics.csv")
-    if (table["hcr"].notna() & ~table["training"].astype(bool)).any():
-        written["condition_metrics"] = write_csv(aggregate_conditions(table, cfg.aggregate, day2_runs=cfg.day2_runs), conditions_out)
+    factors = table_factors(table)
+    if factors and (table[factors].notna().any(axis=1) & ~table["training"].astype(bool)).any():
+        written["condition_metrics"] = write_csv(aggregate_conditions(table, cfg.aggregate, day2_runs=cfg.day2_runs,
+                                                                      factors=factors), conditions_out)
     return written

@@ -6,5 +6,5 @@ Public names are imported on first use (pipeline._lazy).
 from pipeline._lazy import lazy_exports
 
 __getattr__, __all__ = lazy_exports(__name__, {
-    'pipeline.segment.segment': ['META_COLUMNS', 'SEGMENT_COLUMNS', 'curves_from_curvature', 'phase_slices', 'run_segment', 'segment_columns', 'segment_run', 'segment_runs', 'time_at_station'],
+    'pipeline.segment.segment': ['SEGMENT_COLUMNS', 'curves_from_curvature', 'phase_slices', 'run_segment', 'segment_columns', 'segment_run', 'segment_runs', 'time_at_station'],
 })

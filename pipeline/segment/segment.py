@@ -43,15 +43,13 @@ import pandas as pd
 
 from pipeline.errors import PipelineError
 from pipeline.road.geometry import Road, default_road
-from pipeline.schema import median_time_step_s
+from pipeline.schema import median_time_step_s, numeric_levels, run_row, run_row_columns, table_factors
 
 #: Columns of :func:`segment_run`'s table, in order.
 SEGMENT_COLUMNS = [
     "curve", "direction", "station_start", "station_end", "t_start", "t_prep_start", "t_curve_end",
     "i_prep_start", "i_curve_start", "i_curve_end", "complete",
 ]
-#: Run metadata columns put in front of the per-curve columns by :func:`segment_runs`.
-META_COLUMNS = ["run_id", "participant", "day", "hcr", "ff", "trial", "training", "group", "synthetic"]
 _FIT_MIN_SAMPLES = 3
 
 
@@ -274,7 +272,7 @@ def _segment_file(path: Path, shared: tuple) -> dict:
             seg = {c: _empty()[c].to_numpy() for c in SEGMENT_COLUMNS}
     except PipelineError as err:
         raise PipelineError(err.message, file=path, column=err.column, hint=err.hint) from None
-    return {"meta": {k: getattr(meta, k) for k in META_COLUMNS}, "columns": seg}
+    return {"meta": run_row(meta), "columns": seg}
 
 
 def segment_keys(run_files: list[Path], cfg: Any, road: Road | None = None) -> list[str]:
@@ -296,14 +294,16 @@ def segment_runs(run_files: list[Path], cfg: Any, road: Road | None = None,
     (parts,), _ = map_runs_reusing(_segment_file, list(run_files), keys, previous, desc="segment", shared=(cfg, road))
     table = stack_rows(parts)
     if table is None:
-        return pd.DataFrame(columns=META_COLUMNS + SEGMENT_COLUMNS + [RUN_KEY])
-    return table
+        return pd.DataFrame(columns=run_row_columns([]) + SEGMENT_COLUMNS + [RUN_KEY])
+    return numeric_levels(table, table_factors(table))
 
 
-def read_segments(path: str | Path) -> pd.DataFrame:
-    """A table written by :func:`run_segment`, with the types it was written with."""
-    return pd.read_csv(path, dtype={"participant": str, "run_id": str, "hcr": str, "group": str, "direction": str,
-                                    "run_key": str})
+def read_segments(path: str | Path, design: Any = None) -> pd.DataFrame:
+    """A table written by :func:`run_segment`, with the types it was written with (factor
+    columns as ``design`` declares their levels: text or numbers)."""
+    text_factors = {f: str for f in design.factors if not design.is_numeric(f)} if design is not None else {}
+    return pd.read_csv(path, dtype={"participant": str, "run_id": str, "group": str, "direction": str,
+                                    "run_key": str, **text_factors})
 
 
 def run_segment(runs_dir: str | Path, out: str | Path, cfg: Any, road: Road | None = None,

@@ -18,7 +18,7 @@ from .conftest import LAB, SHORT_ROAD_DIRECTIONS, lab_config, to_lab
 
 ROAD = default_road(SHORT_ROAD_DIRECTIONS)
 MANUAL = RunMeta(participant="3", day=1, trial=1)
-HAPTIC = RunMeta(participant="3", day=2, trial=1, hcr="R3L5", ff=0.92)
+HAPTIC = RunMeta(participant="3", day=2, trial=1, condition={"hcr": "R3L5", "ff": 0.92})
 
 
 def assert_canonical(df, log, channels=None):

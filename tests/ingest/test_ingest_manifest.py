@@ -65,8 +65,8 @@ def test_manifest_row_errors(tmp_path):
     assert result[0].error is None and result[0].meta.group == "R3L5" and result[0].meta.extra == {"manual_class": "R3L5"}
     expected = {2: ("file", "not found"), 3: (None, r"duplicated run .* also in row\(s\) \[4\]"),
                 4: (None, r"also in row\(s\) \[3\]"), 5: ("participant", "'9' is not in participants.csv"),
-                6: ("day", "day '3'"), 7: ("ff", "'1.5' is not a feedforward gain"), 8: ("ff", "give both"),
-                9: ("hcr", "day-1 runs are manual")}
+                6: ("day", "day '3'"), 7: ("ff", "'1.5' is not a level of ff"), 8: ("ff", "'' is not a level of ff"),
+                9: ("hcr", "manual runs have no hcr")}
     for run in result[1:]:
         column, pattern = expected[run.row]
         err = run.error
@@ -136,7 +136,7 @@ def test_hsc_ingest_good_and_bad_runs(short_log, tmp_path, capsys):
     assert index["n_samples"].tolist() == [len(lab)] * 3
     assert index.set_index("participant")["group"].to_dict() == {1: "R3L5", 2: "curve_cutters"}
     df, meta = read_run(out / "p1_d2_R2L1-0.92_t1.parquet")
-    assert meta.hcr == "R2L1" and meta.ff == 0.92 and meta.group == "R3L5" and meta.source_file == "p1_haptic.parquet"
+    assert meta.condition == {"hcr": "R2L1", "ff": 0.92} and meta.group == "R3L5" and meta.source_file == "p1_haptic.parquet"
     np.testing.assert_allclose(df["steer"], short_log["steer"], rtol=1e-6)
     assert _snapshot(raw) == before  # raw files untouched: same bytes, same mtime
 

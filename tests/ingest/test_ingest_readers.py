@@ -17,7 +17,7 @@ from pipeline.schema import CHANNELS, RunMeta, read_run, write_run
 from .conftest import SHORT_ROAD_DIRECTIONS, LAB, SUFFIX, WRITERS, lab_config, to_lab, write_mat73_log
 
 ROAD = default_road(SHORT_ROAD_DIRECTIONS)
-HAPTIC = RunMeta(participant="3", day=2, trial=1, hcr="R3L5", ff=0.92)
+HAPTIC = RunMeta(participant="3", day=2, trial=1, condition={"hcr": "R3L5", "ff": 0.92})
 
 
 @pytest.mark.parametrize("fmt", list(WRITERS))

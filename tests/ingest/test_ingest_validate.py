@@ -15,7 +15,7 @@ from .conftest import SHORT_ROAD_DIRECTIONS, LAB, lab_config, to_lab, write_csv_
 
 ROAD = default_road(SHORT_ROAD_DIRECTIONS)
 MANUAL = RunMeta(participant="3", day=1, trial=1)
-HAPTIC = RunMeta(participant="3", day=2, trial=1, hcr="R3L5", ff=0.5)
+HAPTIC = RunMeta(participant="3", day=2, trial=1, condition={"hcr": "R3L5", "ff": 0.5})
 
 
 def expect_error(path, pattern, meta=MANUAL, cfg=None):

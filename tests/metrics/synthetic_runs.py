@@ -56,14 +56,14 @@ def write_known_runs(folder: Path, participants: dict[str, str], conditions: lis
     for p, group in participants.items():
         for hcr, ff in conditions:
             df, _ = known_run(True, **signals_of(p, hcr, ff))
-            meta = RunMeta(participant=p, day=2, trial=1, hcr=hcr, ff=ff, group=group, synthetic=True)
+            meta = RunMeta(participant=p, day=2, trial=1, condition={"hcr": hcr, "ff": ff}, group=group, synthetic=True)
             paths.append(write_run(df, meta, folder / f"{meta.run_id}.parquet"))
         if training:
             df, _ = known_run(True, 5.0)
-            meta = RunMeta(participant=p, day=2, trial=1, hcr="R4L4", ff=0.92, training=True, group=group, synthetic=True)
+            meta = RunMeta(participant=p, day=2, trial=1, condition={"hcr": "R4L4", "ff": 0.92}, training=True, group=group, synthetic=True)
             paths.append(write_run(df, meta, folder / f"{meta.run_id}.parquet"))
         if day1:
             df, _ = known_run(False)
-            meta = RunMeta(participant=p, day=1, trial=1, group=group, synthetic=True)
+            meta = RunMeta(participant=p, day=1, trial=1, condition={"hcr": None, "ff": None}, group=group, synthetic=True)
             paths.append(write_run(df, meta, folder / f"{meta.run_id}.parquet"))
     return paths

@@ -26,7 +26,7 @@ def curves():
 
 
 def test_median_by_hand():
-    out = aggregate_conditions(curves(), "median").set_index("phase")
+    out = aggregate_conditions(curves(), "median", factors=["hcr", "ff"]).set_index("phase")
     assert out.loc["curve", "n_curves"] == 3
     assert out.loc["curve", "driver_torque_nm"] == 2.0  # median of 1, 2, 6
     assert out.loc["curve", "conflict_time_pct"] == 20.0
@@ -35,14 +35,14 @@ def test_median_by_hand():
 
 
 def test_mean_by_hand():
-    out = aggregate_conditions(curves(), "mean").set_index("phase")
+    out = aggregate_conditions(curves(), "mean", factors=["hcr", "ff"]).set_index("phase")
     assert out.loc["curve", "driver_torque_nm"] == pytest.approx(3.0)  # (1 + 2 + 6) / 3
     assert out.loc["curve", "conflict_time_pct"] == pytest.approx(40.0)
 
 
 def test_no_measured_curves_is_an_error():
     c = curves()
-    with pytest.raises(PipelineError, match="no measured day-2"):
-        aggregate_conditions(c[c["day"] == 1])
+    with pytest.raises(PipelineError, match="no measured haptic-session curves"):
+        aggregate_conditions(c[c["day"] == 1], factors=["hcr", "ff"])
     with pytest.raises(PipelineError, match="median or mean"):
-        aggregate_conditions(c, "mode")
+        aggregate_conditions(c, "mode", factors=["hcr", "ff"])

@@ -109,9 +109,9 @@ def test_a_bad_run_in_a_batch_is_named_by_its_file(tmp_path, monkeypatch):
     from pipeline.schema import RunMeta, write_run
 
     df, road = known_run(True)
-    good = [write_run(df, RunMeta(participant=str(p), day=2, trial=1, hcr="R2L1", ff=0.5), tmp_path / f"{p}.parquet")
+    good = [write_run(df, RunMeta(participant=str(p), day=2, trial=1, condition={"hcr": "R2L1", "ff": 0.5}), tmp_path / f"{p}.parquet")
             for p in (1, 2)]
-    bad = write_run(df.drop(columns=["steer"]), RunMeta(participant="3", day=2, trial=1, hcr="R2L1", ff=0.5),
+    bad = write_run(df.drop(columns=["steer"]), RunMeta(participant="3", day=2, trial=1, condition={"hcr": "R2L1", "ff": 0.5}),
                     tmp_path / "3.parquet")
     cfg = Config()
     rows = metrics_of_runs(good, cfg, SEG, road, 3.6, 1.8)
@@ -133,7 +133,7 @@ def test_a_bad_run_in_a_batch_is_named_by_its_file(tmp_path, monkeypatch):
 
     df2 = df.copy()
     df2.loc[0, "torque_driver"] = 99.0
-    odd = write_run(df2, RunMeta(participant="2", day=2, trial=1, hcr="R2L1", ff=0.5), tmp_path / "odd.parquet")
+    odd = write_run(df2, RunMeta(participant="2", day=2, trial=1, condition={"hcr": "R2L1", "ff": 0.5}), tmp_path / "odd.parquet")
     monkeypatch.setattr(pipeline.segment, "segment_columns", backwards_for_participant_2)
     with pytest.raises(PipelineError) as err:
         metrics_of_runs([good[0], odd, good[1]], cfg, SEG, road, 3.6, 1.8)
@@ -146,7 +146,7 @@ def test_runs_read_end_to_end_are_the_runs_read_alone(tmp_path):
 
     haptic, road = known_run(True)
     manual, _ = known_run(False)
-    paths = [write_run(df, RunMeta(participant=str(k), day=day, trial=1, hcr=hcr, ff=ff), tmp_path / f"{k}.parquet")
+    paths = [write_run(df, RunMeta(participant=str(k), day=day, trial=1, condition={"hcr": hcr, "ff": ff}), tmp_path / f"{k}.parquet")
              for k, (df, day, hcr, ff) in enumerate([(haptic, 2, "R2L1", 0.5), (manual.iloc[:3000], 1, None, None),
                                                      (haptic.iloc[:4000], 2, "R4L4", 0.92)])]
     laid, lengths, runs, metas = read_runs_end_to_end(paths, list(CHANNELS_USED), optional=CONTROLLER_CHANNELS)

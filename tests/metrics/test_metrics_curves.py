@@ -22,7 +22,7 @@ SEG = SegmentConfig()
 @pytest.fixture(scope="module")
 def haptic_table(tmp_path_factory):
     df, road = known_run(True)
-    path = write_run(df, RunMeta(participant="1", day=2, trial=1, hcr="R2L1", ff=0.5), tmp_path_factory.mktemp("r") / "a.parquet")
+    path = write_run(df, RunMeta(participant="1", day=2, trial=1, condition={"hcr": "R2L1", "ff": 0.5}), tmp_path_factory.mktemp("r") / "a.parquet")
     df, _ = read_run(path)
     segments = segment_run(df, SEG, road)
     return df, road, segments, curve_metrics(df, segments, CFG)

@@ -74,14 +74,14 @@ def _curves(trials, values, classes=None):
 
 def test_day2_runs_choose_the_first_or_the_last_trial_of_a_condition():
     c = _curves([1, 1, 2, 2, 3], [1.0, 2.0, 10.0, 20.0, 7.0])
-    assert aggregate_conditions(c, "median")["driver_torque_nm"].iloc[0] == 7.0  # 1, 2, 7, 10, 20
-    assert aggregate_conditions(c, "median", day2_runs="first")["driver_torque_nm"].iloc[0] == 1.5
-    assert aggregate_conditions(c, "median", day2_runs="last")["driver_torque_nm"].iloc[0] == 7.0
-    assert aggregate_conditions(c, "mean", day2_runs="all")["driver_torque_nm"].iloc[0] == 8.0
-    assert aggregate_conditions(c, "median", day2_runs="last")["n_curves"].iloc[0] == 1
+    assert aggregate_conditions(c, "median", factors=["hcr", "ff"])["driver_torque_nm"].iloc[0] == 7.0  # 1, 2, 7, 10, 20
+    assert aggregate_conditions(c, "median", day2_runs="first", factors=["hcr", "ff"])["driver_torque_nm"].iloc[0] == 1.5
+    assert aggregate_conditions(c, "median", day2_runs="last", factors=["hcr", "ff"])["driver_torque_nm"].iloc[0] == 7.0
+    assert aggregate_conditions(c, "mean", day2_runs="all", factors=["hcr", "ff"])["driver_torque_nm"].iloc[0] == 8.0
+    assert aggregate_conditions(c, "median", day2_runs="last", factors=["hcr", "ff"])["n_curves"].iloc[0] == 1
     # per condition: another condition's trials do not decide which run of this one counts
     other = _curves([5], [100.0]).assign(hcr="R2L1")
-    both = condition_runs(pd.concat([c, other], ignore_index=True), "first")
+    both = condition_runs(pd.concat([c, other], ignore_index=True), "first", ["participant", "hcr", "ff"])
     assert sorted(both["driver_torque_nm"]) == [1.0, 2.0, 100.0]
 
 
@@ -182,8 +182,8 @@ def test_entropy_alpha_comes_from_the_participants_manual_runs(tmp_path):
     t = df_day1["t"].to_numpy()
     df_day1["steer"] = np.radians(np.where((np.arange(t.size) // 15) % 2 == 0, 0.0, 3.0))  # a square wave, resampled
     p1 = write_run(df_day1, RunMeta(participant="1", day=1, trial=1), tmp_path / "d1.parquet")
-    p2 = write_run(df_day2, RunMeta(participant="1", day=2, trial=1, hcr="R4L4", ff=0.5), tmp_path / "d2.parquet")
-    p3 = write_run(df_day2, RunMeta(participant="2", day=2, trial=1, hcr="R4L4", ff=0.5), tmp_path / "d3.parquet")
+    p2 = write_run(df_day2, RunMeta(participant="1", day=2, trial=1, condition={"hcr": "R4L4", "ff": 0.5}), tmp_path / "d2.parquet")
+    p3 = write_run(df_day2, RunMeta(participant="2", day=2, trial=1, condition={"hcr": "R4L4", "ff": 0.5}), tmp_path / "d3.parquet")
     cfg = Config()
     # resampled: 0, 3, 0, 3, ...: theta^ = 2.5 (3) - 2 (0) + 0.5 (3) = 9 where 0 follows, and
     # 2.5 (0) - 2 (3) + 0.5 (0) = -6 where 3 follows: every |e| = 9

@@ -158,8 +158,8 @@ def test_phase_slices_accepts_series_mapping_and_namedtuple(full_log):
 
 def test_hsc_segment_writes_the_table_of_all_runs(tmp_path):
     runs = tmp_path / "runs"
-    metas = [RunMeta(participant="7", day=1, trial=1, group="R3L5", synthetic=True),
-             RunMeta(participant="7", day=2, trial=2, hcr="R2L1", ff=0.5, group="R3L5", synthetic=True)]
+    metas = [RunMeta(participant="7", day=1, trial=1, condition={"hcr": None, "ff": None}, group="R3L5", synthetic=True),
+             RunMeta(participant="7", day=2, trial=2, condition={"hcr": "R2L1", "ff": 0.5}, group="R3L5", synthetic=True)]
     for i, meta in enumerate(metas):
         write_run(drive_log(haptic=meta.haptic, seed=i), meta, runs / f"{meta.run_id}.parquet")
     out = tmp_path / "segments.csv"

@@ -11,7 +11,7 @@ from pipeline.segment.segment import run_segment
 
 def _runs(tmp_path):
     metas = [RunMeta(participant="7", day=1, trial=1, group="R3L5", synthetic=True),
-             RunMeta(participant="7", day=2, trial=2, hcr="R2L1", ff=0.5, group="R3L5", synthetic=True),
+             RunMeta(participant="7", day=2, trial=2, condition={"hcr": "R2L1", "ff": 0.5}, group="R3L5", synthetic=True),
              RunMeta(participant="8", day=1, trial=1, synthetic=True)]
     paths = []
     for i, meta in enumerate(metas):
