@@ -247,12 +247,22 @@ def _where_what(err: PipelineError) -> str:
 INGEST_VERSION = 2
 
 
-def run_key(raw_digest: str, meta: RunMeta, cfg: Any, road_cfg: Any) -> str:
+def road_files_digest(road_cfg: Any) -> str | None:
+    """Digest of the road files a run's station and lateral come from (None without one): an
+    edited centreline re-ingests every run even with params unchanged."""
+    from pipeline.cache import file_digest
+
+    files = [f for f in (road_cfg.centreline_file, road_cfg.road_file) if f]
+    return "|".join(file_digest(Path(f)) for f in files) if files else None
+
+
+def run_key(raw_digest: str, meta: RunMeta, cfg: Any, road_cfg: Any, road_digest: str | None = None) -> str:
     """Content key of one run's ingest: the raw file's digest, its metadata, the parameters."""
     from pipeline.cache import content_key
 
-    return content_key(raw_digest, meta.to_json(), cfg.model_dump(mode="json", exclude={"workers"}),
-                       road_cfg.model_dump(mode="json"), INGEST_VERSION)
+    parts = (raw_digest, meta.to_json(), cfg.model_dump(mode="json", exclude={"workers"}), road_cfg.model_dump(mode="json"),
+             INGEST_VERSION)
+    return content_key(*parts, road_digest) if road_digest is not None else content_key(*parts)
 
 
 #: Record of the raw files' digests (pipeline.cache.file_digests), in the ingest cache folder:
@@ -352,11 +362,13 @@ def ingest_manifest(
     from pipeline.parallel import map_runs
 
     from pipeline.experiment import DesignConfig
+    from pipeline.road.geometry import check_road_files
 
     out_dir = Path(out_dir)
     design = design if design is not None else DesignConfig()
     factors = design.factors
     channel_sources(cfg)  # a mapping error concerns every run: stop before starting
+    check_road_files(road_cfg, _effective_frame(cfg))  # so does a bad road file: one error, before any run is read
     manifests = list(runs_csv) if isinstance(runs_csv, (list, tuple)) else [runs_csv]
     runs: list[ManifestRun] = []
     for k, manifest in enumerate(manifests):
@@ -388,7 +400,8 @@ def ingest_manifest(
     cache = stage_cache("ingest", cache_dir)
     cache.mkdir(parents=True, exist_ok=True)  # out_dir is made by its first write (a failure then names the file)
     digests = file_digests([run.path for run in todo], cache / RAW_DIGESTS)
-    keys = [run_key(digest, run.meta, cfg, road_cfg) for run, digest in zip(todo, digests)]
+    road_digest = road_files_digest(road_cfg)
+    keys = [run_key(digest, run.meta, cfg, road_cfg, road_digest) for run, digest in zip(todo, digests)]
     results: list[Any] = [None] * len(todo)
     tasks, positions = [], []
     for i, (run, key) in enumerate(zip(todo, keys)):

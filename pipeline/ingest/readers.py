@@ -125,16 +125,45 @@ def check_duplicated(names: list[str], wanted: Iterable[str], file: Path, where:
 
 # -- text (CSV, whitespace-delimited, .dat) --------------------------------------------------
 
-def _first_lines(path: Path, n: int = 6) -> list[str]:
-    lines: list[str] = []
+def text_encoding(data: bytes) -> str:
+    """The encoding of a text file's bytes: UTF-8 when they decode as it, else cp1252, else latin-1.
+
+    A lab's Windows export (Excel, LabVIEW) is cp1252, in which the units' ``°`` or ``·``
+    are single bytes that are not UTF-8; latin-1 decodes any byte, so it is the last resort
+    (cp1252 leaves five bytes undefined).
+
+    Parameters
+    ----------
+    data : bytes
+        The file's bytes, or its first lines (a log's header and units are where its text is).
+
+    Returns
+    -------
+    str
+        ``'utf-8'``, ``'cp1252'`` or ``'latin-1'``.
+    """
+    for encoding in ("utf-8", "cp1252"):
+        try:
+            data.decode(encoding)
+        except UnicodeDecodeError:
+            continue
+        return encoding
+    return "latin-1"
+
+
+def _first_lines(path: Path, n: int = 6) -> tuple[list[str], str]:
+    """The first ``n`` non-blank lines of a text file, decoded, and their encoding (:func:`text_encoding`)."""
+    raw_lines: list[bytes] = []
     with open(path, "rb") as fh:
         for raw in fh:
-            line = raw.decode("utf-8-sig" if not lines else "utf-8", errors="replace").rstrip("\r\n")
-            if line.strip():
-                lines.append(line)
-            if len(lines) >= n:
+            if raw.strip():
+                raw_lines.append(raw)
+            if len(raw_lines) >= n:
                 break
-    return lines
+    encoding = text_encoding(b"".join(raw_lines))
+    codec = "utf-8-sig" if encoding == "utf-8" else encoding
+    lines = [raw.decode(codec if k == 0 else encoding).rstrip("\r\n") for k, raw in enumerate(raw_lines)]
+    return [line for line in lines if line.strip()], encoding
 
 
 def _split(line: str, delimiter: str) -> list[str]:
@@ -173,19 +202,54 @@ def _is_number(cell: str) -> bool:
     return bool(_NUMBER.match(cell.strip().strip('"')))
 
 
-def read_text_log(path: Path, columns: Iterable[str] | None, fmt: TextFormat = TextFormat(),
-                  text_columns: set[str] = frozenset()) -> tuple[Columns, list[str]]:
-    """A text log with one header line (or ``fmt.column_names``), optionally a units row.
+@dataclass(frozen=True)
+class TextLayout:
+    """How one text file is written, as found by :func:`detect_text_layout` (nothing left ``auto``)."""
 
-    Ragged or truncated rows are errors naming the row; a column read twice is an error.
+    delimiter: str  # one character or 'whitespace'
+    decimal: str  # '.' or ','
+    units_row: bool
+    names: tuple[str, ...]  # column names: the header's, or TextFormat.column_names
+    skip: int  # non-blank lines before the first data row (header, units row)
+    encoding: str  # 'utf-8', 'cp1252' or 'latin-1' (text_encoding of the first lines)
+
+    def describe(self) -> str:
+        """The layout in words for an error message, e.g. ``';'-separated, decimal ',', a units row, cp1252``."""
+        sep = "whitespace-separated" if self.delimiter == "whitespace" else f"{self.delimiter!r}-separated"
+        parts = [sep, f"decimal {self.decimal!r}"] + (["a units row"] if self.units_row else []) + [self.encoding]
+        return ", ".join(parts)
+
+
+def detect_text_layout(path: Path, fmt: TextFormat = TextFormat(),
+                       head: tuple[list[str], str] | None = None) -> TextLayout:
+    """The layout of a text file: what the logs' reader finds, shared with the road's files.
+
+    Each ``auto`` (or None) option of ``fmt`` is detected from the first non-blank lines:
+    the delimiter (:func:`detect_delimiter`), a units row (a first row without any number
+    under the header, above a row with one), a decimal comma (digits around ``,`` and none
+    around ``.``, when ``,`` is not the delimiter), and the encoding (:func:`text_encoding`).
+
+    Parameters
+    ----------
+    path : Path
+        The text file (named in errors).
+    fmt : TextFormat
+        The options (``ingest``'s text options for a log; the defaults, all detected, for a road file).
+    head : tuple of (list of str, str), optional
+        The file's first lines and their encoding, when already read.
+
+    Returns
+    -------
+    TextLayout
+
+    Raises
+    ------
+    PipelineError
+        No header line, or no (or an ambiguous) delimiter.
     """
-    lines = _first_lines(path)
+    lines, encoding = head if head is not None else _first_lines(path)
     if not lines or not lines[0].strip():
         raise PipelineError("no header line (empty file?)", file=path, hint="the first line must name the columns")
-    if fmt.joan:
-        from pipeline.ingest.presets import read_joan_log
-
-        return read_joan_log(path, columns, text_columns)
     delimiter = fmt.delimiter if fmt.delimiter != "auto" else detect_delimiter(path, lines)
     header_line = None if fmt.column_names else lines[0]
     names = list(fmt.column_names) if fmt.column_names else [h.strip().strip('"') for h in _split(header_line, delimiter)]
@@ -199,6 +263,25 @@ def read_text_log(path: Path, columns: Iterable[str] | None, fmt: TextFormat = T
     if decimal == "auto":
         sample = " ".join(data_lines[1 if units_row else 0:])
         decimal = "," if delimiter != "," and re.search(r"\d,\d", sample) and not re.search(r"\d\.\d", sample) else "."
+    skip = (0 if fmt.column_names else 1) + (1 if units_row else 0)
+    return TextLayout(delimiter, decimal, bool(units_row), tuple(names), skip, encoding)
+
+
+def read_text_log(path: Path, columns: Iterable[str] | None, fmt: TextFormat = TextFormat(),
+                  text_columns: set[str] = frozenset()) -> tuple[Columns, list[str]]:
+    """A text log with one header line (or ``fmt.column_names``), optionally a units row.
+
+    Ragged or truncated rows are errors naming the row; a column read twice is an error.
+    """
+    lines, encoding = _first_lines(path)
+    if not lines or not lines[0].strip():
+        raise PipelineError("no header line (empty file?)", file=path, hint="the first line must name the columns")
+    if fmt.joan:
+        from pipeline.ingest.presets import read_joan_log
+
+        return read_joan_log(path, columns, text_columns)
+    layout = detect_text_layout(path, fmt, (lines, encoding))
+    delimiter, decimal, units_row, names = layout.delimiter, layout.decimal, layout.units_row, list(layout.names)
     wanted = _wanted(columns, names)
     check_duplicated(names, wanted, path)
     source: Any = path

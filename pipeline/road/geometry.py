@@ -12,6 +12,11 @@ Two kinds of road:
   of a point are its exact orthogonal projection on the nearest segment; curvature is the
   turning of the segments per metre, smoothed (:func:`polyline_curvature`), and the curves
   are found in it as segment's ``curvature`` source finds them in a logged curvature.
+
+Both files are read as the logs are (:func:`read_road_table`: delimiter, decimal comma, units
+row and encoding detected by :func:`pipeline.ingest.readers.detect_text_layout`), parsed once
+per process while unchanged (:func:`road_from_config`), and checked at a stage's entry
+(:func:`check_road_files`) so that a bad value is one error before any run is read.
 """
 
 from __future__ import annotations
@@ -217,40 +222,51 @@ def default_road(
 
 
 def load_road(path: str | Path, clothoid_m: float = 40.0) -> Road:
-    """A road file: CSV with ``start_station, end_station, direction, radius`` per curve.
+    """A road file: a text table with ``start_station, end_station, direction, radius`` per curve.
 
-    ``direction`` is ``left``/``right`` (or ``L``/``R``); an optional ``clothoid_m`` column
-    overrides the clothoid length. The road ends one straight after the last curve.
+    The file may be written like the lab's logs (read by :func:`read_road_table`: any of the
+    logs' delimiters, a decimal comma, a units row, cp1252). ``direction`` is ``left``/``right``
+    (or ``L``/``R``); an optional ``clothoid_m`` column overrides the clothoid length. The road
+    ends one straight after the last curve.
+
+    Parameters
+    ----------
+    path : str or Path
+        The road file (``road.road_file``).
+    clothoid_m : float
+        Clothoid length of a curve without its own ``clothoid_m``.
+
+    Returns
+    -------
+    Road
+
+    Raises
+    ------
+    PipelineError
+        Unreadable file, a missing column, a cell that is not a number or direction (naming
+        the row, the column and the text), or curves out of station order.
     """
     path = Path(path)
-    try:
-        raw = pd.read_csv(path)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as err:
-        raise PipelineError(f"cannot read road file: {err}", file=path) from None
     need = ["start_station", "end_station", "direction", "radius"]
-    missing = [c for c in need if c not in raw.columns]
-    if missing:
-        raise PipelineError(f"missing column(s) {missing}", file=path, hint=f"a road file has columns {need}")
-    dirs = raw["direction"].astype(str).str.strip().str.lower().replace({"l": "left", "r": "right"})
+    table = read_road_table(path, "road file", need, hint=f"a road file has columns {need}")
+    dirs = pd.Series(table.cells["direction"]).str.lower().replace({"l": "left", "r": "right"})
     bad = ~dirs.isin(["left", "right"])
     if bad.any():
-        r = int(np.flatnonzero(bad)[0]) + 1
-        raise PipelineError(f"direction {raw['direction'].iloc[r-1]!r} is not left/right", file=path, row=r, column="direction")
-    for col in ["start_station", "end_station", "radius"]:
-        vals = pd.to_numeric(raw[col], errors="coerce")
-        if vals.isna().any():
-            r = int(np.flatnonzero(vals.isna())[0]) + 1
-            raise PipelineError("not a number", file=path, row=r, column=col)
-        raw[col] = vals
-    if (raw["end_station"] <= raw["start_station"]).any() or (raw["start_station"].diff().dropna() <= 0).any():
+        k = int(np.flatnonzero(bad)[0])
+        raise PipelineError(f"direction {table.cells['direction'][k]!r} is not left/right", file=path, row=k + 1,
+                            column="direction", hint=table.where(k))
+    raw = {col: table.numbers(col) for col in ["start_station", "end_station", "radius"]
+           + (["clothoid_m"] if "clothoid_m" in table.cells else [])}
+    start, end = raw["start_station"], raw["end_station"]
+    if (end <= start).any() or (np.diff(start) <= 0).any():
         raise PipelineError("curves must be in station order with end_station > start_station", file=path)
     curves = pd.DataFrame(dict(
-        curve=np.arange(1, len(raw) + 1),
-        direction=dirs,
-        station_start=raw["start_station"].astype(float),
-        station_end=raw["end_station"].astype(float),
-        radius_m=raw["radius"].astype(float),
-        clothoid_m=raw["clothoid_m"].astype(float) if "clothoid_m" in raw else clothoid_m,
+        curve=np.arange(1, start.size + 1),
+        direction=dirs.to_numpy(dtype=object),
+        station_start=start,
+        station_end=end,
+        radius_m=raw["radius"],
+        clothoid_m=raw["clothoid_m"] if "clothoid_m" in raw else clothoid_m,
     ))
     gaps = curves["station_start"].iloc[1:].to_numpy() - curves["station_end"].iloc[:-1].to_numpy()
     tail = float(np.median(gaps)) if len(gaps) else float(curves["station_start"].iloc[0])
@@ -327,42 +343,230 @@ def road_from_centreline(xy: np.ndarray, smoothing_m: float = 5.0, curvature_thr
 
 
 def load_centreline(path: str | Path, frame=None) -> np.ndarray:
-    """Vertices (n, 2) of a centreline CSV (columns ``x, y`` in metres, driving order), in the
-    pipeline's frame (``frame``: the ``ingest.frame`` section, :mod:`pipeline.road.frame`)."""
+    """Vertices of a centreline file, in the pipeline's frame.
+
+    The file has columns ``x, y`` in metres in driving order and may be written like the
+    lab's logs (:func:`read_road_table`: ``;``, a decimal comma, a units row, cp1252, CRLF).
+
+    Parameters
+    ----------
+    path : str or Path
+        The centreline file (``road.centreline_file``).
+    frame : FrameConfig, optional
+        The ``ingest.frame`` section (:mod:`pipeline.road.frame`): the vertices are in the
+        logs' coordinates and are transformed like them.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 2) vertices.
+
+    Raises
+    ------
+    PipelineError
+        Unreadable file, no ``x``/``y`` column, a vertex that is not a number (naming the row,
+        the column and the text), or fewer than 3 distinct consecutive vertices.
+    """
     from pipeline.road.frame import is_identity, to_pipeline_frame
 
     path = Path(path)
-    try:
-        raw = pd.read_csv(path, sep=None, engine="python")
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as err:
-        raise PipelineError(f"cannot read centreline file: {err}", file=path, hint="a centreline file is a CSV with columns x, y") from None
-    raw.columns = [str(c).strip() for c in raw.columns]
-    missing = [c for c in ("x", "y") if c not in raw.columns]
-    if missing:
-        raise PipelineError(f"missing column(s) {missing}; columns: {list(raw.columns)}", file=path,
+    table = read_road_table(path, "centreline file", ["x", "y"],
                             hint="a centreline file has columns x, y (metres, in the logs' coordinates, driving order)")
-    xy = np.column_stack([pd.to_numeric(raw[c], errors="coerce").to_numpy(dtype=float) for c in ("x", "y")])
-    bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
-    if bad.size:
-        raise PipelineError("not a finite number", file=path, row=int(bad[0]) + 1, column="x" if not np.isfinite(xy[bad[0], 0]) else "y",
-                            hint="every vertex needs numeric x and y")
+    xy = np.column_stack([table.numbers("x"), table.numbers("y")])
     step = np.hypot(*np.diff(xy, axis=0).T)
     if xy.shape[0] < 3 or (step == 0).any():
         r = int(np.flatnonzero(step == 0)[0]) + 2 if (step == 0).any() else None
         raise PipelineError("a centreline needs at least 3 distinct consecutive vertices" + (" (repeated vertex)" if r else ""),
-                            file=path, row=r, hint="remove repeated vertices")
+                            file=path, row=r, hint="remove repeated vertices" + (f" ({table.where(r - 1)})" if r else ""))
     if not is_identity(frame):
         x, y, _ = to_pipeline_frame(xy[:, 0], xy[:, 1], None, tuple(frame.origin_m), frame.rotation_deg, frame.mirror_y)
         xy = np.column_stack([x, y])
     return xy
 
 
-def road_from_config(cfg, frame=None) -> Road:
-    """The road of the ``road`` section of params.yaml.
+# -- reading the road's files ---------------------------------------------------------------
 
-    ``frame`` is the ``ingest.frame`` section: a ``centreline_file`` is in the logs'
-    coordinates and is transformed like them (a mirrored frame turns left curves into right ones).
+@dataclass
+class RoadTable:
+    """The cells of a road text file (:func:`read_road_table`), as text, with where each row is.
+
+    ``cells`` maps each column of the header to its stripped text per data row; ``lines`` is
+    the 1-based line of the file of each data row (blank lines are skipped, so the two differ).
     """
+
+    path: Path
+    what: str  # "centreline file", "road file": the noun of error messages
+    layout: object  # pipeline.ingest.readers.TextLayout
+    cells: dict[str, list[str]]
+    lines: np.ndarray
+
+    def where(self, k: int) -> str:
+        """Hint for data row index ``k`` (0-based): its line and how the file was read."""
+        return f"line {int(self.lines[k])} of the file, read as {self.layout.describe()}"
+
+    def numbers(self, column: str) -> np.ndarray:
+        """The column as finite floats; the first cell that is not one is an error showing its text.
+
+        Python's float (via numpy) parses, which rounds correctly, so a plain CSV gives the
+        values the previous pandas reader gave.
+        """
+        decimal_comma = self.layout.decimal == ","
+        texts = self.cells[column]
+        clean = [t.replace(",", ".") for t in texts] if decimal_comma else texts
+        try:
+            values = np.asarray(clean, dtype=float)
+        except ValueError:  # find the first bad cell only when there is one (the fast path is C)
+            values = np.array([_to_float(t) for t in clean])
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            k = int(bad[0])
+            text = texts[k]
+            message = "empty cell, not a number" if text == "" else f"{text!r} is not a number"
+            if not decimal_comma and "," in text and self.layout.delimiter != ",":
+                message += " (the file's decimal point is '.': its first rows have no decimal comma)"
+            raise PipelineError(message, file=self.path, row=k + 1, column=column,
+                                hint=f"{self.where(k)}; every value of {column!r} must be a finite number")
+        return values
+
+
+def _to_float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return float("nan")
+
+
+def read_road_table(path: str | Path, what: str, required: list[str], hint: str) -> RoadTable:
+    """Read a road text file with the logs' text-format detection.
+
+    The delimiter, the decimal comma, a units row under the header and the encoding (UTF-8,
+    else cp1252, else latin-1) are found as the logs' reader finds them
+    (:func:`pipeline.ingest.readers.detect_text_layout`), so a lab writes its road's files
+    like its logs. Cells are kept as text so that an error can show the offending value.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        Its noun in messages (``"centreline file"``).
+    required : list of str
+        Columns it must have.
+    hint : str
+        What the file should look like (the hint of a missing column or an unreadable file).
+
+    Returns
+    -------
+    RoadTable
+
+    Raises
+    ------
+    PipelineError
+        The file cannot be read, has no header or delimiter, lacks a required column, or a
+        row has a different number of fields than the header.
+    """
+    from pipeline.ingest.readers import TextFormat, check_duplicated, detect_text_layout, text_encoding
+
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+        if not data.strip():
+            raise PipelineError(f"empty {what}", file=path, hint=hint)
+        layout = detect_text_layout(path, TextFormat())
+    except OSError as err:
+        raise PipelineError(f"cannot read {what}: {err.strerror or err}", file=path, hint=hint) from None
+    except PipelineError as err:  # the logs' hint names ingest.csv_delimiter, which does not apply to this file
+        raise PipelineError(err.message, file=path, row=err.row, column=err.column,
+                            hint=f"separate the columns by one of , ; tab | or blanks; {hint}") from None
+    # the whole file's encoding, not only its first lines' (a cp1252 byte may come late)
+    encoding = text_encoding(data)
+    text = data.decode("utf-8-sig" if encoding == "utf-8" else encoding)
+    names = [n.strip() for n in layout.names]
+    missing = [c for c in required if c not in names]
+    if missing:
+        raise PipelineError(f"missing column(s) {missing}; columns: {names} (read as {layout.describe()})", file=path, hint=hint)
+    check_duplicated(names, required, path)
+    rows: list[list[str]] = []
+    lines: list[int] = []
+    seen = 0
+    # split on '\n' only: str.splitlines would also break at a latin-1 0x85 or a form feed
+    for number, line in enumerate(text.split("\n"), start=1):
+        line = line.rstrip("\r")
+        if not line.strip():
+            continue
+        seen += 1
+        if seen <= layout.skip:  # the header and the units row
+            continue
+        fields = line.split() if layout.delimiter == "whitespace" else line.split(layout.delimiter)
+        if len(fields) != len(names):
+            raise PipelineError(f"row has {len(fields)} fields but the header has {len(names)}", file=path, row=len(rows) + 1,
+                                hint=f"line {number} of the file, read as {layout.describe()}; {hint}")
+        rows.append([f.strip().strip('"').strip() for f in fields])
+        lines.append(number)
+    cells = {name: [r[j] for r in rows] for j, name in enumerate(names)}
+    return RoadTable(path, what, layout, cells, np.asarray(lines, dtype=int))
+
+
+def _file_key(path: str | Path | None) -> tuple | None:
+    """What a parse of ``path`` is cached under: its resolved path, size and modification time
+    (so an edited file is read anew); None when it cannot be stat'ed (then it is not cached,
+    and reading it raises the error)."""
+    if not path:
+        return None
+    try:
+        st = Path(path).stat()
+    except OSError:
+        return None
+    return str(Path(path).resolve()), st.st_size, st.st_mtime_ns
+
+
+#: roads built by road_from_config in this process, by the section, the frame and the files' keys
+_ROADS: dict[tuple, Road] = {}
+_ROADS_MAX = 8
+
+
+def road_from_config(cfg, frame=None) -> Road:
+    """The road of the ``road`` section of params.yaml, built once per process and files' state.
+
+    A ``centreline_file`` or ``road_file`` is parsed once per process while its size and
+    modification time are unchanged: the ingest's workers and every stage ask for the road
+    again, and a lab's 20,000-vertex centreline need not be read per run.
+
+    Parameters
+    ----------
+    cfg : pipeline.road.config.Config
+        The ``road`` section.
+    frame : FrameConfig, optional
+        The ``ingest.frame`` section: a ``centreline_file`` is in the logs' coordinates and is
+        transformed like them (a mirrored frame turns left curves into right ones).
+
+    Returns
+    -------
+    Road
+        Shared between callers of this process: do not modify it.
+    """
+    key = _road_key(cfg, frame)
+    road = _ROADS.get(key) if key is not None else None
+    if road is None:
+        road = _build_road(cfg, frame)
+        if key is not None:
+            if len(_ROADS) >= _ROADS_MAX:
+                _ROADS.pop(next(iter(_ROADS)))
+            _ROADS[key] = road
+    return road
+
+
+def _road_key(cfg, frame) -> tuple | None:
+    used = cfg.centreline_file or cfg.road_file
+    file_key = _file_key(used)
+    if used and file_key is None:
+        return None
+    if not hasattr(cfg, "model_dump_json") or not (frame is None or hasattr(frame, "model_dump_json")):
+        return None  # a stand-in section (tests): its content is not a reliable key
+    return cfg.model_dump_json(), None if frame is None else frame.model_dump_json(), file_key
+
+
+def _build_road(cfg, frame=None) -> Road:
     if cfg.centreline_file:
         return road_from_centreline(load_centreline(cfg.centreline_file, frame), cfg.centreline_smoothing_m,
                                     cfg.centreline_curvature_threshold, cfg.centreline_min_curve_m,
@@ -370,3 +574,38 @@ def road_from_config(cfg, frame=None) -> Road:
     if cfg.road_file:
         return load_road(cfg.road_file, clothoid_m=cfg.clothoid_m)
     return default_road(cfg.directions, cfg.radius_m, cfg.clothoid_m, cfg.arc_m, cfg.straight_m)
+
+
+def check_road_files(cfg, frame=None) -> Road:
+    """Read and check the road's files once, before any run is read; call it at a stage's entry.
+
+    A bad ``road.centreline_file`` or ``road.road_file`` concerns every run: raised here it is
+    one error naming the file, the row, the column and the text, instead of the same failure
+    once per run from the workers. The road built is kept (:func:`road_from_config`), so the
+    check costs no second parse in this process.
+
+    Parameters
+    ----------
+    cfg : pipeline.road.config.Config
+        The ``road`` section.
+    frame : FrameConfig, optional
+        The ``ingest.frame`` section (as the stage passes it to :func:`road_from_config`).
+
+    Returns
+    -------
+    Road
+        The road, for a stage that uses it in this process.
+
+    Raises
+    ------
+    PipelineError
+        The first problem of the file (the file's own error), or a file that is not found.
+    """
+    for name in ("centreline_file", "road_file"):
+        value = getattr(cfg, name)
+        if value and not Path(value).is_file():
+            raise PipelineError(f"road.{name} not found", file=value,
+                                hint=f"set road.{name} in params.yaml to an existing file (relative to the folder hsc runs in)")
+        if cfg.centreline_file:
+            break  # a centreline overrides road_file, which is then not read
+    return road_from_config(cfg, frame)
