@@ -283,34 +283,96 @@ def stage_params(stage: str, path: str | Path | None = None) -> StageConfig:
     return getattr(load_params(path), stage)
 
 
-def defaults_yaml() -> str:
-    """params.yaml text with every option at its default, each preceded by its description."""
+def flow_yaml(value: Any) -> str:
+    """``value`` as one line of flow-style YAML, mappings in the order given.
+
+    PyYAML sorts mapping keys unless told not to (``within: {ff: ..., hcr: ...}``): the order of
+    ``design.within`` is the order of the analyses' factors, so a writer that reorders it
+    changes what a lab's edited file means. Nothing written here is sorted.
+
+    Parameters
+    ----------
+    value : Any
+        A JSON-like value (``model_dump(mode="json")``).
+
+    Returns
+    -------
+    str
+        The value's YAML text without the document end marker, e.g. ``{hcr: [R4L4, R3L5], ff: [0.5, 0.92]}``.
+    """
+    text = yaml.safe_dump(value, default_flow_style=True, sort_keys=False, width=10_000).strip()
+    return text.removesuffix("...").strip()
+
+
+def _overridden(name: str, values: dict[str, Any], overrides: dict[str, Any] | None) -> dict[str, Any]:
+    """``values`` of section ``name`` with the keys of ``overrides[name]`` replaced (in place of order)."""
+    replace = (overrides or {}).get(name) or {}
+    unknown = sorted(set(replace) - set(values))
+    if unknown:
+        raise ValueError(f"defaults_yaml: {name} has no option(s) {', '.join(unknown)}")
+    return {key: replace.get(key, value) for key, value in values.items()}
+
+
+def defaults_yaml(overrides: dict[str, dict[str, Any]] | None = None) -> str:
+    """params.yaml text with every option at its default, each preceded by its description.
+
+    Sections are written in :func:`section_models` order, options in the order their model
+    declares them, and every mapping value (``design.within``, nested models, ...) in the
+    order it has: a reader of the file sees the order the analyses use.
+
+    Parameters
+    ----------
+    overrides : dict, optional
+        ``{section: {option: value}}`` written instead of the defaults, in the option's own
+        place (``hsc init`` writes ``design.roles`` of its example factors and
+        ``sim.enabled: false``); an option the section does not have is a ValueError. The
+        result is validated by :func:`parse_params`, so an invalid override fails here.
+
+    Returns
+    -------
+    str
+        The text of a complete, documented params.yaml.
+    """
+    unknown = sorted(set(overrides or {}) - set(_sections()))
+    if unknown:
+        raise ValueError(f"defaults_yaml: no section(s) {', '.join(unknown)}")
     out = []
     for name, model in _sections().items():
         doc = (model.__doc__ or "").strip().splitlines()
         out.append(f"# {doc[0]}" if doc else f"# {name}")
         out.append(f"{name}:")
-        values = model().model_dump(mode="json")
+        values = _overridden(name, model().model_dump(mode="json"), overrides)
         if not values:
             out[-1] = f"{name}: {{}}"
         for key, field in model.model_fields.items():
             if field.description:
                 out.append(f"  # {field.description}")
-            value = values[key]
-            text = yaml.safe_dump(value, default_flow_style=True, width=10_000).strip()
-            if text.endswith("\n..."):
-                text = text[: -len("\n...")]
-            text = text.removesuffix("...").strip()
-            out.append(f"  {key}: {text}")
+            out.append(f"  {key}: {flow_yaml(values[key])}")
         out.append("")
-    return "\n".join(out)
+    text = "\n".join(out)
+    if overrides:
+        parse_params(read_yaml(text, "defaults_yaml"), "defaults_yaml")  # an override must be a valid value
+    return text
 
 
-def write_defaults(path: str | Path = DEFAULT_PARAMS) -> Path:
-    """Regenerate params.yaml from the stage config models (atomically)."""
+def write_defaults(path: str | Path = DEFAULT_PARAMS, overrides: dict[str, dict[str, Any]] | None = None) -> Path:
+    """Regenerate params.yaml from the stage config models (atomically).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file written.
+    overrides : dict, optional
+        As for :func:`defaults_yaml`.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     from pipeline.io import write_text
 
-    return write_text(defaults_yaml(), path)
+    return write_text(defaults_yaml(overrides), path)
 
 
 if __name__ == "__main__":  # python -m pipeline.config --write

@@ -40,6 +40,22 @@ def test_defaults_yaml_round_trips():
     assert params.as_dict() == parse_params({}).as_dict()
 
 
+def test_defaults_yaml_keeps_the_declared_order_of_mappings():
+    # PyYAML sorts keys unless told not to: design.within's order is the order of the analyses
+    text = defaults_yaml()
+    assert "  within: {hcr: [R4L4, R3L5, R2L1, Personalised], ff: [0.5, 0.92]}" in text
+    assert "  roles: {reference: null, gain: null}" in text
+    assert list(yaml.safe_load(text)["design"]) == list(section_models()["design"].model_fields)
+
+
+def test_defaults_yaml_overrides_write_in_place_and_are_validated():
+    text = defaults_yaml({"design": {"roles": {"reference": "hcr", "gain": "ff"}}})
+    assert "  roles: {reference: hcr, gain: ff}" in text
+    assert parse_params(yaml.safe_load(text)).design.gain_factor == "ff"
+    with pytest.raises(PipelineError, match="design.roles"):
+        defaults_yaml({"design": {"roles": {"reference": "trajectory", "gain": None}}})
+
+
 def test_misspelt_option_is_an_error_naming_it():
     with pytest.raises(PipelineError, match=r"unknown option 'segment\.prepositoning_s'"):
         parse_params({"segment": {"prepositoning_s": 4}})

@@ -5,6 +5,8 @@ column) with fonts of at least :data:`MIN_FONT_PT` at that width, so a figure pl
 at its declared width is never scaled down. Colours are fixed per level, in the order of the
 design (``params.design``), so that a condition has the same colour in every figure of a paper;
 the second within factor differs by marker and line style. Colour-blind-safe (Okabe-Ito).
+A factor is labelled by its role (``design.roles``: the reference trajectory "HCR", the
+feedforward gain "K$_{LoHS}$"), else by its name made readable (:func:`factor_label`).
 
 ``figures.journal: true`` drops figure titles and stamps (:func:`finish`): the caption then says
 what the title said, and a figure of synthetic data keeps ``synthetic`` in its file name
@@ -22,6 +24,7 @@ figure does.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from typing import Any
 
@@ -34,6 +37,10 @@ PALETTE = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#F
 GROUP_PALETTE = ["#56B4E9", "#D55E00", "#009E73", "#CC79A7", "#0072B2", "#E69F00", "#F0E442", "#000000"]
 MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
 LINESTYLES = ["--", "-", ":", "-."]
+
+#: Axis text of a factor by its role (design.roles): the symbols of haptic shared control for
+#: the controller's reference trajectory and its level of haptic support (feedforward gain).
+ROLE_LABEL = {"reference": "HCR", "gain": "K$_{LoHS}$"}
 
 # The thesis's levels (the default design): kept for figures that have no design yet.
 HCR_ORDER = ["R4L4", "R3L5", "R2L1", "Personalised"]
@@ -216,13 +223,112 @@ def level_linestyles(levels: Sequence) -> dict:
     return {level: LINESTYLES[i % len(LINESTYLES)] for i, level in enumerate(levels)}
 
 
-def factor_label(factor: str) -> str:
-    """Axis text of a within factor (known thesis factors get their symbol)."""
-    return {"hcr": "HCR", "ff": "K$_{LoHS}$", "group": "group"}.get(factor, factor.replace("_", " "))
+#: What :func:`factor_label` called the thesis's factors by name before roles existed; used only
+#: when a caller passes no design (an older caller), so that its figures keep their labels.
+_LEGACY_FACTOR_LABEL = {"hcr": ROLE_LABEL["reference"], "ff": ROLE_LABEL["gain"]}
 
 
-def condition_label(hcr: str, ff: float) -> str:
-    return f"{HCR_LABEL.get(hcr, hcr)}, K$_{{LoHS}}$={ff:g}"
+def role_of(factor: str, design=None) -> str | None:
+    """The role (``"reference"`` or ``"gain"``) that ``design.roles`` gives ``factor``, or None."""
+    roles = getattr(design, "roles", None)
+    for role in ROLE_LABEL:
+        if roles is not None and getattr(roles, role, None) == factor:
+            return role
+    return None
+
+
+def factor_label(factor: str, design=None) -> str:
+    """Axis or legend text of a within factor: by its role, else its name made readable.
+
+    Parameters
+    ----------
+    factor : str
+        A factor of ``design.within`` (or ``"group"``).
+    design : DesignConfig, optional
+        The experiment's design (``params.design``). With it, the reference factor is "HCR" and
+        the gain factor "K$_{LoHS}$" (:data:`ROLE_LABEL`), any other factor its name with
+        spaces for underscores. Without it (an older caller) the thesis's factor names keep
+        their symbols; pass the design.
+
+    Returns
+    -------
+    str
+        E.g. ``factor_label("ff", demo_design)`` -> ``'K$_{LoHS}$'``; ``factor_label("visual_field", design)`` -> ``'visual field'``.
+    """
+    if factor == "group":
+        return "group"
+    if design is None:
+        return _LEGACY_FACTOR_LABEL.get(factor, factor.replace("_", " "))
+    role = role_of(factor, design)
+    return ROLE_LABEL[role] if role is not None else factor.replace("_", " ")
+
+
+def factor_level_label(factor: str, value, design=None) -> str:
+    """A level of ``factor`` as text in a figure: class levels of the reference factor say what they are.
+
+    ``R4L4`` of the reference factor is ``R4L4 (centreline)`` (class 4 both ways is the
+    centreline, :data:`HCR_LABEL`); every other level is :func:`level_label`.
+    """
+    if role_of(factor, design) == "reference" and str(value) in HCR_LABEL:
+        return HCR_LABEL[str(value)]
+    return level_label(value)
+
+
+def factor_colors(factor: str, design, levels: Sequence | None = None, palette: Sequence[str] = PALETTE) -> dict:
+    """One colour per level of ``factor``, the same in every figure.
+
+    Parameters
+    ----------
+    factor : str
+        A factor of ``design.within``.
+    design : DesignConfig
+        The experiment's design: the levels' order.
+    levels : sequence, optional
+        The values to colour (as they appear in a table, e.g. numbers); default the declared levels.
+    palette : sequence of str
+        Colours by level position.
+
+    Returns
+    -------
+    dict
+        value -> colour. Where every level is a class label of :data:`HCR_COLOR` (the thesis's
+        class-average references), those fixed colours; else the palette by the level's position
+        in ``design.within`` (a value not declared after them).
+    """
+    from pipeline.experiment import level_text
+
+    declared = [level_text(v) for v in design.within[factor]]
+    values = list(levels) if levels is not None else list(design.within[factor])
+    if all(level in HCR_COLOR for level in declared):
+        fixed = {level: HCR_COLOR[level] for level in declared}
+    else:
+        fixed = level_colors(declared, palette)
+    # a value the design does not declare gets the colours no declared level has, then any
+    extra = itertools.cycle([*palette[len(declared):], *palette[:len(declared)]])
+    out = {}
+    for value in values:
+        text = level_text(value)
+        out[value] = fixed.get(text) or next(extra)
+    return out
+
+
+def condition_label(*args, design=None) -> str:
+    """A haptic condition as legend text: each factor's label and level, in factor order.
+
+    ``condition_label({"hcr": "R4L4", "ff": 0.92}, design=demo)`` -> ``'R4L4 (centreline), K$_{LoHS}$=0.92'``;
+    the older form ``condition_label(hcr, ff)`` (the thesis's two factors) is still accepted.
+    """
+    if len(args) == 2 and not isinstance(args[0], dict):  # the older (hcr, ff) call
+        hcr, ff = args
+        return f"{HCR_LABEL.get(hcr, hcr)}, K$_{{LoHS}}$={ff:g}"
+    (condition,) = args
+    parts = []
+    for factor, value in condition.items():
+        if role_of(factor, design) == "reference":
+            parts.append(factor_level_label(factor, value, design))
+        else:
+            parts.append(f"{factor_label(factor, design)}={level_label(value)}")
+    return ", ".join(parts)
 
 
 # -- axes helpers ------------------------------------------------------------------------------
@@ -247,5 +353,5 @@ def labelled_colorbar(fig, mappable, ax, label: str, *, integer: bool = False, *
 
 
 def significance_mark(p: float) -> str:
-    """``**`` p < .01, ``*`` p < .05, empty otherwise (METHOD.md section 8)."""
+    """``**`` p < .01, ``*`` p < .05, empty otherwise (the marks of the report's ANOVA tables)."""
     return "**" if p < 0.01 else "*" if p < 0.05 else ""

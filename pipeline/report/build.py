@@ -8,6 +8,12 @@ objective, hypotheses, sensitivity, simulation, parameters); tables and figures 
 captioned (pipeline.report.captions), tables compact with the full CSV linked, figures embedded
 downscaled with the full resolution linked.
 
+The report describes the experiment its params declare: its factors, levels and groups, the
+roles of ``design.roles`` (an output that needs a role the design lacks is left out and one
+line of the methods says why, :func:`left_out_by_roles`), the factor the Friedman tests ran
+across and why (:func:`friedman_choice`), and no simulation section unless ``sim.enabled``.
+The generic template cites no study; the demo's template adds the thesis's wording.
+
 The report never presents stale numbers as current: every table and figure carries the time it
 was computed and the inputs of the stage that made it (from the stage graph), and is flagged
 STALE when any of those inputs is newer than it. Whether the logs are synthetic comes from the
@@ -203,6 +209,101 @@ def questionnaire_summary(root: Path, params, participants: pd.DataFrame | None)
 
 
 # -- methods ---------------------------------------------------------------------------------------
+_SECTION_REF = re.compile(r"\s*\(?\bMETHOD\.md(?:\s+section\s+[\w.-]+)?\)?", re.IGNORECASE)
+
+
+def _without_section_refs(text: str) -> str:
+    """``text`` without references to sections of METHOD.md (``Thesis (METHOD.md section 7): ...`` -> ``Thesis: ...``)."""
+    return _SECTION_REF.sub("", text).strip()
+
+
+def friedman_choice(root: Path, params) -> dict | None:
+    """The factor the Friedman tests ran across and why, for the methods paragraph.
+
+    From the ``across`` and ``across_reason`` columns of reports/tables/subjective_friedman.csv
+    (what actually ran); where the table is absent or older than those columns, from params
+    (:func:`pipeline.subjective.config.friedman_across`: the option, else the reference role,
+    else the first within factor).
+
+    Parameters
+    ----------
+    root : Path
+        The project folder.
+    params : Params
+        The params the report is built with.
+
+    Returns
+    -------
+    dict or None
+        ``{"factor", "reason", "reason_text", "others", "sentence"}``; None without questionnaires.
+    """
+    from pipeline.subjective.config import ACROSS_REASONS, friedman_across
+
+    if params.experiment.questionnaires is None:
+        return None
+    factors = list(params.design.factors)
+    factor = reason = None
+    table = _read_optional(Path(root) / "reports/tables/subjective_friedman.csv")
+    if table is not None and "across" in table and table["across"].notna().any():
+        factor = str(table["across"].dropna().iloc[0])
+        if "across_reason" in table and table["across_reason"].notna().any():
+            reason = str(table["across_reason"].dropna().iloc[0])
+    if factor is None or factor not in factors:
+        choice = friedman_across(params.subjective, params.design)
+        factor, reason = choice.factor, choice.reason
+    reason_text = ACROSS_REASONS.get(reason, reason or "")
+    others = [f for f in factors if f != factor]
+    at = f" at each level of {' × '.join(others)}" if others else ""
+    sentence = f"Friedman tests ran across {factor}{at}" + (f": {reason_text}." if reason_text else ".")
+    return {"factor": factor, "reason": reason, "reason_text": reason_text, "others": others, "sentence": sentence}
+
+
+#: Outputs that need a role of ``design.roles``: role -> (what is left out without it, table
+#: stems, figure keys' prefixes under reports/figures, the stage whose graph must hold it).
+ROLE_OUTPUTS = {
+    "gain": ("No gain-change table", ("objective_gain_change", "objective_ff_change"), (), "objective"),
+    "reference": ("No reference trajectories or reclassification by reference", ("hcr_", "reclassification_shares"),
+                  ("hcr/", "classify/reclassification_"), "hcr"),
+}
+
+
+def left_out_by_roles(params, stages=None) -> list[str]:
+    """One line per output the design leaves out for want of a role, saying why.
+
+    Parameters
+    ----------
+    params : Params
+        The params the report is built with.
+    stages : list of Stage, optional
+        The stage graph (a role's outputs are only missed where their stage is in it: without a
+        manual session there are no reference trajectories to miss).
+
+    Returns
+    -------
+    list of str
+        E.g. ``["No gain-change table: design.roles.gain is null in params.yaml."]``.
+    """
+    names = None if stages is None else {s.name for s in stages}
+    lines = []
+    for role, (what, _, _, stage) in ROLE_OUTPUTS.items():
+        if getattr(params.design.roles, role) is None and (names is None or stage in names):
+            lines.append(f"{what}: design.roles.{role} is null in params.yaml.")
+    return lines
+
+
+def _needs_missing_role(kind: str, key: str, params) -> bool:
+    """Whether the table stem or figure key ``key`` is an output of a role the design does not declare
+    (a leftover of an earlier design: the report does not show it as a result of this one)."""
+    for role, (_, stems, figure_prefixes, _) in ROLE_OUTPUTS.items():
+        if getattr(params.design.roles, role) is not None:
+            continue
+        if kind == "table" and any(key.startswith(p) for p in stems):
+            return True
+        if kind == "figure" and any(key.startswith(p) for p in figure_prefixes):
+            return True
+    return False
+
+
 def methods_context(params) -> dict:
     """The parameter values the Methods paragraph states (those actually used by this run)."""
     from pipeline.metrics.conflict import DEFINITIONS
@@ -219,7 +320,9 @@ def methods_context(params) -> dict:
         "hysteresis_m": params.classify.hysteresis_m,
         "weber_fraction": m.weber_fraction,
         "conflict_definition": m.conflict_definition,
-        "conflict_definition_text": doc,
+        # the generic report cites no section of the thesis's METHOD.md; the demo's template shows the docstring as written
+        "conflict_definition_text": _without_section_refs(doc),
+        "conflict_definition_doc": doc,
         "conflict_options": extra,
         "aggregate": m.aggregate,
         "correction": params.stats.correction,
@@ -292,6 +395,8 @@ def anova_apa_html(anova: pd.DataFrame, alpha: float) -> str:
 
 #: Tables shown only as a link (their content is another table's in another layout).
 LINK_ONLY = {"objective_anova_thesis"}
+#: Tables shown only as a link where the named table is there too (a copy under a former name).
+LINK_ONLY_BESIDE = {"objective_ff_change": ("objective_gain_change",)}
 
 
 # -- figures ---------------------------------------------------------------------------------------
@@ -342,10 +447,11 @@ class Item:
     kind: str  # table | figure
     key: str  # stem (tables) or path under reports/figures without suffix (figures)
     section: str
-    caption: str
+    caption: str  # with "SYNTHETIC DATA. " in front where the item shows synthetic data
     prov: dict
     synthetic: bool
     number: int = 0
+    text: str = ""  # the caption without that prefix (what a template's caption_overrides replace)
     html: str = ""  # tables: the compact table
     csv: str = ""  # tables: relative link to the CSV
     src: str = ""  # figures: embedded or relative image
@@ -375,25 +481,41 @@ def _is_synthetic_table(df: pd.DataFrame | None, info: dict, synthetic_stages: s
     return bool(logs_synthetic) and info["stage"] in synthetic_stages
 
 
-def collect_items(root: Path, params, out: Path, stages, logs_synthetic) -> list[Item]:
-    """Every table of reports/tables and figure of reports/figures, captioned and assigned a section."""
+def collect_items(root: Path, params, out: Path, stages, logs_synthetic, friedman_across: str | None = None) -> list[Item]:
+    """Every table of reports/tables and figure of reports/figures, captioned and assigned a section.
+
+    Captions name the design's factors (``friedman_across``: the factor of the Friedman tests).
+    Left out: the simulation's outputs unless ``sim.enabled`` (a lab's report has no simulation
+    section it did not ask for), and the outputs of a role that ``design.roles`` does not declare
+    (files of an earlier design; :func:`left_out_by_roles` says why they are absent).
+    """
     cfg = params.report
+    design = params.design
+
+    def shown(kind: str, key: str) -> bool:
+        if captions.section_of(key) == "simulation" and not params.sim.enabled:
+            return False
+        return not _needs_missing_role(kind, key, params)
+
     tables_dir, figures_dir = root / "reports/tables", root / "reports/figures"
     # stages whose outputs derive from the logs (not from questionnaires or the model alone)
     log_free = {"subjective", "simulate", "report"}
     synthetic_stages = {s.name for s in stages} - log_free
     items = []
     mtimes: dict = {}  # the inputs' newest modification times, once per report
+    stems = {p.stem for p in tables_dir.glob("*.csv")}
     for path in sorted(tables_dir.glob("*.csv")):
         stem = path.stem
+        if not shown("table", stem):
+            continue
         info = provenance(path, root, stages, mtimes)
         df = _read_optional(path)
         syn = _is_synthetic_table(df, info, synthetic_stages, logs_synthetic)
-        item = Item("table", stem, captions.section_of(stem), captions.table_caption(stem), info, syn,
+        item = Item("table", stem, captions.section_of(stem), captions.table_caption(stem, design, friedman_across), info, syn,
                     csv=_rel(path, out), anchor=f"table-{stem}")
         if df is None or df.empty:
             item.html = "<p class='note'>empty table</p>"
-        elif stem in LINK_ONLY:
+        elif stem in LINK_ONLY or any(new in stems for new in LINK_ONLY_BESIDE.get(stem, ())):
             item.html = ""
         elif stem == "objective_anova":
             item.html = anova_apa_html(df, params.stats.alpha)
@@ -406,14 +528,15 @@ def collect_items(root: Path, params, out: Path, stages, logs_synthetic) -> list
         else:
             item.html = table_html(df, cfg.max_table_rows)
         items.append(item)
-    pngs = sorted(figures_dir.rglob("*.png"))
+    pngs = [p for p in sorted(figures_dir.rglob("*.png"))
+            if shown("figure", p.relative_to(figures_dir).with_suffix("").as_posix())]
     per_folder = pd.Series([p.parent for p in pngs]).value_counts() if pngs else pd.Series(dtype=int)
     for path in pngs:
         key = path.relative_to(figures_dir).with_suffix("").as_posix()
         info = provenance(path, root, stages, mtimes)
         syn = bool(logs_synthetic) and info["stage"] in synthetic_stages
         gallery = bool(per_folder.get(path.parent, 0) > 6)
-        item = Item("figure", key, captions.section_of(key), captions.figure_caption(path.stem), info, syn,
+        item = Item("figure", key, captions.section_of(key), captions.figure_caption(path.stem, design), info, syn,
                     full=_rel(path, out), gallery=gallery, anchor="figure-" + key.replace("/", "-"))
         if cfg.embed_figures:
             width = cfg.figure_max_width_px // 2 if gallery else cfg.figure_max_width_px
@@ -424,13 +547,22 @@ def collect_items(root: Path, params, out: Path, stages, logs_synthetic) -> list
             item.pdf = _rel(path.with_suffix(".pdf"), out)
         items.append(item)
     for it in items:
+        it.text = it.caption
         if it.synthetic:
             it.caption = "SYNTHETIC DATA. " + it.caption
     return items
 
 
-def _arrange(items: list[Item]) -> list[Section]:
-    sections = [Section(sid, title, i + 1) for i, (sid, title) in enumerate(captions.SECTIONS)]
+def _section_titles(params) -> list[tuple[str, str]]:
+    """:data:`captions.SECTIONS` with the titles this design gives them (no reference trajectories without the role)."""
+    titles = dict(captions.SECTIONS)
+    if params is not None and params.design.reference_factor is None:
+        titles["manual"] = "Manual driving: classification"
+    return list(titles.items())
+
+
+def _arrange(items: list[Item], params=None) -> list[Section]:
+    sections = [Section(sid, title, i + 1) for i, (sid, title) in enumerate(_section_titles(params))]
     by_id = {s.id: s for s in sections}
     for it in items:
         by_id[it.section].items.append(it)
@@ -474,6 +606,35 @@ def _environment(root: Path, template: str | None):
                               undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
 
 
+def params_shown(params, stages) -> dict:
+    """The params.yaml sections the report shows: those the experiment's stages read.
+
+    A section no stage of this experiment reads (``synth`` of a lab's own logs, ``sim`` with
+    the simulation disabled) is named, not dumped: its defaults describe the demo, not the
+    study. Keys are dumped in the models' order (``design.within`` as written), never sorted.
+
+    Parameters
+    ----------
+    params : Params
+        The params the report is built with.
+    stages : list of Stage
+        The experiment's stage graph (``pipeline.workflow.stages.stages_for``).
+
+    Returns
+    -------
+    dict
+        ``params_yaml`` (the YAML of the sections read) and ``params_unused`` (names of the others).
+    """
+    read = {"experiment", "design", "report"}
+    for stage in stages:
+        if stage.name != "report":  # the report lists every section as its input: it shows the parameters
+            read.update(stage.params)
+    everything = params.as_dict()
+    shown = {name: value for name, value in everything.items() if name in read}
+    return {"params_yaml": yaml.safe_dump(shown, sort_keys=False, allow_unicode=True),
+            "params_unused": [name for name in everything if name not in read]}
+
+
 def build_context(root: Path, params, out: Path, verdicts: list | None = None) -> dict:
     """Everything the template renders, from the files under ``root`` and ``params``
     (``verdicts``: :func:`~pipeline.report.hypotheses.evaluate_hypotheses` of them, when the
@@ -486,8 +647,9 @@ def build_context(root: Path, params, out: Path, verdicts: list | None = None) -
     prov = data_provenance(run_index)
     participants = participants_table(root, params)
     sample = sample_summary(participants, run_index, params.design)
-    items = collect_items(root, params, out, stages, prov["synthetic_logs"])
-    sections = _arrange(items)
+    friedman = friedman_choice(root, params)
+    items = collect_items(root, params, out, stages, prov["synthetic_logs"], friedman["factor"] if friedman else None)
+    sections = _arrange(items, params)
     check = synthetic_check(root) if prov["synthetic_logs"] else None
     cfg = params.report
     return {
@@ -497,7 +659,12 @@ def build_context(root: Path, params, out: Path, verdicts: list | None = None) -
         "design": {"groups": list(params.design.groups),
                    "within": {k: [f"{v:g}" if isinstance(v, float) else str(v) for v in levels]
                               for k, levels in params.design.within.items()},
-                   "sessions": params.design.sessions, "training": params.design.training},
+                   "sessions": params.design.sessions, "training": params.design.training,
+                   "roles": {"reference": params.design.reference_factor, "gain": params.design.gain_factor}},
+        "friedman": friedman,
+        "left_out": left_out_by_roles(params, stages),
+        # a project's template may replace captions by stem or figure key (the demo's keeps the thesis's wording)
+        "caption_overrides": {},
         "logs": prov,
         "questionnaires": questionnaire_summary(root, params, participants),
         "methods": methods_context(params),
@@ -507,7 +674,7 @@ def build_context(root: Path, params, out: Path, verdicts: list | None = None) -
         "sections": sections,
         "section": {s.id: s for s in sections},
         "hypotheses": verdicts if verdicts is not None else evaluate_hypotheses(cfg.hypotheses, root, params.design),
-        "params_yaml": yaml.safe_dump(params.as_dict(), sort_keys=False, allow_unicode=True),
+        **params_shown(params, stages),
     }
 
 

@@ -176,3 +176,95 @@ def test_report_in_headless_chromium_at_1280px(tmp_path):
     img = plt.imread(shot)
     red = (img[..., 0] > 0.8) & (img[..., 1] < 0.3) & (img[..., 2] < 0.3)
     assert red.sum() > 200  # the embedded figure's thick red line is on screen
+
+
+# -- a lab's own design: its names, no thesis material ----------------------------------------------
+#: What only the thesis's design or text would put in a report.
+THESIS_TEXT = ("R4L4", "R3L5", "R2L1", "curve_cutters", "METHOD.md section", "Ghys", "the thesis")
+LAB_DESIGN = {"groups": ["young", "old"], "within": {"reference": ["inner", "centre", "outer"], "gain": [0.2, 0.8]},
+              "training": []}
+
+
+def _lab_project(root: Path, roles: dict) -> dict:
+    """A project made by ``hsc init`` whose params a lab edited to its design (``roles`` as given), with
+    tables of its factors, and leftovers of an earlier design (a simulation figure, an hcr table, a
+    gain-change table) that this design does not produce."""
+    from pipeline.config import read_yaml
+    from pipeline.workflow.init import init_project
+
+    init_project(root)
+    raw = read_yaml((root / "params.yaml").read_text(), "params.yaml")
+    raw["design"].update({**LAB_DESIGN, "roles": roles, "sessions": {"manual": None, "haptic": 2}})
+    tables = root / "reports/tables"
+    tables.mkdir(parents=True)
+    pd.DataFrame({"measure": ["cars", "cars"], "group": ["all", "all"], "gain": [0.2, 0.8], "chi2": [6.1, 2.0], "df": [2, 2],
+                  "p": [0.047, 0.37], "kendall_w": [0.3, 0.1], "n": [10, 10], "n_excluded": [0, 0], "sig": ["*", "-"],
+                  "note": ["", ""], "across": "reference", "across_reason": "first_factor"}).to_csv(tables / "subjective_friedman.csv", index=False)
+    pd.DataFrame([dict(measure="conflict_time_pct", direction="left", phase="curve", effect=e, F=5.0, df1=1, df2=8, p=0.05,
+                       pes=0.4, correction="none") for e in ("group", "reference", "gain", "reference:gain")]).to_csv(
+        tables / "objective_anova.csv", index=False)
+    if roles.get("gain") is None:  # a leftover of an earlier design with the gain role
+        pd.DataFrame({"measure": ["m"], "change_pct": [1.0]}).to_csv(tables / "objective_gain_change.csv", index=False)
+    pd.DataFrame({"reference_file": ["x"], "direction": ["left"], "min_tlc_s": [2.0]}).to_csv(tables / "hcr_optimality.csv", index=False)
+    _figure(root / "reports/figures/simulation/simulation_grid.png", 4)
+    (root / "data/processed/runs").mkdir(parents=True, exist_ok=True)
+    pd.DataFrame({"run_id": ["a", "b"], "participant": ["1", "2"], "day": [2, 2], "synthetic": False}).to_csv(
+        root / "data/processed/runs/index.csv", index=False)
+    pd.DataFrame({"participant": ["1", "2"], "group": ["young", "old"], "age": [21, 64]}).to_csv(
+        root / "data/raw/participants.csv", index=False)
+    return raw
+
+
+@pytest.mark.parametrize("roles", [{"reference": None, "gain": None}, {"reference": None, "gain": "gain"}],
+                         ids=["no roles", "gain role only"])
+def test_lab_report_names_its_design_and_no_thesis_material(tmp_path, roles):
+    raw = _lab_project(tmp_path, roles)
+    params = parse_params(raw)
+    assert params.sim.enabled is False and params.report.template is None  # as hsc init wrote them
+    text = build_report(tmp_path, params, tmp_path / "reports/index.html")
+    for thesis in THESIS_TEXT:
+        assert thesis not in text, thesis
+    # the lab's factors, levels and groups
+    assert "reference (inner, centre, outer) × gain (0.2, 0.8)" in text and "groups: young, old" in text
+    # the Friedman factor actually used and why, in the methods paragraph
+    assert "Friedman tests ran across reference at each level of gain: the first within factor of design.within" in text
+    assert "Friedman tests across the levels of reference, per measure, group and " in text
+    # no simulation section (sim.enabled: false), though a simulation figure is on disk
+    assert 'id="simulation"' not in text and "Offline simulation" not in text
+    # outputs of a role the design lacks: left out, and one line says why
+    assert "No reference trajectories or reclassification by reference: design.roles.reference is null in params.yaml." not in text  # no manual session: no hcr stage
+    assert "hcr_optimality" not in text
+    if roles["gain"] is None:
+        assert text.count("No gain-change table: design.roles.gain is null in params.yaml.") == 1
+        assert "objective_gain_change" not in text
+        assert "no factor is a feedforward gain" in text
+    else:
+        assert "No gain-change table" not in text and "gain is its feedforward gain" in text
+        assert "Friedman tests across the levels of reference, per measure, group and feedforward gain" in text
+
+
+def test_lab_report_without_reference_role_says_why_in_one_line(tmp_path):
+    raw = _lab_project(tmp_path, {"reference": None, "gain": None})
+    raw["design"]["sessions"] = {"manual": 1, "haptic": 2}  # a manual session: the hcr stage is in the graph
+    text = build_report(tmp_path, parse_params(raw), tmp_path / "reports/index.html")
+    assert text.count("No reference trajectories or reclassification by reference: design.roles.reference is null in params.yaml.") == 1
+    assert "hcr_optimality" not in text and "Manual driving: classification and reference" not in text
+
+
+def test_demo_report_keeps_its_thesis_sections(tmp_path):
+    """The demo's params and template: the thesis's wording and sections (banner, hypotheses, simulation)."""
+    from pipeline.config import load_params
+
+    _make_project(tmp_path, synthetic=True)
+    shutil.copy(ROOT / "report_template.html.j2", tmp_path / "report_template.html.j2")
+    params = load_params(ROOT / "params.yaml")
+    assert params.report.template == "report_template.html.j2" and params.sim.enabled
+    pd.DataFrame({"conflict_definition": ["thesis"], "spearman_rho_vs_thesis": [1.0]}).to_csv(
+        tmp_path / "reports/tables/conflict_definitions.csv", index=False)
+    text = build_report(tmp_path, params, tmp_path / "reports/index.html")
+    assert "Ghys" in text and "Appendix C" in text and "section III-I" in text
+    assert "rank agreement with the thesis definition" in text  # the demo template's caption
+    assert "Thesis (METHOD.md section 7)" in text  # the conflict definition as the thesis project words it
+    assert 'id="simulation"' in text and "Offline simulation" in text
+    assert "hcr is the reference trajectory the controller follows; ff is its feedforward gain." in text
+    assert "Friedman tests ran across hcr at each level of ff: the reference factor (design.roles.reference)." in text
