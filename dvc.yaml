@@ -35,6 +35,7 @@ stages:
     - .hsc/code/synth.json
     params:
     - synth
+    - design
     - sim
     - road
     - segment
@@ -184,6 +185,8 @@ stages:
         cache: false
     - reports/tables/objective_descriptives.csv:
         cache: false
+    - reports/tables/objective_gain_change.csv:
+        cache: false
     - reports/tables/objective_ff_change.csv:
         cache: false
     - reports/figures/objective:
@@ -194,6 +197,7 @@ stages:
     deps:
     - .hsc/code/subjective.json
     - data/raw/questionnaires.csv
+    - data/raw/added
     params:
     - subjective
     - design
@@ -290,7 +294,7 @@ stages:
         x: conflict_time_pct
         y: condition
         template: bar_horizontal
-        title: Conflict time per group x HCR x ff (mean of the condition table)
+        title: Conflict time per group x condition (mean of the condition table)
     - reports/plots/simulation_grid.csv:
         cache: false
         x: conflict_time_pct

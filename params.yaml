@@ -140,8 +140,8 @@ hcr:
   grid_step_m: 0.5
   # steering ratio R_s from road-wheel to steering-wheel angle
   steering_ratio: 16.0
-  # class pairs R<right>L<left> whose class-average HCR is built
-  class_pairs: [R4L4, R3L5, R2L1]
+  # class pairs R<right>L<left> whose class-average HCR is built; null (default) = the levels of the reference factor (design.roles.reference) that are class pairs, in design order (the demo's R4L4, R3L5, R2L1; none for levels such as inner/centre/outer)
+  class_pairs: null
   # choice (METHOD.md section 5): the centreline HCR, also used for every class-4 direction of a class pair (R4L4 = the centreline): zero = exact zero offset, driver_model = the path of the sim section's Saleh driver model (centreline tuning) driving the curve alone, as the thesis generated it
   centreline: zero
   # choice (METHOD.md section 5): where the class-average HCRs come from: day1 = the current experiment's day-1 drivers, or PATH = a folder of earlier day-1 canonical runs (as hsc ingest writes them), classified with the classify section (the thesis built them from an earlier experiment); personalised HCRs always come from the current day 1
@@ -227,6 +227,8 @@ subjective:
   significance_weak: 0.05
   # CARS figure: equal ratings of a group and condition are spread side by side over at most this half-width (condition spacing = 1)
   jitter_width: 0.15
+  # within factor the Friedman tests (and their Wilcoxon follow-ups and the figures' colours) run across, at each level of the others; null = design.roles.reference when declared, else the first factor of design.within
+  friedman_across: null
 
 # Offline simulation of driver + FDCA controller + steering wheel (METHOD.md section 10).
 sim:
@@ -310,6 +312,8 @@ figures:
   journal: false
   # resolution of PNG files [dots per inch] at the declared width
   dpi: 200
+  # axis and legend label of each within factor (matplotlib mathtext allowed), e.g. {hcr: HCR, ff: 'K$_{LoHS}$'}; a factor not listed is labelled by its name
+  factor_labels: {hcr: HCR, ff: 'K$_{LoHS}$'}
 
 # Synthetic thesis-scale experiment generated with the simulation (labelled synthetic).
 synth:

@@ -159,6 +159,12 @@ def _check_across_sections(params: Params, source: str) -> None:
     for specs in (params.objective.pairwise, params.objective.figure_pairwise):
         if specs is not None:
             effective_specs(list(specs), params.design)
+    from pipeline.subjective.config import friedman_across
+
+    try:  # a typo'd factor fails at load, not after the objective stage
+        friedman_across(params.subjective, params.design)
+    except PipelineError as err:
+        raise PipelineError(err.message, file=source, hint=err.hint) from None
     v_vehicle, v_road = params.sim.vehicle.V, params.road.speed_mps
     if abs(v_vehicle - v_road) > 1e-9:
         raise PipelineError(

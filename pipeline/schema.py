@@ -23,7 +23,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pipeline.errors import PipelineError
-from pipeline.experiment import level_text
+from pipeline.experiment import RESERVED_COLUMNS, level_text
 from pipeline.io import atomic_path
 
 
@@ -161,12 +161,17 @@ def run_row_columns(factors: list[str] | tuple[str, ...]) -> list[str]:
 
 
 def table_factors(table: pd.DataFrame) -> list[str]:
-    """The within-factor columns of a per-run table laid out by :func:`run_row`: those between
-    ``day`` and ``trial`` (a table without that layout has none)."""
+    """The within-factor columns of a per-run table laid out as :func:`run_row` lays them out:
+    the columns between ``day`` and ``trial`` (``participant`` before them). A table of another
+    layout, or one with a known non-factor column there, is an error: give its factors."""
     columns = list(table.columns)
-    if "day" not in columns or "trial" not in columns or columns.index("trial") < columns.index("day"):
-        return []
-    return columns[columns.index("day") + 1:columns.index("trial")]
+    ok = all(c in columns for c in ("participant", "day", "trial")) and (
+        columns.index("participant") < columns.index("day") < columns.index("trial"))
+    between = columns[columns.index("day") + 1:columns.index("trial")] if ok else []
+    if not ok or any(c in RESERVED_COLUMNS for c in between):
+        raise PipelineError(f"not a per-run table (columns {columns[:8]}...): its within factors are not known",
+                            hint="give the design's factors (design.within) explicitly")
+    return between
 
 
 def numeric_levels(frame: pd.DataFrame, factors) -> pd.DataFrame:

@@ -34,13 +34,15 @@ def handle(args, params) -> int:
 
     runs_dir = runs_folder(args, params)
     tables = run_classify(runs_dir, args.out, params.classify, params.segment, road_from_config(params.road, params.ingest.frame), params.road,
-                          reuse=not args.recompute, day2_runs=params.metrics.day2_runs)
+                          reuse=not args.recompute, day2_runs=params.metrics.day2_runs, design=params.design)
     curves = tables["curves"]
     reasons = curves.loc[curves["class"] == 0, "reason"].value_counts()
     print(f"hsc classify: {len(curves)} curves of {curves['run_id'].nunique()} runs -> {args.out}; "
           f"{len(tables['driver_labels'])} drivers labelled"
           + (f"; unclassified: {', '.join(f'{n} {r}' for r, n in reasons.items())}" if len(reasons) else ""),
           file=sys.stderr)
+    for note in tables["notes"]:
+        print(f"hsc classify: {note}", file=sys.stderr)
     if not args.no_figures:
         from pipeline.classify.figures import write_figures
 

@@ -2,6 +2,14 @@
 
 Only classified curves (class 1..7) count; unclassified ones (class 0) are counted apart in
 ``n_unclassified`` so that nothing disappears silently.
+
+A haptic-session condition is a level of each within factor of the design (``design.within``,
+in the demo ``hcr`` and ``ff``): the tables here group by the design's factors, with columns
+named by them, in the design's order. ``factors`` default to the factor columns of the curve
+table (:func:`pipeline.schema.table_factors`: those between ``day`` and ``trial``). What needs
+a role of ``design.roles`` uses it and nothing else: the target class of a reclassification
+share comes from the level of the **reference** factor (a class label ``R<right>L<left>``),
+and its pooled rows pool over the **gain** factor.
 """
 
 from __future__ import annotations
@@ -90,18 +98,36 @@ def _dominant_table(curves: pd.DataFrame, keys: list[str], tie_rule: str = "late
     return pd.DataFrame(rows, columns=keys + list(Dominant._fields) + ["n_unclassified"])
 
 
-def measured(curves: pd.DataFrame, haptic: bool) -> pd.DataFrame:
-    """The curves of non-training runs of the haptic session (a condition is set) or of the manual session."""
+def table_factors_of(curves: pd.DataFrame, factors: list[str] | None) -> list[str]:
+    """``factors``, or the factor columns of ``curves`` (:func:`pipeline.schema.table_factors`,
+    without the pipeline's own columns: a hand-made table need not keep the run-row layout)."""
+    from pipeline.experiment import RESERVED_COLUMNS
+    from pipeline.schema import table_factors
+
+    if factors is not None:
+        return list(factors)
+    return [f for f in table_factors(curves) if f not in RESERVED_COLUMNS]
+
+
+def measured(curves: pd.DataFrame, haptic: bool, factors: list[str] | None = None) -> pd.DataFrame:
+    """The curves of non-training runs of the haptic session (a level of a within factor is set)
+    or of the manual session (no level set).
+
+    ``factors``: the design's within factors (default: the table's factor columns). A table
+    without any of their columns (e.g. the synthetic generator's day-1 curves) carries no
+    condition: all its curves are of the manual session.
+    """
     train = curves["training"].astype(str).str.lower().isin(["true", "1"])
-    # a table without conditions (e.g. the synthetic generator's day-1 curves) is the thesis's day numbering
-    in_haptic = curves["hcr"].notna() if "hcr" in curves else curves["day"].astype(int) == 2
+    present = [f for f in table_factors_of(curves, factors) if f in curves]
+    in_haptic = curves[present].notna().any(axis=1) if present else pd.Series(False, index=curves.index)
     return curves[(in_haptic == haptic) & ~train]
 
 
-def driver_classes(curves: pd.DataFrame, tie_rule: str = "later_run_then_lower") -> pd.DataFrame:
+def driver_classes(curves: pd.DataFrame, tie_rule: str = "later_run_then_lower",
+                   factors: list[str] | None = None) -> pd.DataFrame:
     """Dominant class and consistency per participant and direction over the manual session's measured curves
-    (ties: ``tie_rule``, :func:`dominant_class`)."""
-    table = _dominant_table(measured(curves, haptic=False), ["participant", "direction"], tie_rule)
+    (ties: ``tie_rule``, :func:`dominant_class`; ``factors`` tell the manual curves, :func:`measured`)."""
+    table = _dominant_table(measured(curves, haptic=False, factors=factors), ["participant", "direction"], tie_rule)
     return table[DRIVER_CLASS_COLUMNS].reset_index(drop=True)
 
 
@@ -130,62 +156,119 @@ def participant_groups(curves: pd.DataFrame) -> pd.Series:
     return known.groupby("participant")["group"].first().astype(str)
 
 
-RECLASS_DRIVER_COLUMNS = ["participant", "group", "direction", "hcr", "ff", "day1_class", "day2_class",
-                          "kept", "day2_consistency", "n_curves", "tie"]
-RECLASS_COLUMNS = ["group", "direction", "hcr", "ff", "n_drivers", "n_kept", "share_kept", "mean_day2_consistency"]
+def reclass_driver_columns(factors: list[str]) -> list[str]:
+    """Columns of :func:`reclassification_by_driver`: the condition's ``factors`` after ``direction``."""
+    return ["participant", "group", "direction", *factors, "day1_class", "day2_class", "kept", "day2_consistency",
+            "n_curves", "tie"]
+
+
+def reclass_columns(factors: list[str]) -> list[str]:
+    """Columns of :func:`reclassification`."""
+    return ["group", "direction", *factors, "n_drivers", "n_kept", "share_kept", "mean_day2_consistency"]
+
+
+def _numeric_factors(curves: pd.DataFrame, factors: list[str], design) -> list[str]:
+    """The factors whose levels are numbers: as ``design`` declares them, else as the table holds them."""
+    if design is not None:
+        return [f for f in factors if f in design.within and design.is_numeric(f)]
+    return [f for f in factors if f in curves and pd.api.types.is_numeric_dtype(curves[f])]
+
+
+def _condition_curves(curves: pd.DataFrame, factors: list[str], design, day2_runs: str) -> pd.DataFrame:
+    """The measured haptic-session curves of a complete condition (a level of every factor), of the
+    runs that count (``metrics.day2_runs``), numeric factors as float."""
+    from pipeline.metrics.aggregate import condition_runs
+
+    day2 = measured(curves, haptic=True, factors=factors)
+    day2 = day2[day2[factors].notna().all(axis=1)] if factors else day2.iloc[:0]
+    day2 = condition_runs(day2, day2_runs, keys=["participant", *factors])
+    numeric = _numeric_factors(day2, factors, design)
+    # the run metadata may carry a gain as text or number: one type per column for the groups
+    return day2.assign(**{f: pd.to_numeric(day2[f]) for f in numeric}) if numeric else day2
 
 
 def reclassification_by_driver(curves: pd.DataFrame, day1_classes: pd.DataFrame, groups: pd.Series,
-                               tie_rule: str = "later_run_then_lower", day2_runs: str = "all") -> pd.DataFrame:
-    """Per participant, condition (hcr x ff) and direction: day-2 dominant class vs day-1's.
+                               tie_rule: str = "later_run_then_lower", day2_runs: str = "all",
+                               factors: list[str] | None = None, design=None) -> pd.DataFrame:
+    """Per participant, condition (a level of each of ``factors``) and direction: day-2 dominant class vs day-1's.
 
     ``kept`` is True when both are classified and equal. Participants without a day-1
     dominant class get ``day1_class`` 0 (never kept). ``day2_runs`` (``metrics.day2_runs``):
     the runs of a condition that count, as in the objective analysis
     (:func:`pipeline.metrics.aggregate.condition_runs`); ``tie_rule`` as :func:`dominant_class`.
+    ``factors``: the design's within factors (default: the table's factor columns); ``design``
+    (optional) says which of them are numeric. Columns :func:`reclass_driver_columns`.
     """
-    from pipeline.metrics.aggregate import condition_runs
-
-    day2 = measured(curves, haptic=True)
-    day2 = condition_runs(day2[day2["hcr"].notna()], day2_runs)
+    factors = table_factors_of(curves, factors)
+    columns = reclass_driver_columns(factors)
+    day2 = _condition_curves(curves, factors, design, day2_runs)
     if day2.empty:
-        return pd.DataFrame(columns=RECLASS_DRIVER_COLUMNS)
-    table = _dominant_table(day2, ["participant", "hcr", "ff", "direction"], tie_rule)
+        return pd.DataFrame(columns=columns)
+    table = _dominant_table(day2, ["participant", *factors, "direction"], tie_rule)
     table = table.rename(columns={"dominant_class": "day2_class", "consistency": "day2_consistency"})
     day1 = day1_classes.set_index(["participant", "direction"])["dominant_class"]
     idx = pd.MultiIndex.from_arrays([table["participant"], table["direction"]])
     table["day1_class"] = day1.reindex(idx).fillna(0).astype(int).to_numpy()
     table["kept"] = (table["day1_class"] == table["day2_class"]) & (table["day2_class"] != 0)
     table["group"] = table["participant"].map(groups).fillna("none").astype(str)
-    return table[RECLASS_DRIVER_COLUMNS].reset_index(drop=True)
+    return table[columns].reset_index(drop=True)
 
 
-def reclassification(by_driver: pd.DataFrame) -> pd.DataFrame:
-    """Share of drivers keeping their day-1 class, per group, direction and condition."""
+def _by_driver_factors(by_driver: pd.DataFrame) -> list[str]:
+    """The condition columns of a :func:`reclassification_by_driver` table: all but its own columns."""
+    own = set(reclass_driver_columns([]))
+    return [c for c in by_driver.columns if c not in own]
+
+
+def reclassification(by_driver: pd.DataFrame, factors: list[str] | None = None) -> pd.DataFrame:
+    """Share of drivers keeping their day-1 class, per group, direction and condition.
+
+    ``factors``: the condition's columns of ``by_driver`` (default: every column that is not one
+    of :func:`reclassification_by_driver`'s own).
+    """
+    factors = _by_driver_factors(by_driver) if factors is None else list(factors)
+    columns = reclass_columns(factors)
     if by_driver.empty:
-        return pd.DataFrame(columns=RECLASS_COLUMNS)
-    g = by_driver.groupby(["group", "direction", "hcr", "ff"], sort=True)
+        return pd.DataFrame(columns=columns)
+    g = by_driver.groupby(["group", "direction", *factors], sort=True)
     out = g.agg(n_drivers=("participant", "nunique"), n_kept=("kept", "sum"),
                 mean_day2_consistency=("day2_consistency", "mean")).reset_index()
     out["n_kept"] = out["n_kept"].astype(int)
     out["share_kept"] = out["n_kept"] / out["n_drivers"]
-    return out[RECLASS_COLUMNS]
+    return out[columns]
 
 
 CONSISTENCY_COLUMNS = ["group", "direction", "session", "n_drivers", "mean", "median", "min", "max"]
 
 
-def consistency_by_group(day1_classes: pd.DataFrame, by_driver: pd.DataFrame, groups: pd.Series) -> pd.DataFrame:
+def condition_texts(table: pd.DataFrame, factors: list[str]) -> pd.Series:
+    """Each row's condition as one text, its levels joined by ``-`` in factor order (``R3L5-0.5``,
+    :func:`pipeline.experiment.level_text`)."""
+    from pipeline.experiment import level_text
+
+    if not factors:
+        return pd.Series("", index=table.index, dtype=object)
+    texts = [table[f].map(level_text) for f in factors]
+    out = texts[0]
+    for t in texts[1:]:
+        out = out + "-" + t
+    return out
+
+
+def consistency_by_group(day1_classes: pd.DataFrame, by_driver: pd.DataFrame, groups: pd.Series,
+                         factors: list[str] | None = None) -> pd.DataFrame:
     """Distribution of consistency per group, direction and session.
 
-    Session ``day1`` and one session per day-2 condition ``<hcr>-<ff>`` (e.g. ``R3L5-0.5``). Group ``all`` pools every driver. Drivers without a classified curve
+    Session ``day1`` and one session per day-2 condition, its levels joined by ``-`` in factor
+    order (e.g. ``R3L5-0.5``; ``factors`` as :func:`reclassification`). Group ``all`` pools every driver. Drivers without a classified curve
     (``n_curves`` 0) are left out of the statistics; a driver whose tie is left unresolved
     (dominant class 0, ``classify.dominant_tie: unresolved``) counts with the share of its tied classes.
     """
+    factors = _by_driver_factors(by_driver) if factors is None else list(factors)
     d1 = day1_classes[day1_classes["n_curves"] > 0].assign(
         session="day1", group=lambda d: d["participant"].map(groups).fillna("none").astype(str))
     d2 = by_driver[by_driver["n_curves"] > 0].rename(columns={"day2_consistency": "consistency"})
-    d2 = d2.assign(session=lambda d: d["hcr"].astype(str) + "-" + d["ff"].map(lambda v: f"{float(v):g}"))
+    d2 = d2.assign(session=condition_texts(d2, factors))
     cols = ["participant", "group", "direction", "session", "consistency"]
     long = pd.concat([d1[cols], d2[cols]], ignore_index=True)
     if long.empty:
@@ -196,106 +279,153 @@ def consistency_by_group(day1_classes: pd.DataFrame, by_driver: pd.DataFrame, gr
     return out[CONSISTENCY_COLUMNS]
 
 
+#: The level of a factor in a row pooled over that factor's levels.
 POOLED = "all"
-TABLE_XV_COLUMNS = ["label", "direction", "hcr", "ff", "n_drivers", "n_curves", "n_in_class", "share"]
-RECLASS_SHARE_COLUMNS = ["label", "target_hcr", "ff", "direction", "target_class", "n_drivers", "n_reclassified", "share"]
 
 
-def _haptic_curves(curves: pd.DataFrame, day2_runs: str) -> pd.DataFrame:
+def table_xv_columns(factors: list[str]) -> list[str]:
+    """Columns of :func:`table_xv`."""
+    return ["label", "direction", *factors, "n_drivers", "n_curves", "n_in_class", "share"]
+
+
+def target_column(reference: str, factors: list[str]) -> str:
+    """The name of the reference level's column in :func:`reclassification_shares`:
+    ``target_<reference>`` (``target_hcr``), or the factor's own name if another factor is called so."""
+    name = f"target_{reference}"
+    return reference if name in factors else name
+
+
+def reclass_share_columns(factors: list[str], reference: str) -> list[str]:
+    """Columns of :func:`reclassification_shares`: the target reference level first, then the other factors."""
+    others = [f for f in factors if f != reference]
+    return ["label", target_column(reference, factors), *others, "direction", "target_class", "n_drivers",
+            "n_reclassified", "share"]
+
+
+def _haptic_curves(curves: pd.DataFrame, factors: list[str], design, day2_runs: str) -> pd.DataFrame:
     """The classified curves of the measured haptic-session runs that count (``metrics.day2_runs``)."""
-    from pipeline.metrics.aggregate import condition_runs
-
-    day2 = measured(curves, haptic=True)
-    day2 = condition_runs(day2[day2["hcr"].notna()], day2_runs)
+    day2 = _condition_curves(curves, factors, design, day2_runs)
     return day2[day2["class"] != 0]
 
 
-def table_xv(curves: pd.DataFrame, day1_classes: pd.DataFrame, labels: pd.DataFrame, day2_runs: str = "all") -> pd.DataFrame:
+def _sort_key(numeric: set[str]):
+    """sort_values key: numeric factors by value with the pooled rows last, other columns as text."""
+    def key(s: pd.Series) -> pd.Series:
+        if s.name in numeric:
+            return s.map(lambda v: np.inf if v == POOLED else float(v))
+        return s.astype(str)
+    return key
+
+
+def table_xv(curves: pd.DataFrame, day1_classes: pd.DataFrame, labels: pd.DataFrame, day2_runs: str = "all",
+             factors: list[str] | None = None, design=None) -> pd.DataFrame:
     """Thesis Table XV: share of haptic-session curves in the driver's manual-session class.
 
     Per manual-session label (``driver_labels.csv``, e.g. R3L5) and direction: of the
     classified curves (class 1..7) of the measured haptic-session runs of the drivers with that
     label, the share whose class equals the driver's manual-session dominant class in that
     direction (``driver_classes.csv``), share = n_in_class / n_curves, curves pooled over the
-    label's drivers. One row per condition (hcr, ff) and one pooled over the conditions
-    (hcr = ff = ``all``). Drivers without a manual class in the direction (class 0) are left out.
+    label's drivers. One row per condition (a level of each of ``factors``, the design's within
+    factors; default the table's factor columns) and one pooled over the conditions (every
+    factor ``all``). Drivers without a manual class in the direction (class 0) are left out.
+    Sorted by label, direction, then each factor (numeric ones by value, ``design`` telling
+    which are numeric, the pooled row last; the others as text).
 
     Example: an R3L5 driver whose 6 right curves under one condition are classes 3, 3, 3, 3, 2, 2
     contributes n_curves 6, n_in_class 4 (share .67) to (R3L5, right, that condition).
 
-    Columns :data:`TABLE_XV_COLUMNS`.
+    Columns :func:`table_xv_columns`.
     """
-    day2 = _haptic_curves(curves, day2_runs)
+    factors = table_factors_of(curves, factors)
+    columns = table_xv_columns(factors)
+    day2 = _haptic_curves(curves, factors, design, day2_runs)
+    numeric = set(_numeric_factors(day2, factors, design))
     manual = day1_classes.set_index(["participant", "direction"])["dominant_class"]
     label_of = labels.set_index("participant")["label"]
     idx = pd.MultiIndex.from_arrays([day2["participant"], day2["direction"]])
     day2 = day2.assign(manual_class=manual.reindex(idx).fillna(0).astype(int).to_numpy(),
                        label=day2["participant"].map(label_of))
     day2 = day2[(day2["manual_class"] != 0) & day2["label"].notna()]
-    day2 = day2.assign(in_class=day2["class"].astype(int) == day2["manual_class"], ff=day2["ff"].astype(float))
-    if day2.empty:
-        return pd.DataFrame(columns=TABLE_XV_COLUMNS)
-    pooled = day2.assign(hcr=POOLED, ff=POOLED)
+    day2 = day2.assign(in_class=day2["class"].astype(int) == day2["manual_class"])
+    if day2.empty or not factors:
+        return pd.DataFrame(columns=columns)
+    pooled = day2.assign(**{f: POOLED for f in factors})
     parts = []
     for table in (day2, pooled):
-        g = table.groupby(["label", "direction", "hcr", "ff"], sort=False)
+        g = table.groupby(["label", "direction", *factors], sort=False)
         parts.append(g.agg(n_drivers=("participant", "nunique"), n_curves=("in_class", "size"),
                            n_in_class=("in_class", "sum")).reset_index())
     out = pd.concat(parts, ignore_index=True)
     out["n_in_class"] = out["n_in_class"].astype(int)
     out["share"] = out["n_in_class"] / out["n_curves"]
-    order = {"ff": lambda s: s.map(lambda v: (1, 0.0) if v == POOLED else (0, float(v)))}
-    return out.sort_values(["label", "direction", "hcr", "ff"], key=lambda s: order.get(s.name, lambda x: x.astype(str))(s),
-                           kind="stable").reset_index(drop=True)[TABLE_XV_COLUMNS]
+    return out.sort_values(["label", "direction", *factors], key=_sort_key(numeric),
+                           kind="stable").reset_index(drop=True)[columns]
 
 
-def _class_pair(hcr) -> dict[str, int] | None:
-    """``R2L1`` -> {'right': 2, 'left': 1}; None for an HCR that is no class pair (e.g. Personalised)."""
+#: A reference level that is a class label: right and left class, 1..7 each.
+CLASS_PAIR_PATTERN = r"R([1-7])L([1-7])"
+
+
+def class_pair(level) -> dict[str, int] | None:
+    """``R2L1`` -> {'right': 2, 'left': 1}; None for a reference level that is no class pair
+    (e.g. ``Personalised``, ``inner``)."""
     import re
 
-    m = re.fullmatch(r"R([1-7])L([1-7])", str(hcr))
+    m = re.fullmatch(CLASS_PAIR_PATTERN, str(level))
     return {"right": int(m.group(1)), "left": int(m.group(2))} if m else None
 
 
 def reclassification_shares(curves: pd.DataFrame, labels: pd.DataFrame, tie_rule: str = "later_run_then_lower",
-                            day2_runs: str = "all") -> pd.DataFrame:
-    """Share of each label's drivers whose haptic-session class is the target HCR's class.
+                            day2_runs: str = "all", factors: list[str] | None = None,
+                            reference: str | None = None, gain: str | None = None, design=None) -> pd.DataFrame | None:
+    """Share of each label's drivers whose haptic-session class is the target reference's class.
 
-    For every HCR that is a class pair (``R2L1``: right class 2, left class 1) and every
-    manual-session label: of the drivers with that label, the share whose dominant class
-    (:func:`dominant_class`, ``tie_rule``) over their classified curves under that HCR equals
-    the HCR's class in the direction -- "x % of R3L5 drivers reclassify as R2L1 under the R2L1
-    HCR". Per FF level (the curves of that condition) and pooled over FF (``ff = all``: the
-    dominant class of the curves of both FF levels together); per direction, and ``both``: the
-    driver's haptic label equals the HCR (both directions). Drivers with no classified curve
-    in a direction there are not counted (n_drivers).
+    For every level of the ``reference`` factor (``design.roles.reference``) that is a class
+    pair (``R2L1``: right class 2, left class 1) and every manual-session label: of the drivers
+    with that label, the share whose dominant class (:func:`dominant_class`, ``tie_rule``) over
+    their classified curves under that reference equals its class in the direction -- "x % of
+    R3L5 drivers reclassify as R2L1 under the R2L1 HCR". Per condition (a level of each other
+    factor) and, with a ``gain`` factor (``design.roles.gain``), pooled over the gain (gain
+    ``all``: the dominant class of the curves of every gain level together); per direction, and
+    ``both``: the driver's haptic label equals the reference level (both directions). Drivers
+    with no classified curve in a direction there are not counted (n_drivers).
 
-    Columns :data:`RECLASS_SHARE_COLUMNS` (``target_class`` e.g. ``2`` or ``R2L1`` for both).
+    Returns None without a ``reference`` factor (the table needs the role). Columns
+    :func:`reclass_share_columns` (``target_class`` e.g. ``2`` or ``R2L1`` for both).
     """
-    day2 = _haptic_curves(curves, day2_runs)
+    if reference is None:
+        return None
+    factors = table_factors_of(curves, factors)
+    columns = reclass_share_columns(factors, reference)
+    target = target_column(reference, factors)
+    day2 = _haptic_curves(curves, factors, design, day2_runs)
+    numeric = set(_numeric_factors(day2, factors, design))
     label_of = labels.set_index("participant")["label"]
-    day2 = day2.assign(label=day2["participant"].map(label_of), ff=day2["ff"].astype(float))
-    day2 = day2[day2["label"].notna() & day2["hcr"].map(lambda h: _class_pair(h) is not None)]
+    day2 = day2.assign(label=day2["participant"].map(label_of))
+    day2 = day2[day2["label"].notna() & day2[reference].map(lambda h: class_pair(h) is not None)]
     if day2.empty:
-        return pd.DataFrame(columns=RECLASS_SHARE_COLUMNS)
-    per_ff = _dominant_table(day2, ["participant", "label", "hcr", "ff", "direction"], tie_rule)
-    pooled = _dominant_table(day2, ["participant", "label", "hcr", "direction"], tie_rule).assign(ff=POOLED)
-    dominant = pd.concat([per_ff, pooled], ignore_index=True)
+        return pd.DataFrame(columns=columns)
+    parts = [_dominant_table(day2, ["participant", "label", *factors, "direction"], tie_rule)]
+    if gain is not None and gain in factors:
+        others = [f for f in factors if f != gain]
+        parts.append(_dominant_table(day2, ["participant", "label", *others, "direction"], tie_rule).assign(**{gain: POOLED}))
+    dominant = pd.concat(parts, ignore_index=True)
     dominant = dominant[dominant["dominant_class"] != 0]
-    target = dominant.apply(lambda r: _class_pair(r["hcr"])[r["direction"]], axis=1)
-    dominant = dominant.assign(hit=dominant["dominant_class"].astype(int) == target.astype(int))
-    both = (dominant.groupby(["participant", "label", "hcr", "ff"], sort=False)
+    wanted = [class_pair(h)[d] for h, d in zip(dominant[reference], dominant["direction"])]
+    dominant = dominant.assign(hit=dominant["dominant_class"].astype(int).to_numpy() == np.asarray(wanted, dtype=int))
+    both = (dominant.groupby(["participant", "label", *factors], sort=False)
             .agg(n_dirs=("direction", "nunique"), hit=("hit", "all")).reset_index())
     both = both[both["n_dirs"] == len(DIRECTIONS)].assign(direction="both")
     rows = []
     for table in (dominant, both):
-        g = table.groupby(["label", "hcr", "ff", "direction"], sort=False)
+        g = table.groupby(["label", *factors, "direction"], sort=False)
         rows.append(g.agg(n_drivers=("participant", "nunique"), n_reclassified=("hit", "sum")).reset_index())
-    out = pd.concat(rows, ignore_index=True).rename(columns={"hcr": "target_hcr"})
+    out = pd.concat(rows, ignore_index=True).rename(columns={reference: target})
     out["n_reclassified"] = out["n_reclassified"].astype(int)
     out["share"] = out["n_reclassified"] / out["n_drivers"]
-    out["target_class"] = [str(h) if d == "both" else str(_class_pair(h)[d]) for h, d in zip(out["target_hcr"], out["direction"])]
-    out["_ff"] = out["ff"].map(lambda v: 1e9 if v == POOLED else float(v))
+    out["target_class"] = [str(h) if d == "both" else str(class_pair(h)[d]) for h, d in zip(out[target], out["direction"])]
     out["_dir"] = out["direction"].map({"right": 0, "left": 1, "both": 2})
-    out = out.sort_values(["label", "target_hcr", "_ff", "_dir"], kind="stable")
-    return out[RECLASS_SHARE_COLUMNS].reset_index(drop=True)
+    others = [f for f in factors if f != reference]
+    key = _sort_key(numeric)
+    out = out.sort_values(["label", target, *others, "_dir"], key=lambda s: s if s.name == "_dir" else key(s), kind="stable")
+    return out[columns].reset_index(drop=True)

@@ -78,40 +78,56 @@ def consistency_figure(classes: pd.DataFrame, synthetic: bool = False, cfg: Any 
     return fig
 
 
-def reclassification_figure(by_driver: pd.DataFrame, hcr: str, synthetic: bool = False, cfg: Any = None,
-                            design: Any = None):
-    """Day-1 class -> day-2 class under one HCR: a count matrix per group, direction and FF gain.
+def figure_factor(design: Any) -> str:
+    """The factor with one reclassification figure per level: the reference role
+    (``design.roles.reference``), else the first within factor."""
+    return design.reference_factor or design.factors[0]
 
-    Rows = curve direction; columns = group x FF gain (groups in design order, each headed by
-    its name), so the groups are told apart by panel. One colour scale for all panels, with a
-    labelled colour bar (drivers). Double column width.
+
+def reclassification_figure(by_driver: pd.DataFrame, level: Any, synthetic: bool = False, cfg: Any = None,
+                            design: Any = None):
+    """Day-1 class -> day-2 class under one level of the figure's factor (:func:`figure_factor`,
+    the reference trajectory): a count matrix per group, direction and condition of the other factors.
+
+    Rows = curve direction; columns = group x each combination of the other within factors'
+    levels (e.g. the FF gains; groups in design order, each headed by its name), so the groups
+    are told apart by panel. One colour scale for all panels, with a labelled colour bar
+    (drivers). Double column width.
     """
-    from pipeline.experiment import DesignConfig
+    import itertools
+
+    from pipeline.experiment import DesignConfig, same_level
 
     design = design if design is not None else DesignConfig()
-    part = by_driver[by_driver["hcr"] == hcr]
-    gains = sorted(part["ff"].astype(float).unique()) or [float(v) for v in design.within.get("ff", [])]
+    factor = figure_factor(design)
+    others = [f for f in design.factors if f != factor]
+    part = by_driver[by_driver[factor].map(lambda v: same_level(v, level))]
+    present = {f: style.ordered_levels(part[f], design.within[f]) for f in others} if len(part) else {}
+    combos = list(itertools.product(*[present.get(f) or list(design.within[f]) for f in others]))
     groups = style.ordered_levels(part["group"], design.groups) if "group" in part and len(part) else ["all"]
-    cells = [(g, ff) for g in groups for ff in gains]
+    cells = [(g, combo) for g in groups for combo in combos]
     directions = ["left", "right"]
     mats = {}
     for direction in directions:
-        for g, ff in cells:
-            cell = part[(part["direction"] == direction) & (part["ff"].astype(float) == ff)
-                        & ((part["group"] == g) if g != "all" else True)]
-            mats[(direction, g, ff)] = (_count_matrix(cell["day1_class"].to_numpy(int), cell["day2_class"].to_numpy(int)),
-                                        int(cell["kept"].sum()), len(cell))
+        for g, combo in cells:
+            sel = (part["direction"] == direction) & ((part["group"] == g) if g != "all" else True)
+            for f, v in zip(others, combo):
+                sel &= part[f].map(lambda x, v=v: same_level(x, v))
+            cell = part[sel]
+            mats[(direction, g, combo)] = (_count_matrix(cell["day1_class"].to_numpy(int), cell["day2_class"].to_numpy(int)),
+                                           int(cell["kept"].sum()), len(cell))
     vmax = max([int(m.max()) for m, _, _ in mats.values()] + [1])
     fig, axes = style.new_figure(cfg, "double", 108, nrows=len(directions), ncols=len(cells), sharex=True, sharey=True)
     im = None
     for i, direction in enumerate(directions):
-        for j, (g, ff) in enumerate(cells):
-            mat, kept, n = mats[(direction, g, ff)]
+        for j, (g, combo) in enumerate(cells):
+            mat, kept, n = mats[(direction, g, combo)]
             ax = axes[i, j]
             im = _matrix_axes(ax, mat, "day-2 class [-]" if i == len(directions) - 1 else "",
                               f"{direction}: day-1 class [-]" if j == 0 else "", vmax=vmax)
             ax.plot([-0.5, 6.5], [-0.5, 6.5], color="#999999", lw=0.6, ls=":")
-            ax.set_title(f"{style.GROUP_LABEL.get(g, style.level_label(g))}\nK$_{{LoHS}}$={ff:g}: {kept}/{n} kept")
+            condition = ", ".join(f"{style.factor_label(f, design, cfg)}={style.level_label(v)}" for f, v in zip(others, combo))
+            ax.set_title(f"{style.GROUP_LABEL.get(g, style.level_label(g))}\n{condition + ': ' if condition else ''}{kept}/{n} kept")
             for side in ("top", "right", "bottom", "left"):
                 # the group's colour frames its panels: groups told apart at a glance, too
                 ax.spines[side].set_visible(True)
@@ -119,7 +135,7 @@ def reclassification_figure(by_driver: pd.DataFrame, hcr: str, synthetic: bool =
                 ax.spines[side].set_linewidth(1.2)
     if im is not None:
         style.labelled_colorbar(fig, im, list(axes.ravel()), "drivers [-]", integer=True, shrink=0.8, aspect=30)
-    style.finish(fig, cfg, f"Reclassification day 1 -> day 2 with HCR {style.level_label(hcr)}", synthetic)
+    style.finish(fig, cfg, f"Reclassification day 1 -> day 2 with {style.factor_label(factor, design, cfg)} {style.level_label(level)}", synthetic)
     return fig
 
 
@@ -128,20 +144,26 @@ def write_figures(tables: dict[str, pd.DataFrame], out_dir: str | Path, syntheti
     """Save every classification figure into ``out_dir``; returns the files written.
 
     ``cfg`` is the ``figures`` section (formats, widths, journal mode), ``design`` orders the
-    groups; stems end in ``_synthetic`` for synthetic data. Figures whose data are unchanged
-    since they were written are kept (``force`` redraws them); the others are drawn in
-    parallel (:func:`pipeline.figures.render.render_figures`).
+    groups and names the factors (one reclassification figure per level of
+    :func:`figure_factor`, ``reclassification_<level>``); stems end in ``_synthetic`` for
+    synthetic data. Figures whose data are unchanged since they were written are kept
+    (``force`` redraws them); the others are drawn in parallel
+    (:func:`pipeline.figures.render.render_figures`).
     """
+    from pipeline.experiment import DesignConfig, level_text
     from pipeline.figures.render import FigureJob, render_figures
     from pipeline.figures.style import figure_stem
 
+    design = design if design is not None else DesignConfig()
     jobs = [FigureJob(figure_stem("classification_heatmap", synthetic), classification_heatmap,
                       (tables["driver_labels"], synthetic, cfg)),
             FigureJob(figure_stem("consistency", synthetic), consistency_figure, (tables["driver_classes"], synthetic, cfg))]
     by_driver = tables["reclassification_drivers"]
-    for hcr in sorted(by_driver["hcr"].dropna().unique()) if len(by_driver) else []:
-        # only this HCR's rows are drawn: keyed by them, the figure is redrawn only when they change
-        part = by_driver[by_driver["hcr"] == hcr]
-        jobs.append(FigureJob(figure_stem(f"reclassification_{hcr}", synthetic), reclassification_figure,
-                              (part, hcr, synthetic, cfg, design)))
+    factor = figure_factor(design)
+    levels = sorted(by_driver[factor].dropna().unique()) if len(by_driver) and factor in by_driver else []
+    for level in levels:
+        # only this level's rows are drawn: keyed by them, the figure is redrawn only when they change
+        part = by_driver[by_driver[factor] == level]
+        jobs.append(FigureJob(figure_stem(f"reclassification_{level_text(level)}", synthetic), reclassification_figure,
+                              (part, level, synthetic, cfg, design)))
     return render_figures(jobs, out_dir, "classify", force=force, cfg=cfg)

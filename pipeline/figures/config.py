@@ -27,6 +27,9 @@ class Config(StageConfig):
     width_mm: WidthConfig = Field(default_factory=WidthConfig, description="figure widths [mm]: every figure is drawn at the single or the double column width")
     journal: bool = Field(False, description="true = no figure titles and no stamps (the caption says what a title would; figures of synthetic data keep 'synthetic' in their file names)")
     dpi: int = Field(200, ge=72, le=1200, description="resolution of PNG files [dots per inch] at the declared width")
+    factor_labels: dict[str, str] = Field(
+        default_factory=dict,
+        description="axis and legend label of each within factor (matplotlib mathtext allowed), e.g. {hcr: HCR, ff: 'K$_{LoHS}$'}; a factor not listed is labelled by its name")
 
     @field_validator("formats")
     @classmethod

@@ -38,9 +38,8 @@ GROUP_PALETTE = ["#56B4E9", "#D55E00", "#009E73", "#CC79A7", "#0072B2", "#E69F00
 MARKERS = ["o", "s", "^", "D", "v", "P", "X", "*"]
 LINESTYLES = ["--", "-", ":", "-."]
 
-#: Axis text of a factor by its role (design.roles): the symbols of haptic shared control for
-#: the controller's reference trajectory and its level of haptic support (feedforward gain).
-ROLE_LABEL = {"reference": "HCR", "gain": "K$_{LoHS}$"}
+#: The roles of design.roles.
+ROLES = ("reference", "gain")
 
 # The thesis's levels (the default design): kept for figures that have no design yet.
 HCR_ORDER = ["R4L4", "R3L5", "R2L1", "Personalised"]
@@ -223,44 +222,38 @@ def level_linestyles(levels: Sequence) -> dict:
     return {level: LINESTYLES[i % len(LINESTYLES)] for i, level in enumerate(levels)}
 
 
-#: What :func:`factor_label` called the thesis's factors by name before roles existed; used only
-#: when a caller passes no design (an older caller), so that its figures keep their labels.
-_LEGACY_FACTOR_LABEL = {"hcr": ROLE_LABEL["reference"], "ff": ROLE_LABEL["gain"]}
-
-
 def role_of(factor: str, design=None) -> str | None:
     """The role (``"reference"`` or ``"gain"``) that ``design.roles`` gives ``factor``, or None."""
     roles = getattr(design, "roles", None)
-    for role in ROLE_LABEL:
+    for role in ROLES:
         if roles is not None and getattr(roles, role, None) == factor:
             return role
     return None
 
 
-def factor_label(factor: str, design=None) -> str:
-    """Axis or legend text of a within factor: by its role, else its name made readable.
+def factor_label(factor: str, design=None, cfg=None) -> str:
+    """Axis or legend text of a within factor: the lab's label for it, else its name made readable.
 
     Parameters
     ----------
     factor : str
         A factor of ``design.within`` (or ``"group"``).
     design : DesignConfig, optional
-        The experiment's design (``params.design``). With it, the reference factor is "HCR" and
-        the gain factor "K$_{LoHS}$" (:data:`ROLE_LABEL`), any other factor its name with
-        spaces for underscores. Without it (an older caller) the thesis's factor names keep
-        their symbols; pass the design.
+        The experiment's design (``params.design``; kept for callers that pass it).
+    cfg : figures Config, optional
+        ``params.figures``: its ``factor_labels`` maps a factor to its label (the demo's
+        ``{hcr: HCR, ff: 'K$_{LoHS}$'}``); a factor not listed, or no cfg, is its name with
+        spaces for underscores.
 
     Returns
     -------
     str
-        E.g. ``factor_label("ff", demo_design)`` -> ``'K$_{LoHS}$'``; ``factor_label("visual_field", design)`` -> ``'visual field'``.
+        E.g. ``factor_label("ff", cfg=demo_figures)`` -> ``'K$_{LoHS}$'``; ``factor_label("visual_field")`` -> ``'visual field'``.
     """
     if factor == "group":
         return "group"
-    if design is None:
-        return _LEGACY_FACTOR_LABEL.get(factor, factor.replace("_", " "))
-    role = role_of(factor, design)
-    return ROLE_LABEL[role] if role is not None else factor.replace("_", " ")
+    labels = getattr(cfg, "factor_labels", None) or {}
+    return labels.get(factor, factor.replace("_", " "))
 
 
 def factor_level_label(factor: str, value, design=None) -> str:
@@ -312,22 +305,19 @@ def factor_colors(factor: str, design, levels: Sequence | None = None, palette: 
     return out
 
 
-def condition_label(*args, design=None) -> str:
+def condition_label(condition: dict, design=None, cfg=None) -> str:
     """A haptic condition as legend text: each factor's label and level, in factor order.
 
-    ``condition_label({"hcr": "R4L4", "ff": 0.92}, design=demo)`` -> ``'R4L4 (centreline), K$_{LoHS}$=0.92'``;
-    the older form ``condition_label(hcr, ff)`` (the thesis's two factors) is still accepted.
+    ``condition_label({"hcr": "R4L4", "ff": 0.92}, demo_design, demo_figures)`` ->
+    ``'R4L4 (centreline), K$_{LoHS}$=0.92'`` (the reference factor's level alone, the others
+    as ``label=level``; labels by :func:`factor_label`).
     """
-    if len(args) == 2 and not isinstance(args[0], dict):  # the older (hcr, ff) call
-        hcr, ff = args
-        return f"{HCR_LABEL.get(hcr, hcr)}, K$_{{LoHS}}$={ff:g}"
-    (condition,) = args
     parts = []
     for factor, value in condition.items():
         if role_of(factor, design) == "reference":
             parts.append(factor_level_label(factor, value, design))
         else:
-            parts.append(f"{factor_label(factor, design)}={level_label(value)}")
+            parts.append(f"{factor_label(factor, design, cfg)}={level_label(value)}")
     return ", ".join(parts)
 
 

@@ -17,9 +17,11 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "hcr",
         help="build the reference trajectories (HCR) from the day-1 curves",
-        description="Build the centreline, the class-average HCR of every hcr.class_pairs entry and a "
+        description="Build the centreline, the class-average HCR of every hcr.class_pairs entry (default: the "
+        "levels of the reference factor, design.roles.reference, that are class pairs R<right>L<left>) and a "
         "personalised HCR for every participant with day-1 runs; write one reference file per HCR "
-        "(station, lateral, x, y, psi, steer, path_curvature), profiles.csv and index.csv.",
+        "(station, lateral, x, y, psi, steer, path_curvature), profiles.csv and index.csv. Without "
+        "design.roles.reference nothing is built and notes.txt in the output folder says why.",
     )
     p.add_argument("--curves", default=DEFAULT_CURVES, help=f"per-curve classes from `hsc classify` (default: {DEFAULT_CURVES}); "
                    "driver_classes.csv is read from the same folder")
@@ -45,12 +47,17 @@ def handle(args, params) -> int:
                      params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute,
                      classify_cfg=params.classify, sim_cfg=params.sim,
                      optimality_out=args.optimality, tlc_cap_s=params.metrics.tlc_cap_s,
-                     hcr_levels=list(params.design.within.get("hcr", [])) or None)
+                     design=params.design)
+    for note in result["notes"]:
+        print(f"hsc hcr: {note}", file=sys.stderr)
+    if result["notes"]:
+        return 0
     index = result["index"]
+    reference = params.design.reference_factor
     ok = index[index["status"] == "ok"]
     print(f"hsc hcr: {len(ok)} reference trajectories -> {args.out_dir}", file=sys.stderr)
-    for row in index[index["status"] != "ok"].itertuples():
-        print(f"hsc hcr: warning: {row.hcr} {row.participant}: not built: {row.status}", file=sys.stderr)
+    for level, participant, status in index.loc[index["status"] != "ok", [reference, "participant", "status"]].itertuples(index=False):
+        print(f"hsc hcr: warning: {level} {participant}: not built: {status}", file=sys.stderr)
     if not args.no_figures:
         from pipeline.hcr.figures import write_figures
 

@@ -10,7 +10,7 @@ class Config(StageConfig):
 
     grid_step_m: float = Field(0.5, gt=0, description="station step of the resampled lateral profile [m]")
     steering_ratio: float = Field(16.0, gt=0, description="steering ratio R_s from road-wheel to steering-wheel angle")
-    class_pairs: list[str] = Field(default_factory=lambda: ["R4L4", "R3L5", "R2L1"], description="class pairs R<right>L<left> whose class-average HCR is built")
+    class_pairs: list[str] | None = Field(None, description="class pairs R<right>L<left> whose class-average HCR is built; null (default) = the levels of the reference factor (design.roles.reference) that are class pairs, in design order (the demo's R4L4, R3L5, R2L1; none for levels such as inner/centre/outer)")
     centreline: Literal["zero", "driver_model"] = Field("zero", description="choice (METHOD.md section 5): the centreline HCR, also used for every class-4 direction of a class pair (R4L4 = the centreline): zero = exact zero offset, driver_model = the path of the sim section's Saleh driver model (centreline tuning) driving the curve alone, as the thesis generated it")
     class_average_source: str = Field("day1", min_length=1, description="choice (METHOD.md section 5): where the class-average HCRs come from: day1 = the current experiment's day-1 drivers, or PATH = a folder of earlier day-1 canonical runs (as hsc ingest writes them), classified with the classify section (the thesis built them from an earlier experiment); personalised HCRs always come from the current day 1")
     taper_m: float = Field(30.0, gt=0, description="length of the raised-cosine blend outside each curve window: the profile's edge value and slope are faded to zero over this distance on the straight [m]")
@@ -21,9 +21,11 @@ class Config(StageConfig):
 
     @field_validator("class_pairs")
     @classmethod
-    def _pairs_are_labels(cls, pairs: list[str]) -> list[str]:
+    def _pairs_are_labels(cls, pairs: list[str] | None) -> list[str] | None:
         import re
 
+        if pairs is None:
+            return None
         bad = [p for p in pairs if not re.fullmatch(r"R[1-7]L[1-7]", p)]
         if bad:
             raise ValueError(f"class pairs must look like R3L5 (classes 1..7), got {bad}")

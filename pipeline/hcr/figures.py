@@ -16,15 +16,17 @@ def hcr_traces(profiles: pd.DataFrame, band_m: float = 0.1, synthetic: bool = Fa
     and every class average (coloured), left and right curves side by side.
 
     ``profiles`` is the long table of :func:`pipeline.hcr.run.profiles_long`; ``cfg`` the
-    ``figures`` section; ``design`` gives the colour of each HCR level (its order in
-    ``design.within['hcr']``, as in every other figure). Double column width.
+    ``figures`` section; ``design`` gives the colour of each reference level (its order among
+    the levels of the reference factor, ``design.roles.reference``, as in every other figure).
+    Double column width.
     """
     from matplotlib.collections import LineCollection
 
     from pipeline.experiment import DesignConfig
 
     design = design if design is not None else DesignConfig()
-    colours = style.level_colors([str(v) for v in design.within.get("hcr", [])])
+    reference = design.reference_factor
+    colours = style.level_colors([str(v) for v in design.within[reference]] if reference is not None else [])
     fig, axes = style.new_figure(cfg, "double", 72, nrows=1, ncols=2, sharey=True)
     axes = axes[0]
     for ax, direction in zip(axes, ["left", "right"]):

@@ -60,7 +60,7 @@ DIRECTIONS = ("left", "right")
 class CurveProfiles:
     """Lateral profiles of many curves on one relative-station grid.
 
-    ``curves`` has one row per profile (``participant, day, trial, training, run_id, curve,
+    ``curves`` has one row per profile (``participant, day, haptic, trial, training, run_id, curve,
     direction, class``...); ``lateral_m[i]`` is the profile of row i on ``station_rel_m``
     (NaN where the window is not covered).
     """
@@ -120,7 +120,9 @@ def eligible(profiles: CurveProfiles) -> np.ndarray:
     """Curves that may enter an HCR: manual session, not training, classified, fully covered window."""
     c = profiles.curves
     train = c["training"].astype(str).str.lower().isin(["true", "1"]).to_numpy()
-    manual = c["hcr"].isna().to_numpy() if "hcr" in c else np.ones(len(c), bool)
+    # ``haptic``: the run has a level of a within factor (RunMeta.haptic); without the column
+    # (e.g. the synthetic generator's day-1 curves) every curve is of the manual session
+    manual = ~c["haptic"].astype(bool).to_numpy() if "haptic" in c else np.ones(len(c), bool)
     return (manual & ~train & (c["class"].astype(int) != 0).to_numpy()
             & np.isfinite(profiles.lateral_m).all(axis=1))
 

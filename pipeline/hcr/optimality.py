@@ -19,7 +19,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-OPTIMALITY_COLUMNS = ["hcr", "participant", "reference", "direction", "min_tlc_s", "max_lat_acc_mps2"]
+def optimality_columns(reference: str) -> list[str]:
+    """Columns of ``hcr_optimality.csv``: the reference factor's level (a column named by the
+    factor, ``hcr`` in the demo), the driver of a personalised one, ``reference_file`` (the
+    reference file's stem; not ``reference``, which a lab may name a factor), the direction and
+    the two criteria."""
+    return [reference, "participant", "reference_file", "direction", "min_tlc_s", "max_lat_acc_mps2"]
 
 
 def path_tlc_and_lateral_acceleration(station_m: np.ndarray, lateral_m: np.ndarray, road_curvature: np.ndarray,

@@ -19,9 +19,10 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "objective",
         help="mixed ANOVAs of driver torque, conflict time/torque and feedback torque; figures",
-        description="Per objective measure, direction and phase: a mixed ANOVA (within HCR x FF, between "
-        "driver group) of condition_metrics.csv, the per-cell normality, the table in the thesis's layout, "
-        "the ranking of conditions under every conflict definition, and the figures.",
+        description="Per objective measure, direction and phase: a mixed ANOVA (within the factors of "
+        "design.within, between driver group) of condition_metrics.csv, the per-cell normality, the table in "
+        "the thesis's layout, pairwise comparisons, descriptives, the gain change (design.roles.gain), the "
+        "ranking of conditions under every conflict definition, and the figures.",
     )
     for key, default in DEFAULTS.items():
         p.add_argument(f"--{key}", default=default, help=f"default: {default}")
@@ -33,7 +34,7 @@ def register(subparsers) -> None:
 def handle(args, params) -> int:
     import pandas as pd
 
-    from pipeline.objective.stage import read_conditions, run_figures, run_tables
+    from pipeline.objective.stage import left_out, read_conditions, run_figures, run_tables
     from pipeline.road.geometry import road_from_config
 
     conditions = read_conditions(args.conditions)
@@ -42,6 +43,8 @@ def handle(args, params) -> int:
         print(f"hsc objective: {args.conflicts} not found; conflict definitions not compared", file=sys.stderr)
     written = run_tables(conditions, params.objective, params.stats, args.tables, args.conditions, conflicts,
                          params.metrics.aggregate, force=args.recompute, design=params.design)
+    for why in left_out(params.design).values():
+        print(f"hsc objective: {why}", file=sys.stderr)
     n = len(params.objective.measures) * 4
     print(f"hsc objective: {n} ANOVAs and their pairwise comparisons -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
     if not args.no_figures:

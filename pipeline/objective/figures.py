@@ -245,12 +245,12 @@ def interaction(conditions: pd.DataFrame, measure: str, design: Any = None, cfg:
             if j == 0:
                 ax.set_ylabel(MEASURE_TITLE.get(measure, measure))
             if i == len(DIRECTIONS) - 1:
-                ax.set_xlabel(style.factor_label(x_factor))
+                ax.set_xlabel(style.factor_label(x_factor, design, cfg))
     handles = [Line2D([], [], color=group_colour[g], lw=1.0, label=style.GROUP_LABEL.get(g, style.level_label(g)))
                for g in groups if has_group]
     if trace_factors:
         handles += [Line2D([], [], color="#444444", marker=combo_marker[c], ls=combo_line[c], lw=1.0, ms=3.5,
-                           label=", ".join(f"{style.factor_label(f)} = {style.level_label(v)}" for f, v in zip(trace_factors, c)))
+                           label=", ".join(f"{style.factor_label(f, design, cfg)} = {style.level_label(v)}" for f, v in zip(trace_factors, c)))
                     for c in combos]
     fig.legend(handles=handles, loc="outside lower center", ncol=max(1, len(handles)))
     pct = f"{confidence * 100:g}"
@@ -272,8 +272,8 @@ def _condition_styles(design: Any, factors: list[str], values: pd.DataFrame) -> 
     return conds, {c: colour[c[0]] for c in conds}, {c: line[c[1:]] for c in conds}
 
 
-def _condition_text(factors: list[str], cond: tuple) -> str:
-    return ", ".join(f"{style.factor_label(f)} {style.level_label(v)}" for f, v in zip(factors, cond))
+def _condition_text(factors: list[str], cond: tuple, cfg: Any = None) -> str:
+    return ", ".join(f"{style.factor_label(f, cfg=cfg)} {style.level_label(v)}" for f, v in zip(factors, cond))
 
 
 def timeseries(runs: list[tuple[dict, pd.DataFrame, np.ndarray]], participant: str, synthetic: bool = False,
@@ -304,7 +304,7 @@ def timeseries(runs: list[tuple[dict, pd.DataFrame, np.ndarray]], participant: s
         ax.plot(s_km, df["lateral"], color=style.SIGNAL_COLOR["lateral"], linewidth=0.6, label="lateral position", zorder=3)
         ax.set_ylabel("lateral [m]")
         factors = [f for f in design.factors if f in cond] or list(cond)
-        ax.set_title(_condition_text(factors, tuple(cond[f] for f in factors)), loc="left")
+        ax.set_title(_condition_text(factors, tuple(cond[f] for f in factors), cfg), loc="left")
         twin = ax.twinx()
         twin.plot(s_km, df["curvature"] * 1000.0, color=style.SIGNAL_COLOR["curvature"], linewidth=0.6, label="road curvature $\\kappa$")
         twin.set_ylabel("$\\kappa$ [1/km]")  # short: the label must fit the row height
@@ -367,7 +367,7 @@ def trajectories(profiles: pd.DataFrame, participant: str, synthetic: bool = Fal
                 ax.plot(curve["t_rel_s"], curve["lateral"], color=colour[cond], linewidth=0.3, alpha=0.3, linestyle=line[cond])
             mean = cell.groupby(cell["t_rel_s"].round(2))["lateral"].mean()
             ax.plot(mean.index, mean.to_numpy(), color=colour[cond], linewidth=1.2, linestyle=line[cond],
-                    label=_condition_text(factors, cond) if j == 0 else None)
+                    label=_condition_text(factors, cond, cfg) if j == 0 else None)
         ax.axvline(0.0, color="black", linewidth=0.6)
         ax.axhspan(-0.1, 0.1, color="#999999", alpha=0.15, linewidth=0)
         ax.set_title(f"{direction} curves (positive lateral = left)")
@@ -420,7 +420,7 @@ def conflict_subgroups(conditions: pd.DataFrame, labels: pd.DataFrame, subgroups
             ax.set_title(f"{phase} phase")
             ax.set_xticks(range(len(conds)), ["\n".join(style.level_label(v) for v in c) for c in conds])
             if i == 1:
-                ax.set_xlabel("condition (" + ", ".join(style.factor_label(f) for f in factors) + ")")
+                ax.set_xlabel("condition (" + ", ".join(style.factor_label(f, design, cfg) for f in factors) + ")")
     fig.legend(loc="outside lower center", ncol=len(subgroups))
     style.finish(fig, cfg, "Conflict per driver sub-group (median, IQR over drivers; both directions)", synthetic)
     return fig

@@ -19,8 +19,31 @@ TABLES = {
     "pairwise": "objective_pairwise.csv",
     "emmeans": "objective_emmeans.csv",
     "descriptives": "objective_descriptives.csv",
+    "gain_change": "objective_gain_change.csv",
+    # the gain-change table under its former name and columns (ff_low, ff_high, mean_low,
+    # mean_high), kept for one release so that scripts reading it keep working; then removed
     "ff_change": "objective_ff_change.csv",
 }
+#: Tables written only as a copy of another one under a former name (file -> the table it copies);
+#: a report lists the table once, under its current name.
+LEGACY_TABLES = {"objective_ff_change.csv": "objective_gain_change.csv"}
+#: Tables that need a role of ``design.roles``: key of :data:`TABLES` -> the role.
+ROLE_TABLES = {"gain_change": "gain", "ff_change": "gain"}
+
+
+def left_out(design: Any = None) -> dict[str, str]:
+    """The stage's tables the design leaves out -> one line saying why (printed by ``hsc objective``;
+    for the report to show).
+
+    >>> from pipeline.experiment import DesignConfig
+    >>> left_out(DesignConfig(within={"reference": ["a", "b"], "visibility": ["on", "off"]}, training=[]))
+    {'objective_gain_change.csv': 'no gain-change table: design.roles.gain is null'}
+    """
+    from pipeline.objective.posthoc import NO_GAIN_ROLE
+    from pipeline.objective.specs import _design
+
+    design = _design(design)
+    return {} if design.gain_factor is not None else {TABLES["gain_change"]: NO_GAIN_ROLE}
 
 
 def read_conditions(path: str | Path) -> pd.DataFrame:
@@ -38,9 +61,12 @@ def _is_synthetic(conditions: pd.DataFrame) -> bool:
 def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: str | Path, source: str,
                conflicts: pd.DataFrame | None = None, aggregate: str = "median", force: bool = False,
                design: Any = None) -> dict[str, Path]:
-    """Write the ANOVA, normality, thesis-layout and conflict-definition tables.
+    """Write the ANOVA, normality, thesis-layout, post-hoc, descriptive, gain-change and conflict-definition tables.
 
-    The tables are kept, not recomputed, when they were written from the same data (the
+    ``design`` (``params.design``) gives the within factors (in the order written) and roles;
+    without the gain role (``design.roles.gain``) the gain-change table and its legacy copy
+    ``objective_ff_change.csv`` are not written (:func:`left_out` says why). Returns the
+    written files by key of :data:`TABLES`. The tables are kept, not recomputed, when they were written from the same data (the
     condition table and the measured day-2 conflict rows, by value), parameters and code
     (``tables_dir/.objective_tables.json``), or copied back from the stage's cache folder when
     deleted since (:class:`pipeline.cache.OutputStore`); ``force`` recomputes them.
@@ -48,9 +74,12 @@ def run_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir: s
     from pipeline.cache import OutputRecord, OutputStore, stage_cache, value_key
     from pipeline.metrics.aggregate import measured_haptic_curves
 
+    from pipeline.objective.specs import _design
+
     tables_dir = Path(tables_dir)
-    has_ff = design is None or "ff" in design.within
-    names = [k for k in TABLES if (k != "definitions" or conflicts is not None) and (k != "ff_change" or has_ff)]
+    roles = _design(design).roles
+    names = [k for k in TABLES if (k != "definitions" or conflicts is not None)
+             and (k not in ROLE_TABLES or getattr(roles, ROLE_TABLES[k]) is not None)]
     files = {k: tables_dir / TABLES[k] for k in names}
     # only the measured day-2 rows enter the comparison: other rows (a new day-1 driver) change nothing
     used_conflicts = measured_haptic_curves(conflicts) if conflicts is not None else None
@@ -87,7 +116,9 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
 
     anova, normality = objective_anovas(conditions, list(cfg.measures), stats_cfg.correction, stats_cfg.alpha, source,
                                         design=design)
-    from pipeline.objective.posthoc import analysis_subsets, ff_change, objective_descriptives, objective_posthoc, pairwise_specs
+    from pipeline.objective.posthoc import (LEGACY_COLUMNS, analysis_subsets, gain_change, objective_descriptives,
+                                            objective_posthoc, pairwise_specs)
+    from pipeline.objective.specs import _design
 
     thesis = thesis_table(anova)
     measures = list(cfg.measures)
@@ -95,47 +126,55 @@ def _write_tables(conditions: pd.DataFrame, cfg: Any, stats_cfg: Any, tables_dir
     analyses = analysis_subsets(conditions, measures, design)
     pairwise, emmeans = objective_posthoc(conditions, measures, pairwise_specs(cfg, design), cfg.padjust, design, analyses)
     descriptives = objective_descriptives(conditions, measures, design, analyses)
-    change = ff_change(conditions, measures, design, analyses) if design is None or "ff" in design.within else None
+    change = gain_change(conditions, measures, design, analyses) if _design(design).gain_factor is not None else None
     synthetic = _is_synthetic(conditions)
     # a table copied out of the report must still say where its numbers come from
     written = {
         "anova": write_csv(anova.assign(synthetic=synthetic), tables_dir / TABLES["anova"]),
         "normality": write_csv(normality.assign(synthetic=synthetic), tables_dir / TABLES["normality"]),
         "thesis": write_csv(thesis.assign(synthetic=synthetic), tables_dir / TABLES["thesis"]),
-        "thesis_md": write_text(thesis_markdown(thesis, synthetic), tables_dir / TABLES["thesis_md"]),
+        "thesis_md": write_text(thesis_markdown(thesis, synthetic, design), tables_dir / TABLES["thesis_md"]),
         "pairwise": write_csv(pairwise.assign(synthetic=synthetic), tables_dir / TABLES["pairwise"]),
         "emmeans": write_csv(emmeans.assign(synthetic=synthetic), tables_dir / TABLES["emmeans"]),
         "descriptives": write_csv(descriptives.assign(synthetic=synthetic), tables_dir / TABLES["descriptives"]),
     }
     if change is not None:
-        written["ff_change"] = write_csv(change.assign(synthetic=synthetic), tables_dir / TABLES["ff_change"])
+        written["gain_change"] = write_csv(change.assign(synthetic=synthetic), tables_dir / TABLES["gain_change"])
+        written["ff_change"] = write_csv(change.rename(columns=LEGACY_COLUMNS).assign(synthetic=synthetic),
+                                         tables_dir / TABLES["ff_change"])
     if conflicts is not None:
-        written["definitions"] = write_csv(compare_definitions(conflicts, aggregate).assign(synthetic=synthetic),
+        factors = list(_design(design).factors)
+        written["definitions"] = write_csv(compare_definitions(conflicts, aggregate, factors=factors).assign(synthetic=synthetic),
                                            tables_dir / TABLES["definitions"])
     return written
 
 
 def _participant_runs(runs_dir: Path, participant: str, design: Any = None) -> list[tuple[Any, Path]]:
     """(meta, path) of the participant's measured day-2 runs, the first trial of each condition,
-    in the design's level order."""
-    from pipeline.experiment import DesignConfig, same_level
+    in the design's level order (the first factor slowest, each factor's levels as declared)."""
+    from pipeline.objective.specs import _design
     from pipeline.schema import list_runs, read_run_meta
 
-    design = design if design is not None else DesignConfig()
-    hcr_levels = list(design.within.get("hcr", []))
+    design = _design(design)
+    factors = list(design.factors)
 
     chosen: dict[tuple, tuple[Any, Path]] = {}
     for path in list_runs(runs_dir):
         meta = read_run_meta(path)
-        if meta.participant != participant or meta.hcr is None or meta.training:
+        if meta.participant != participant or not meta.haptic or meta.training:
             continue
-        key = (meta.hcr, meta.ff)
+        key = tuple(meta.level(f) for f in factors)
         if key not in chosen or meta.trial < chosen[key][0].trial:
             chosen[key] = (meta, path)
 
-    def order(k):
-        rank = next((i for i, lv in enumerate(hcr_levels) if same_level(lv, k[0])), len(hcr_levels))
-        return (rank, k[1] if k[1] is not None else 0)
+    def rank(factor, value):
+        from pipeline.experiment import same_level
+
+        levels = list(design.within[factor])
+        return next((i for i, lv in enumerate(levels) if same_level(lv, value)), len(levels))
+
+    def order(key):
+        return tuple((rank(f, v), str(v)) for f, v in zip(factors, key))
 
     return [chosen[k] for k in sorted(chosen, key=order)]
 
@@ -187,7 +226,8 @@ def run_figures(conditions: pd.DataFrame, cfg: Any, figures_dir: str | Path, *, 
 
 
 def _driver_runs(paths: list[Path], metrics_cfg: Any, segment_cfg: Any, road: Any) -> tuple[list, pd.DataFrame]:
-    """Per run: (condition, run, conflict indicator); and the curve-window samples of all runs."""
+    """Per run: (condition, run, conflict indicator); and the curve-window samples of all runs
+    (a column per within factor of the run's condition, as its metadata names them)."""
     from pipeline.metrics.curves import conflict_indicator, curve_windows
     from pipeline.schema import read_run
     from pipeline.segment import segment_run
@@ -196,14 +236,14 @@ def _driver_runs(paths: list[Path], metrics_cfg: Any, segment_cfg: Any, road: An
     for path in paths:
         df, meta = read_run(path)
         segments = segment_run(df, segment_cfg, road)
-        series.append(({"hcr": meta.hcr, "ff": meta.ff}, df, conflict_indicator(df, segments, metrics_cfg)))
+        series.append((dict(meta.condition), df, conflict_indicator(df, segments, metrics_cfg)))
         windows = curve_windows(segments, len(df))
         valid = windows.prep | windows.curve
         t = df["t"].to_numpy()
         t_rel = t[windows.index] - t[windows.curve_start][:, None]
         rows = np.nonzero(valid)[0]
         profiles.append(pd.DataFrame({
-            "hcr": meta.hcr, "ff": meta.ff, "run_id": meta.run_id,
+            **meta.condition, "run_id": meta.run_id,
             "curve": segments["curve"].to_numpy()[rows], "direction": segments["direction"].to_numpy()[rows],
             "t_rel_s": t_rel[valid], "lateral": df["lateral"].to_numpy()[windows.index[valid]],
         }))

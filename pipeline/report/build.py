@@ -128,14 +128,15 @@ def data_provenance(run_index: pd.DataFrame | None) -> dict:
 
 
 def participants_table(root: Path, params) -> pd.DataFrame | None:
-    """participants.csv beside the manifest plus those of data/raw/added/* (hsc add-participant)."""
+    """participants.csv beside the manifest plus those of data/raw/added/* (hsc add-participant),
+    read by the subjective stage's reader (:func:`pipeline.subjective.sources.read_all_participants`)."""
+    from pipeline.subjective.sources import read_all_participants
+    from pipeline.workflow.paths import ADDED
+
     root = Path(root)
-    dirs = [root / Path(params.experiment.manifest).parent]
-    dirs += sorted(p for p in (root / "data/raw/added").glob("*") if p.is_dir())
-    frames = [pd.read_csv(d / "participants.csv", dtype={"participant": str, "group": str})
-              for d in dirs if (d / "participants.csv").exists()]
-    frames = [f for f in frames if len(f)]
-    return pd.concat(frames, ignore_index=True).drop_duplicates("participant", keep="last") if frames else None
+    main = root / Path(params.experiment.manifest).with_name("participants.csv")
+    table = read_all_participants(main if main.is_file() else None, root / ADDED)
+    return table.drop(columns="source", errors="ignore").replace("", pd.NA).reset_index() if len(table) else None
 
 
 # -- sample -----------------------------------------------------------------------------------------
@@ -193,9 +194,16 @@ def questionnaire_summary(root: Path, params, participants: pd.DataFrame | None)
     path = params.experiment.questionnaires
     if path is None:
         return None
-    q = _read_optional(Path(root) / path, dtype={"participant": str, "group": str})
-    if q is None:
+    from pipeline.subjective.sources import questionnaire_files
+    from pipeline.workflow.paths import ADDED
+
+    main = Path(root) / path
+    frames = [_read_optional(f, dtype={"participant": str, "group": str})
+              for f in questionnaire_files(main if main.is_file() else None, Path(root) / ADDED)]
+    frames = [f for f in frames if f is not None]
+    if not main.is_file() and not frames:
         return {"path": path, "exists": False, "groups": [], "n_rows": 0, "n_empty": 0}
+    q = pd.concat(frames, ignore_index=True)
     expected = participants["group"].value_counts() if participants is not None and "group" in participants else pd.Series(dtype=int)
     groups = []
     names = list(dict.fromkeys([*params.design.groups, *q["group"].dropna().unique()])) if "group" in q else []
@@ -288,6 +296,25 @@ def left_out_by_roles(params, stages=None) -> list[str]:
     for role, (what, _, _, stage) in ROLE_OUTPUTS.items():
         if getattr(params.design.roles, role) is None and (names is None or stage in names):
             lines.append(f"{what}: design.roles.{role} is null in params.yaml.")
+    return lines
+
+
+#: Notes a stage writes when it leaves something out (one line each; see the stages' docs).
+STAGE_NOTES = ("data/processed/classify_notes.txt", "data/processed/hcr/notes.txt")
+
+
+def stage_notes(root: Path, known: list[str]) -> list[str]:
+    """The lines of the stages' notes files (:data:`STAGE_NOTES`) not already said by ``known``
+    (a role's missing output is said once, by :func:`left_out_by_roles`)."""
+    roles_said = {role for role in ("reference", "gain") if any(f"design.roles.{role}" in line for line in known)}
+    lines = []
+    for rel in STAGE_NOTES:
+        path = Path(root) / rel
+        if path.is_file():
+            for line in path.read_text(encoding="utf-8").splitlines():
+                line = line.strip()
+                if line and not any(f"design.roles.{role}" in line for role in roles_said) and line not in lines:
+                    lines.append(line)
     return lines
 
 
@@ -662,7 +689,7 @@ def build_context(root: Path, params, out: Path, verdicts: list | None = None) -
                    "sessions": params.design.sessions, "training": params.design.training,
                    "roles": {"reference": params.design.reference_factor, "gain": params.design.gain_factor}},
         "friedman": friedman,
-        "left_out": left_out_by_roles(params, stages),
+        "left_out": (left_out := left_out_by_roles(params, stages)) + stage_notes(root, left_out),
         # a project's template may replace captions by stem or figure key (the demo's keeps the thesis's wording)
         "caption_overrides": {},
         "logs": prov,

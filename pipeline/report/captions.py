@@ -166,7 +166,8 @@ def _design_captions(design, friedman_across: str | None) -> dict[str, str]:
                                       "(Kendall's W as effect size).")
         between = factor_words(friedman_across, design, plural=True)
         between = between.removeprefix("the ") if friedman_across in _role_factors(design) else between
-        out["subjective_wilcoxon"] = f"Pairwise Wilcoxon signed-rank tests between {between} after Friedman (Holm-adjusted)."
+        out["subjective_wilcoxon"] = (f"Pairwise Wilcoxon signed-rank tests between the levels of each within factor (Holm-adjusted); "
+                                      f"the rows with friedman_followup = True, between {between}, are the follow-ups of the Friedman tests.")
     if gain is not None:
         others = [f for f in factors if f != gain]
         roles = _role_factors(design)

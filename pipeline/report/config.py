@@ -14,7 +14,7 @@ Level = str | float
 class ContrastConfig(StageConfig):
     """A pairwise contrast ``a - b`` of one factor's levels (a row of a pairwise table)."""
 
-    factor: str = Field(description="the factor whose levels are contrasted (a within factor of design.within, or group)")
+    factor: str = Field(description="the factor whose levels are contrasted (a within factor of design.within, or group; @reference / @gain = the factor of design.roles.reference / design.roles.gain)")
     a: Level = Field(description="first level: the contrast's estimate is a - b")
     b: Level = Field(description="second level")
 
@@ -34,7 +34,7 @@ class HypothesisTestConfig(StageConfig):
     kind: Literal["anova_effect", "contrast", "equivalence", "share"] = Field(
         description="anova_effect: an effect of reports/tables/objective_anova.csv; contrast: a row of a pairwise table; equivalence: TOST on that row; share: share or count of drivers with a manual-session label/class")
     measure: str = Field(description="anova_effect/contrast/equivalence: the measure column (e.g. conflict_time_pct); share: label (driver_labels.csv) or dominant_class (driver_classes.csv, per direction)")
-    effect: str | None = Field(None, description="anova_effect: the effect as named in the ANOVA table (hcr, ff, group:hcr, ...)")
+    effect: str | None = Field(None, description="anova_effect: the effect as named in the ANOVA table (hcr, ff, group:hcr, ...; @reference / @gain stand for the roles' factors, e.g. group:@gain)")
     contrast: ContrastConfig | None = Field(None, description="contrast/equivalence: the two levels compared")
     subset: SubsetConfig = Field(default_factory=SubsetConfig, description="rows the test reads")
     predicted: Literal["greater", "less", "significant", "most_frequent"] = Field(

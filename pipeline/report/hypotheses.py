@@ -22,6 +22,18 @@ not supported). The kinds (docs/report.md):
 * ``share``: the share (or count) of manual-session drivers whose ``label``
   (data/processed/driver_labels.csv) or per-direction ``dominant_class``
   (data/processed/driver_classes.csv) equals ``value``, compared strictly with ``threshold``.
+
+Shortcuts (resolved from ``params.design`` before a test reads its table):
+
+* levels: ``@optimal`` is the most optimal level of the reference factor
+  (``design.roles.reference``) in a direction (:func:`optimal_levels`, from
+  ``hcr_optimality.csv``); ``@others`` is every other level of the contrast's factor.
+* factors: ``@reference`` and ``@gain`` stand for the factor of that role wherever a test names
+  a factor (``contrast.factor``, a part of ``effect`` such as ``group:@gain``, a key of
+  ``subset.at``), so that one declaration fits every lab's factor names.
+
+A test that needs a role the design leaves null (``@optimal``, ``@reference`` or ``@gain``
+without it) is not evaluated, with the evidence ``not tested: design.roles.<role> is null``.
 """
 
 from __future__ import annotations
@@ -159,6 +171,8 @@ def _by_matches(by: str, wanted: set[str]) -> bool:
 
 
 OPTIMAL, OTHERS = "@optimal", "@others"
+#: Factor shortcuts -> the role they stand for (``design.roles``).
+ROLE_SHORTCUTS = {"@reference": "reference", "@gain": "gain"}
 #: The group of a table's rows that pool every participant (subjective tables).
 ALL_GROUPS = "all"
 
@@ -169,56 +183,117 @@ class Context:
 
     root: Path
     levels: dict[str, list] = field(default_factory=dict)  # design.within (+ group: design.groups)
+    roles: dict[str, str | None] = field(default_factory=dict)  # design.roles: reference, gain -> factor or None
 
     @property
     def tables(self) -> Path:
         return self.root / "reports/tables"
 
 
-def optimal_levels(ctx: Context) -> dict[str, str | None] | None:
-    """Per direction, the HCR that is most optimal on both criteria of hcr_optimality.csv.
+def not_tested(role: str) -> str:
+    """The evidence of a test that needs ``role`` when the design leaves it null."""
+    return f"not tested: design.roles.{role} is null"
 
-    Most optimal = the highest ``min_tlc_s`` and at the same time the lowest
-    ``max_lat_acc_mps2`` among the HCRs of that direction (None when no HCR is best on both).
-    Only the HCR levels of the design count (when it is known), and an HCR with several
-    references (Personalised: one per driver) counts with the median of each criterion.
-    None when the table has not been computed.
+
+def optimal_levels(ctx: Context) -> dict[str, str | None] | None:
+    """Per direction, the reference-factor level that is most optimal on both criteria of hcr_optimality.csv.
+
+    The reference factor is ``design.roles.reference`` (``ctx.roles``), whose levels are the
+    table's column of that name (``hcr`` in the demo). Most optimal = the highest
+    ``min_tlc_s`` and at the same time the lowest ``max_lat_acc_mps2`` among the levels of that
+    direction (None when no level is best on both). Only the levels of the design count (when
+    it is known), and a level with several references (Personalised: one per driver) counts
+    with the median of each criterion. None when the table has not been computed, when there is
+    no reference role, or when the table has no column of the reference factor.
     """
+    factor = ctx.roles.get("reference")
     table = _read(ctx.tables / "hcr_optimality.csv")
-    if table is None:
+    if table is None or factor is None or factor not in table:
         return None
-    levels = ctx.levels.get("hcr")
+    levels = ctx.levels.get(factor)
     if levels:
-        table = table[[any(same_level(h, lv) for lv in levels) for h in table["hcr"]]]
-    table = table.groupby(["direction", "hcr"], as_index=False)[["min_tlc_s", "max_lat_acc_mps2"]].median()
+        table = table[[any(same_level(h, lv) for lv in levels) for h in table[factor]]]
+    table = table.groupby(["direction", factor], as_index=False)[["min_tlc_s", "max_lat_acc_mps2"]].median()
     out = {}
     for direction, rows in table.groupby("direction"):
-        best_tlc = rows.loc[rows["min_tlc_s"] == rows["min_tlc_s"].max(), "hcr"].astype(str)
-        best_acc = rows.loc[rows["max_lat_acc_mps2"] == rows["max_lat_acc_mps2"].min(), "hcr"].astype(str)
+        best_tlc = rows.loc[rows["min_tlc_s"] == rows["min_tlc_s"].max(), factor].astype(str)
+        best_acc = rows.loc[rows["max_lat_acc_mps2"] == rows["max_lat_acc_mps2"].min(), factor].astype(str)
         both = sorted(set(best_tlc) & set(best_acc))
         out[str(direction)] = both[0] if len(both) == 1 else None
     return out
 
 
+def _optimal_unavailable(test: HypothesisTestConfig, ctx: Context) -> str | None:
+    """Why ``@optimal`` cannot be read for ``test`` (no reference role, another factor, no table column), or None."""
+    factor = ctx.roles.get("reference")
+    if factor is None:
+        return not_tested("reference")
+    if test.contrast.factor != factor:
+        return (f"@optimal stands for a level of the reference factor {factor} (design.roles.reference), "
+                f"not of {test.contrast.factor}")
+    table = _read(ctx.tables / "hcr_optimality.csv")
+    if table is None:
+        return f"hcr_optimality.csv (minimum TLC and maximum lateral acceleration per {factor} level) not computed"
+    if factor not in table:
+        return f"hcr_optimality.csv has no column {factor} (the reference factor)"
+    return None
+
+
+def resolve_shortcuts(test: HypothesisTestConfig, ctx: Context) -> HypothesisTestConfig | str:
+    """``test`` with ``@reference`` / ``@gain`` replaced by the factors of those roles, or the
+    :func:`not_tested` reason when a role it names (or ``@optimal``'s reference role) is null."""
+    def factor(name: str) -> str | None:
+        role = ROLE_SHORTCUTS.get(name)
+        return name if role is None else ctx.roles.get(role)
+
+    def missing(name: str) -> str | None:
+        role = ROLE_SHORTCUTS.get(name)
+        return role if role is not None and ctx.roles.get(role) is None else None
+
+    names = list(test.subset.at)
+    if test.effect:
+        names += test.effect.split(":")
+    if test.contrast is not None:
+        names.append(test.contrast.factor)
+    for name in names:
+        role = missing(name)
+        if role is not None:
+            return not_tested(role)
+    update = {}
+    if test.effect and any(part in ROLE_SHORTCUTS for part in test.effect.split(":")):
+        update["effect"] = ":".join(factor(part) for part in test.effect.split(":"))
+    if test.contrast is not None and test.contrast.factor in ROLE_SHORTCUTS:
+        update["contrast"] = test.contrast.model_copy(update={"factor": factor(test.contrast.factor)})
+    if any(k in ROLE_SHORTCUTS for k in test.subset.at):
+        update["subset"] = test.subset.model_copy(update={"at": {factor(k): v for k, v in test.subset.at.items()}})
+    test = test.model_copy(update=update) if update else test
+    if test.contrast is not None and OPTIMAL in (test.contrast.a, test.contrast.b) and ctx.roles.get("reference") is None:
+        return not_tested("reference")
+    return test
+
+
 def _pairs(test: HypothesisTestConfig, ctx: Context, direction: str | None) -> list[tuple] | str:
     """The (a, b) level pairs a contrast test reads in ``direction``, or why there are none.
 
-    ``@optimal`` is the most optimal HCR of that direction (:func:`optimal_levels`); ``@others``
-    is every other level of the factor in design order (each contrast must pass).
+    ``@optimal`` is the most optimal level of the reference factor in that direction
+    (:func:`optimal_levels`); ``@others`` is every other level of the factor in design order
+    (each contrast must pass).
     """
     a, b = test.contrast.a, test.contrast.b
     if OPTIMAL in (a, b):
-        optimal = optimal_levels(ctx)
-        if optimal is None:
-            return "hcr_optimality.csv (minimum TLC and maximum lateral acceleration per HCR) not computed"
-        if direction is None:  # a table without directions (questionnaires): the same HCR in every direction
+        why = _optimal_unavailable(test, ctx)
+        if why is not None:
+            return why
+        optimal = optimal_levels(ctx) or {}
+        if direction is None:  # a table without directions (questionnaires): the same level in every direction
             found = set(optimal.values())
             level = found.pop() if len(found) == 1 else None
             direction = "every direction"
         else:
             level = optimal.get(str(direction))
         if level is None:
-            return f"no HCR has both the highest minimum TLC and the lowest maximum lateral acceleration ({direction})"
+            return (f"no {test.contrast.factor} level has both the highest minimum TLC and the lowest maximum lateral "
+                    f"acceleration ({direction})")
         a, b = (level if a == OPTIMAL else a), (level if b == OPTIMAL else b)
     if OTHERS in (a, b):
         fixed = b if a == OTHERS else a
@@ -430,7 +505,12 @@ def _share(test: HypothesisTestConfig, processed: Path) -> TestResult:
 
 
 def evaluate_test(test: HypothesisTestConfig, ctx: Context) -> TestResult:
-    """Decide one test from the tables under ``ctx.root`` (reports/tables, data/processed)."""
+    """Decide one test from the tables under ``ctx.root`` (reports/tables, data/processed), its
+    shortcuts resolved first (:func:`resolve_shortcuts`; a null role: not evaluated, "not tested")."""
+    resolved = resolve_shortcuts(test, ctx)
+    if isinstance(resolved, str):
+        return TestResult(NOT_EVALUATED, resolved)
+    test = resolved
     if test.kind == "anova_effect":
         return _anova_effect(test, ctx)
     if test.kind == "contrast":
@@ -454,12 +534,14 @@ def combine(verdicts: list[str], how: str) -> str:
 def evaluate_hypotheses(hypotheses: list[HypothesisConfig], root: Path, design=None) -> list[HypothesisResult]:
     """Each declared hypothesis with its tests' results and its combined verdict.
 
-    ``design`` (params.design) gives the levels that ``@others`` stands for.
+    ``design`` (params.design) gives the levels that ``@others`` stands for and the roles that
+    ``@optimal``, ``@reference`` and ``@gain`` need (None: no levels, no roles).
     """
-    levels = {}
+    levels, roles = {}, {}
     if design is not None:
         levels = {k: list(v) for k, v in design.within.items()} | {"group": list(design.groups)}
-    ctx = Context(Path(root), levels)
+        roles = {"reference": design.roles.reference, "gain": design.roles.gain}
+    ctx = Context(Path(root), levels, roles)
     out = []
     for h in hypotheses:
         results = [(t, evaluate_test(t, ctx)) for t in h.tests]

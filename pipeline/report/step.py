@@ -14,7 +14,7 @@ def declare(params) -> Stage:
         deps += [f"{PROCESSED}/driver_labels.csv", f"{PROCESSED}/driver_classes.csv"]
     # headline numbers and main curves (bar_horizontal: x is the value, y the category) for `dvc metrics diff` / `dvc plots diff` (pipeline.report.metrics)
     plots = [(CONDITION_PLOT, {"x": "conflict_time_pct", "y": "condition", "template": "bar_horizontal",
-                               "title": "Conflict time per group x HCR x ff (mean of the condition table)"})]
+                               "title": "Conflict time per group x condition (mean of the condition table)"})]
     if params.sim.enabled:
         plots.append((SIMULATION_PLOT, {"x": "conflict_time_pct", "y": "scenario", "template": "bar_horizontal",
                                         "title": "Simulation grid: conflict time per scenario"}))

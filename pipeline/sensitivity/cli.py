@@ -14,8 +14,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "sensitivity",
         help="headline quantities recomputed under each alternative analysis reading (sensitivity.readings)",
-        description="Recompute the headline quantities (class shares, consistency, conflict per condition, the FF "
-        "change, the ANOVA main effects) under the defaults and under each reading of sensitivity.readings, one "
+        description="Recompute the headline quantities (class shares, consistency, conflict per condition, the gain "
+        "change (design.roles.gain), the ANOVA main effects) under the defaults and under each reading of sensitivity.readings, one "
         "option changed at a time, and write the table (--out) and its figure (--figures-dir).",
     )
     add_runs_option(p)

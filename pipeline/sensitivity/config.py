@@ -62,7 +62,7 @@ class Config(StageConfig):
     enabled: bool = Field(False, description="run the sensitivity stage (hsc sensitivity): recompute the headline quantities under each reading (the demo: true; a new project: false)")
     readings: list[str] = Field(default_factory=lambda: list(DEFAULT_READINGS), description="alternative readings tried one at a time, each 'section.key=value' of the classify, segment or metrics section (default: every alternative analysis reading of METHOD.md's choices)")
     labels: list[str] = Field(default_factory=lambda: ["R3L5", "R4L4", "R2L1"], description="day-1 driver labels whose share and count are headline quantities (H.I: the R3L5 share, the count of R4L4 drivers)")
-    measures: list[str] = Field(default_factory=lambda: ["conflict_time_pct", "conflict_torque_nm", "srr_per_min"], description="condition_metrics.csv columns whose mean per HCR x FF, FF change and ANOVA main effects are headline quantities")
+    measures: list[str] = Field(default_factory=lambda: ["conflict_time_pct", "conflict_torque_nm", "srr_per_min"], description="condition_metrics.csv columns whose mean per within cell (design.within), gain change (design.roles.gain) and ANOVA main effects are headline quantities")
     workers: int = Field(0, ge=0, description="parallel worker processes over runs; 0 = number of cores, 1 = no parallelism")
 
     @field_validator("readings")

@@ -31,8 +31,8 @@ def family(quantity: str, subset: str) -> str:
 
 
 #: Order of the figure's rows: the class quantities, then per measure the condition quantities.
-QUANTITY_ORDER = ("label_share", "label_count", "class_share", "consistency", "condition_mean", "ff_change", "anova_F",
-                  "anova_p")
+QUANTITY_ORDER = ("label_share", "label_count", "class_share", "consistency", "condition_mean", "gain_change",
+                  "anova_F", "anova_p")
 
 
 def family_order(name: str) -> tuple:

@@ -14,9 +14,13 @@ Class quantities (day-1 drivers, ``driver_classes`` / ``driver_labels`` of the c
 Condition quantities (``condition_metrics`` of the metrics stage), per measure and per
 direction x phase:
 
-* ``condition_mean``: the mean over participants per HCR x FF;
-* ``ff_change``: 100 (H - L) / L [%], H and L the measure at the highest and lowest FF level,
-  each the mean over HCRs of the mean over participants, per group and over all groups;
+* ``condition_mean``: the mean over participants per within cell (``design.within``, e.g.
+  HCR x FF; subset keys named by the factors);
+* ``gain_change`` (``ff_change`` before issue 23): 100 (H - L) / L [%], L the measure at the
+  first declared level of the gain factor (``design.roles.gain``) and H at each other level,
+  each the mean over the other within factors' cells of the mean over participants, per group
+  and over all groups; with more than two gain levels the subset names the level H
+  (``gain_change_of`` below); without the gain role there are no such rows;
 * ``anova_F`` / ``anova_p``: F and the applied p (GG/HF-corrected where the ANOVA says so)
   of each main effect of the objective mixed ANOVA
   (:func:`pipeline.objective.anova.objective_anovas`).
@@ -24,11 +28,32 @@ direction x phase:
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pandas as pd
 
 COLUMNS = ["quantity", "subset", "value"]
 CLASSES = range(0, 8)
+#: The quantity of the change between gain levels (named ``ff_change`` before issue 23).
+GAIN_CHANGE = "gain_change"
+#: Why there are no gain-change rows (printed once by the stage).
+NO_GAIN_ROLE = "no gain-change quantities: design.roles.gain is null"
+
+
+def _design(design: Any):
+    if design is None:
+        from pipeline.experiment import DesignConfig
+
+        return DesignConfig()
+    return design
+
+
+def _subset_value(value):
+    """A level in a subset text: numbers as floats (``ff=0.5``, formatted %g), names as written."""
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+        return float(value)
+    return value
 
 
 def subset_text(**parts) -> str:
@@ -66,48 +91,69 @@ def class_quantities(classes: pd.DataFrame, labels: pd.DataFrame, label_list: li
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
-def _ff_levels(conditions: pd.DataFrame) -> tuple[float, float] | None:
-    levels = sorted(pd.to_numeric(conditions["ff"]).dropna().unique())
-    return (levels[0], levels[-1]) if len(levels) >= 2 else None
+def gain_change(conditions: pd.DataFrame, measure: str, design: Any = None) -> pd.DataFrame:
+    """100 (H - L) / L per direction x phase x group (and ``group=all``) [%], quantity ``gain_change``.
 
-
-def ff_change(conditions: pd.DataFrame, measure: str) -> pd.DataFrame:
-    """100 (H - L) / L per direction x phase x group (and ``group=all``) [%].
-
-    L, H: the measure at the lowest / highest FF level, each the mean over HCRs of the mean
-    over participants. Example: one group, HCRs a, b; at FF 0.5 participants' values 2, 4 (a)
-    and 6 (b), at FF 0.9 values 3 (a) and 3 (b): L = (3 + 6) / 2 = 4.5, H = 3, change
-    = 100 (3 - 4.5) / 4.5 = -33.3 %.
+    The gain factor is ``design.roles.gain`` (None: no rows). L: the measure at its first
+    declared level, H: at each other level (one set of rows per level; with more than two
+    levels the subset names it, e.g. ``gain=0.8``, after the phase); each the mean over the
+    other within factors' cells of the mean over the group's participants (with the gain as the
+    only factor: the mean over participants). Example: one group, HCRs a, b; at FF 0.5
+    participants' values 2, 4 (a) and 6 (b), at FF 0.9 values 3 (a) and 3 (b): L = (3 + 6) / 2
+    = 4.5, H = 3, change = 100 (3 - 4.5) / 4.5 = -33.3 %.
     """
-    levels = _ff_levels(conditions)
-    if levels is None:
+    from pipeline.experiment import same_level
+
+    design = _design(design)
+    gain = design.gain_factor
+    if gain is None or gain not in conditions:
         return pd.DataFrame(columns=COLUMNS)
-    low, high = levels
-    data = conditions.assign(ff=pd.to_numeric(conditions["ff"]))
+    others = [f for f in design.factors if f != gain and f in conditions]
+    first, *rest = design.within[gain]
+
+    def mean_at(rows: pd.DataFrame, level) -> float:
+        at = rows[[same_level(v, level) for v in rows[gain]]]
+        if at.empty:
+            return np.nan
+        # the mean over the other factors' cells, each the mean over participants
+        return at.groupby(others)[measure].mean().mean() if others else at[measure].mean()
+
     rows = []
-    for (direction, phase), part in data.groupby(["direction", "phase"], sort=True):
-        for group in [*sorted(part["group"].astype(str).unique()), "all"]:
-            rows_g = part if group == "all" else part[part["group"].astype(str) == group]
-            per_hcr = rows_g.groupby(["ff", "hcr"])[measure].mean()
-            lo = per_hcr.xs(low, level="ff").mean() if low in per_hcr.index.get_level_values("ff") else np.nan
-            hi = per_hcr.xs(high, level="ff").mean() if high in per_hcr.index.get_level_values("ff") else np.nan
-            value = 100.0 * (hi - lo) / lo if lo != 0 else np.nan
-            rows.append(("ff_change", subset_text(measure=measure, direction=direction, phase=phase, group=group), value))
+    for (direction, phase), part in conditions.groupby(["direction", "phase"], sort=True):
+        for level in rest:
+            named = {gain: _subset_value(level)} if len(rest) > 1 else {}
+            for group in [*sorted(part["group"].astype(str).unique()), "all"]:
+                rows_g = part if group == "all" else part[part["group"].astype(str) == group]
+                lo, hi = mean_at(rows_g, first), mean_at(rows_g, level)
+                value = 100.0 * (hi - lo) / lo if lo != 0 else np.nan
+                rows.append((GAIN_CHANGE, subset_text(measure=measure, direction=direction, phase=phase, **named,
+                                                      group=group), value))
     return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def ff_change(conditions: pd.DataFrame, measure: str, design: Any = None) -> pd.DataFrame:
+    """:func:`gain_change` (its former name; kept for one release)."""
+    return gain_change(conditions, measure, design)
 
 
 def condition_quantities(conditions: pd.DataFrame, measures: list[str], stats_cfg, design=None,
                          source: str = "condition_metrics.csv") -> pd.DataFrame:
-    """Means per HCR x FF, FF change and the ANOVA main effects of each measure, per direction x phase."""
+    """Means per within cell, gain change and the ANOVA main effects of each measure, per direction x phase.
+
+    ``design`` (params.design): the within factors (subset keys, in the order written) and the
+    gain role; None = the default design.
+    """
     from pipeline.objective.anova import applied_p, objective_anovas
 
+    factors = [f for f in _design(design).factors if f in conditions]
     rows = []
     for measure in measures:
-        means = conditions.groupby(["direction", "phase", "hcr", "ff"], sort=True)[measure].mean()
-        for (direction, phase, hcr, ff), value in means.items():
-            rows.append(("condition_mean", subset_text(measure=measure, direction=direction, phase=phase, hcr=hcr,
-                                                        ff=float(ff)), float(value)))
-    frames = [pd.DataFrame(rows, columns=COLUMNS)] + [ff_change(conditions, m) for m in measures]
+        means = conditions.groupby(["direction", "phase", *factors], sort=True)[measure].mean()
+        for (direction, phase, *levels), value in means.items():
+            cell = {f: _subset_value(v) for f, v in zip(factors, levels)}
+            rows.append(("condition_mean", subset_text(measure=measure, direction=direction, phase=phase, **cell),
+                         float(value)))
+    frames = [pd.DataFrame(rows, columns=COLUMNS)] + [gain_change(conditions, m, design) for m in measures]
     anova, _ = objective_anovas(conditions, list(measures), stats_cfg.correction, stats_cfg.alpha, source, design=design)
     main = anova[~anova["effect"].astype(str).str.contains(":")].assign(p_applied=applied_p(anova))
     for quantity, column in (("anova_F", "F"), ("anova_p", "p_applied")):

@@ -116,7 +116,8 @@ class Analysis:
         else:
             path = self.cache_dir / f"{cache}_curves.parquet"
             previous = read_previous(path, pd.read_parquet) if self.reuse else None
-        curves = classify_runs(self.files, setting.classify, setting.segment, self.road, self.params.road, previous)
+        curves = classify_runs(self.files, setting.classify, setting.segment, self.road, self.params.road, previous,
+                               factors=self.params.design.factors)
         if cache is not None:
             write_parquet(curves, path)
         return curves
@@ -145,7 +146,7 @@ class Analysis:
     def class_rows(self, curves: pd.DataFrame, setting: Setting) -> pd.DataFrame:
         from pipeline.classify.run import summarise
 
-        tables = summarise(curves, setting.classify.dominant_tie, setting.metrics.day2_runs)
+        tables = summarise(curves, setting.classify.dominant_tie, setting.metrics.day2_runs, design=self.params.design)
         return class_quantities(tables["driver_classes"], tables["driver_labels"], list(self.params.sensitivity.labels))
 
     def condition_rows(self, table: pd.DataFrame, setting: Setting) -> pd.DataFrame:
@@ -154,14 +155,15 @@ class Analysis:
             return pd.DataFrame(columns=["quantity", "subset", "value"])
         return condition_quantities(conditions, list(self.params.sensitivity.measures), self.params.stats, self.params.design)
 
-    @staticmethod
-    def conditions(table: pd.DataFrame, setting: Setting) -> pd.DataFrame | None:
+    def conditions(self, table: pd.DataFrame, setting: Setting) -> pd.DataFrame | None:
         """condition_metrics as the metrics stage writes it (None without measured haptic curves)."""
         from pipeline.metrics.aggregate import aggregate_conditions
 
-        if table.empty or not (table["hcr"].notna() & ~table["training"].astype(bool)).any():
+        factors = [f for f in self.params.design.factors if f in table]
+        if table.empty or not factors or not (table[factors].notna().any(axis=1) & ~table["training"].astype(bool)).any():
             return None
-        return aggregate_conditions(table, setting.metrics.aggregate, day2_runs=setting.metrics.day2_runs)
+        return aggregate_conditions(table, setting.metrics.aggregate, day2_runs=setting.metrics.day2_runs,
+                                    factors=self.params.design.factors)
 
 
 def default_setting(params: Any) -> Setting:
@@ -193,6 +195,10 @@ def sensitivity_table(runs_dir: str | Path, params: Any, processed: str | Path =
     default_rows = pd.concat([r for r in (class_default, condition_default) if r is not None], ignore_index=True)
     parts = [compare(default_rows, default_rows, DEFAULT)]
     log(f"hsc sensitivity: default: {len(default_rows)} headline quantities in {time.perf_counter() - t0:.1f} s")
+    if params.design.gain_factor is None and not condition_default.empty:
+        from pipeline.sensitivity.headline import NO_GAIN_ROLE
+
+        log(f"hsc sensitivity: {NO_GAIN_ROLE}")
     for reading in readings:
         t0 = time.perf_counter()
         todo = plan(reading)

@@ -1,6 +1,8 @@
 """Stage: subjective (CARS and Van der Laan questionnaires, METHOD.md section 8).
 
-Modules, in pipeline order: :mod:`.questionnaire` (read, validate, score), :mod:`.analysis`
+Modules, in pipeline order: :mod:`.sources` (the one reader of the experiment's participants
+and answers, those added with ``hsc add-participant`` included), :mod:`.questionnaire` (read,
+validate, score one file), :mod:`.config` (the section and the Friedman factor), :mod:`.analysis`
 (tests and descriptives), :mod:`.figures`, :mod:`.run` (``run_subjective``, the file edge) and
 :mod:`.cli` (``hsc subjective``).
 """

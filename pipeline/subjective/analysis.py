@@ -129,20 +129,38 @@ def kruskal_between_groups(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
 
 
 def friedman_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
-    """Friedman across the levels of the FIRST within factor, at each level of the other factors.
+    """Friedman across the levels of one within factor, at each level of the other factors.
 
-    For all participants together and per group (only 'all' with one group). Participants
-    without a value at every level of the first factor (for that measure and combination of
-    the other factors) are excluded and counted in ``n_excluded``. The statistic is
-    :func:`~pipeline.stats.nonparametric.friedman` (Friedman 1937, tie-corrected, with
-    Kendall's W); with fewer than 3 levels of the first factor it is not computed (NaN and a
-    note).
+    The factor is :func:`~pipeline.subjective.config.friedman_across` (``subjective.friedman_across``,
+    else ``design.roles.reference``, else the first factor of ``design.within``), so the order
+    in which params.yaml happens to list the factors does not choose it. For all participants
+    together and per group (only 'all' with one group). Participants without a value at every
+    level of that factor (for that measure and combination of the other factors) are excluded
+    and counted in ``n_excluded``. The statistic is
+    :func:`~pipeline.stats.nonparametric.friedman` (Friedman 1937, tie-corrected, with Kendall's
+    W); with fewer than 3 levels it is not computed (NaN and a note).
 
-    Columns ``measure, group, <other factors>, chi2, df, p, kendall_w, n, n_excluded, sig,
-    note``. For the thesis design (hcr first, then ff): one row per measure, group and ff.
+    Parameters
+    ----------
+    scored : the scored questionnaire table.
+    cfg : the ``subjective`` section.
+    design : the ``design`` section.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``measure, group, <other factors in design order>, chi2, df, p, kendall_w, n,
+        n_excluded, sig, note, across, across_reason``: ``across`` is the factor tested,
+        ``across_reason`` why it is that one (``option``, ``role`` or ``first_factor``, see
+        :data:`~pipeline.subjective.config.ACROSS_REASONS`). For the thesis design (across hcr,
+        the reference role): one row per measure, group and ff.
     """
-    first, *others = design.factors
-    levels = list(design.within[first])
+    from pipeline.subjective.config import friedman_across
+
+    choice = friedman_across(cfg, design)
+    across = choice.factor
+    others = [f for f in design.factors if f != across]
+    levels = list(design.within[across])
     rows = []
     for measure in MEASURES:
         for group in table_groups(design, all_first=True):
@@ -153,16 +171,16 @@ def friedman_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
                     mask &= (in_group[factor] == level).to_numpy()
                 data = in_group[mask]
                 if len(levels) < _FRIEDMAN_MIN_LEVELS:
-                    res = _friedman_not_computed(data, measure, first, len(levels))
+                    res = _friedman_not_computed(data, measure, across, len(levels))
                 else:
-                    within = pd.Categorical(data[first], categories=levels)
-                    res = friedman(data.assign(**{first: within}), dv=measure, within=first, subject="participant")
+                    within = pd.Categorical(data[across], categories=levels)
+                    res = friedman(data.assign(**{across: within}), dv=measure, within=across, subject="participant")
                 rows.append({
                     "measure": measure, "group": group, **dict(zip(others, rest)),
                     "chi2": res.chi2, "df": res.df, "p": res.p,
                     "kendall_w": res.kendall_w, "n": res.n, "n_excluded": res.n_excluded,
                     "sig": significance_mark(res.p, cfg.significance_strong, cfg.significance_weak),
-                    "note": res.note,
+                    "note": res.note, "across": across, "across_reason": choice.reason,
                 })
     return pd.DataFrame(rows)
 
@@ -177,34 +195,48 @@ def _friedman_not_computed(data: pd.DataFrame, measure: str, factor: str, k: int
 
 
 WILCOXON_COLUMNS = ["measure", "factor", "group", "level_a", "level_b", "n", "V", "z", "estimate", "p", "p_adj",
-                    "n_excluded", "apa"]
+                    "n_excluded", "apa", "friedman_followup"]
+
+
+def wilcoxon_factors(cfg, design) -> list[str]:
+    """The compared factors of the Wilcoxon table in order: the Friedman factor first, then the others as declared."""
+    from pipeline.subjective.config import friedman_across
+
+    across = friedman_across(cfg, design).factor
+    return [across, *(f for f in design.factors if f != across)]
 
 
 def pairwise_wilcoxon_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
     """Wilcoxon signed-rank tests between the levels of each within factor, Holm within each family.
 
     For every measure, group ('all' and each design group; only 'all' with one group), within
-    factor (``factor``) and combination of the other factors' levels (their columns; the
-    compared factor's column is empty): every pair of its levels, by
-    :func:`~pipeline.stats.nonparametric.pairwise_wilcoxon` (R ``wilcox.test(paired = TRUE,
-    exact = FALSE, correct = TRUE)``, zero differences dropped, participants without a value
-    at every level of the factor left out and counted in ``n_excluded``) with Holm over the
-    pairs of that family. For the first factor (the HCR) these are the follow-ups of each
-    Friedman test of :func:`friedman_within`; for a two-level factor (the FF) the test itself.
-    ``estimate`` is the median of the differences a - b of the participants used (zeros
-    included), signed like ``z``; ``apa`` is ``z = z, p`` with the adjusted p.
+    factor (``factor``; the Friedman factor first, :func:`wilcoxon_factors`) and combination of
+    the other factors' levels (their columns; the compared factor's column is empty): every
+    pair of its levels, by :func:`~pipeline.stats.nonparametric.pairwise_wilcoxon` (R
+    ``wilcox.test(paired = TRUE, exact = FALSE, correct = TRUE)``, zero differences dropped,
+    participants without a value at every level of the factor left out and counted in
+    ``n_excluded``) with Holm over the pairs of that family. The rows of the Friedman factor
+    (:func:`~pipeline.subjective.config.friedman_across`; ``friedman_followup`` True) are the
+    follow-ups of each Friedman test of :func:`friedman_within`; for a two-level factor (the
+    thesis's FF) the test itself. ``estimate`` is the median of the differences a - b of the
+    participants used (zeros included), signed like ``z``; ``apa`` is ``z = z, p`` with the
+    adjusted p.
 
-    Columns ``measure, factor, group, <factors>, level_a, level_b, n, V, z, estimate, p, p_adj,
-    n_excluded, apa``.
+    Returns
+    -------
+    DataFrame
+        Columns ``measure, factor, group, <factors>, level_a, level_b, n, V, z, estimate, p,
+        p_adj, n_excluded, apa, friedman_followup``.
     """
     from pipeline.stats.apa import apa_z
     from pipeline.stats.nonparametric import _complete_wide, pairwise_wilcoxon
 
+    follows = wilcoxon_factors(cfg, design)[0]
     rows = []
     for measure in MEASURES:
         for group in table_groups(design, all_first=True):
             in_group = group_rows(scored, group)
-            for factor in design.factors:
+            for factor in wilcoxon_factors(cfg, design):
                 levels = list(design.within[factor])
                 others = [f for f in design.factors if f != factor]
                 for rest in itertools.product(*(design.within[f] for f in others)):
@@ -225,7 +257,7 @@ def pairwise_wilcoxon_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
                             "level_a": pair["level_a"], "level_b": pair["level_b"], "n": pair["n"], "V": pair["V"],
                             "z": pair["z"], "estimate": float(np.median(diff)) if diff.size else np.nan,
                             "p": pair["p"], "p_adj": pair["p_adj"], "n_excluded": pair["n_excluded"],
-                            "apa": apa_z(pair["z"], pair["p_adj"]),
+                            "apa": apa_z(pair["z"], pair["p_adj"]), "friedman_followup": factor == follows,
                         })
     columns = WILCOXON_COLUMNS[:3] + list(design.factors) + WILCOXON_COLUMNS[3:]
     return pd.DataFrame(rows, columns=columns)

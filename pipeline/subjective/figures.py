@@ -5,6 +5,13 @@
 * :func:`satisfaction_usefulness_figure`: the Van der Laan plane, median and IQR per condition,
   one panel per group.
 
+The conditions are laid out by the Friedman factor
+(:func:`~pipeline.subjective.config.friedman_across`): its levels are the outer groups of the
+CARS figure's x axis and the colours of the Van der Laan plane, the other factors' combinations
+inside them. Words and styles of the thesis figures (fixed colours and labels of the
+reference trajectories, gain markers) are used by role (``design.roles``), never by factor
+name.
+
 Both take the scored table (and the descriptives) and return a matplotlib figure at the
 double-column width of the ``figures`` section, fonts of at least
 :data:`pipeline.figures.style.MIN_FONT_PT` (:mod:`pipeline.figures.style`; the stage renders them
@@ -22,7 +29,8 @@ import pandas as pd
 from pipeline.experiment import level_text
 from pipeline.figures import style
 from pipeline.subjective.analysis import MEASURES, condition_rows, group_rows
-from pipeline.subjective.questionnaire import ALL_GROUPS, conditions
+from pipeline.subjective.config import friedman_across
+from pipeline.subjective.questionnaire import ALL_GROUPS
 
 #: Half the horizontal span the groups of a condition take in the CARS figure (2 groups; 3+ use _WIDE_SPAN).
 _GROUP_OFFSET = 0.2
@@ -32,9 +40,15 @@ _MEDIAN_HALF_WIDTH = 0.14
 #: Okabe-Ito, the colour-blind-safe palette of :mod:`pipeline.figures.style`, for names it does not fix.
 _PALETTE = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#000000")
 _MARKERS = ("o", "s", "^", "D", "v", "P")
-#: Axis and legend wording of the thesis's factors; any other factor is named by itself.
-_FACTOR_LABEL = {"hcr": "reference trajectory (HCR)", "ff": "Feedforward gain K$_{LoHS}$ [-]"}
-_FACTOR_SHORT = {"hcr": "HCR", "ff": "gain"}
+
+
+def _factor_label(design, factor: str) -> str:
+    """Axis wording of a factor: what its role says it is (the factor's own name otherwise)."""
+    if factor == design.reference_factor:
+        return f"reference trajectory ({factor})"
+    if factor == design.gain_factor:
+        return f"feedforward gain {factor} [-]"
+    return factor
 
 
 def _colours(names: list[str], fixed: dict[str, str]) -> dict[str, str]:
@@ -52,27 +66,37 @@ def group_colours(design) -> dict[str, str]:
     return {**_colours(list(design.groups), style.GROUP_COLOR), ALL_GROUPS: style.GROUP_COLOR[ALL_GROUPS]}
 
 
-def _level_colours(design) -> dict:
-    first = design.factors[0]
-    names = design.level_names(first)
-    fixed = style.HCR_COLOR if first == "hcr" else {}
-    by_name = _colours(names, fixed)
-    return {level: by_name[name] for level, name in zip(design.within[first], names)}
+def _fixed_level_colours(design, factor: str) -> dict[str, str]:
+    """The style's fixed colours of reference trajectories (by level name) when ``factor`` is the reference role."""
+    return style.HCR_COLOR if factor == design.reference_factor else {}
 
 
-def _level_label(factor: str, level) -> str:
+def _level_colours(design, factor: str) -> dict:
+    """One colour per level of ``factor`` (the Friedman factor), in declared order."""
+    names = design.level_names(factor)
+    by_name = _colours(names, _fixed_level_colours(design, factor))
+    return {level: by_name[name] for level, name in zip(design.within[factor], names)}
+
+
+def _level_label(design, factor: str, level) -> str:
     text = level_text(level)
-    return style.HCR_LABEL.get(text, text) if factor == "hcr" else text
+    return style.HCR_LABEL.get(text, text) if factor == design.reference_factor else text
 
 
 def _group_label(group: str) -> str:
     return style.GROUP_LABEL.get(group, group)
 
 
-def _inner(design) -> tuple[list[str], list[tuple]]:
-    """The factors after the first and their combinations (one empty combination when none)."""
-    others = design.factors[1:]
+def _inner(design, across: str) -> tuple[list[str], list[tuple]]:
+    """The factors other than ``across`` (design order) and their combinations (one empty combination when none)."""
+    others = [f for f in design.factors if f != across]
     return others, list(itertools.product(*(design.within[f] for f in others)))
+
+
+def _condition(design, across: str, level, others: list[str], combo: tuple) -> tuple:
+    """The condition (levels in ``design.factors`` order, as the tables key it) of a level of ``across`` and a combination of the others."""
+    levels = {across: level, **dict(zip(others, combo))}
+    return tuple(levels[f] for f in design.factors)
 
 
 def _combo_text(others: list[str], combo: tuple) -> str:
@@ -80,13 +104,12 @@ def _combo_text(others: list[str], combo: tuple) -> str:
 
 
 def _combo_label(others: list[str], combo: tuple) -> str:
-    if others == ["ff"]:
-        return f"K$_{{LoHS}}$ = {combo[0]:g}"
     return ", ".join(f"{f} = {level_text(v)}" for f, v in zip(others, combo))
 
 
-def _combo_markers(others: list[str], combos: list[tuple]) -> list[str]:
-    if others == ["ff"]:
+def _combo_markers(design, others: list[str], combos: list[tuple]) -> list[str]:
+    if others == [design.gain_factor] and design.gain_factor is not None:
+        # the style's markers of the feedforward gains, by value, where it has one
         return [style.FF_MARKER.get(c[0], _MARKERS[i % len(_MARKERS)]) for i, c in enumerate(combos)]
     return [_MARKERS[i % len(_MARKERS)] for i in range(len(combos))]
 
@@ -140,17 +163,18 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, e
     Equal ratings of a group and condition are spread side by side (at most
     ``cfg.jitter_width`` either way), so the number of drivers giving each rating is visible.
 
-    Conditions on x in design order: the levels of the first within factor, the combinations
-    of the other factors within each; one colour per group (:func:`group_colours`), groups in
+    Conditions on x: the levels of the Friedman factor
+    (:func:`~pipeline.subjective.config.friedman_across`) in declared order, the combinations
+    of the other factors (design order) within each; one colour per group (:func:`group_colours`), groups in
     ``design.groups`` order. ``expected`` gives each group's participants in the experiment;
     a group with fewer in the file says so ("13 of 16"). ``figures_cfg``: the ``figures``
     section (width, journal mode; default its defaults).
     """
     from matplotlib.lines import Line2D
 
-    slots = conditions(design)
-    first = design.factors[0]
-    others, combos = _inner(design)
+    first = friedman_across(cfg, design).factor
+    others, combos = _inner(design, first)
+    slots = [_condition(design, first, level, others, combo) for level in design.within[first] for combo in combos]
     colours = group_colours(design)
     n_groups = len(design.groups)
     fig, axes = style.new_figure(figures_cfg, "double", 100.0)
@@ -177,21 +201,23 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, e
     for boundary in range(n_inner, len(slots), n_inner):
         ax.axvline(boundary - 0.5, color="#999999", linewidth=0.6, zorder=1)
     ax.set_xticks(range(len(slots)))
-    level_colours = _level_colours(design)
+    level_colours = _level_colours(design, first)
+    # coloured only with the style's fixed colours: palette colours here would read as groups
+    fixed = _fixed_level_colours(design, first)
+    colour_levels = all(name in fixed for name in design.level_names(first))
     if others:
         ax.set_xticklabels([_combo_text(others, c) for _ in design.within[first] for c in combos])
         for i, level in enumerate(design.within[first]):
             centre = i * n_inner + (n_inner - 1) / 2
             # below the tick labels by a distance in points: an axes fraction moves with the figure's height
-            ax.annotate(_level_label(first, level), xy=(centre, 0), xycoords=ax.get_xaxis_transform(),
+            ax.annotate(_level_label(design, first, level), xy=(centre, 0), xycoords=ax.get_xaxis_transform(),
                         xytext=(0, -14), textcoords="offset points", ha="center", va="top", fontsize=8, fontweight="bold",
-                        # coloured only with the style's fixed HCR colours: palette colours here would read as groups
-                        color=level_colours[level] if first == "hcr" else "black", annotation_clip=False)
-        inner_label = " x ".join(_FACTOR_LABEL.get(f, f) for f in others)
-        ax.set_xlabel(f"{inner_label} within each {_FACTOR_LABEL.get(first, first)}", labelpad=16)
+                        color=level_colours[level] if colour_levels else "black", annotation_clip=False)
+        inner_label = " x ".join(_factor_label(design, f) for f in others)
+        ax.set_xlabel(f"{inner_label} within each {_factor_label(design, first)}", labelpad=16)
     else:
-        ax.set_xticklabels([_level_label(first, level) for level in design.within[first]])
-        ax.set_xlabel(_FACTOR_LABEL.get(first, first))
+        ax.set_xticklabels([_level_label(design, first, level) for level in design.within[first]])
+        ax.set_xlabel(_factor_label(design, first))
     ax.set_xlim(-0.6, len(slots) - 0.4)
     ax.set_ylim(0.2, 10.6)
     ax.set_yticks(range(1, 11))
@@ -213,8 +239,8 @@ def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFr
                                    figures_cfg=None):
     """Van der Laan plane: median and IQR of usefulness (x) and satisfaction (y) per condition.
 
-    One panel per group (``design.groups`` order); colour per level of the first within
-    factor, marker per combination of the other factors (filled for the last combination, e.g.
+    One panel per group (``design.groups`` order); colour per level of the Friedman factor
+    (:func:`~pipeline.subjective.config.friedman_across`), marker per combination of the other factors (filled for the last combination, e.g.
     the highest gain, open otherwise). Medians and IQRs of the two scales come from their own
     available values, so a condition's n can differ between the axes. ``figures_cfg``: the
     ``figures`` section (width, journal mode; default its defaults).
@@ -222,10 +248,10 @@ def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFr
     from matplotlib.lines import Line2D
 
     stats = descriptives.set_index(["measure", "group", *design.factors])
-    first = design.factors[0]
-    others, combos = _inner(design)
-    markers = _combo_markers(others, combos)
-    level_colours = _level_colours(design)
+    first = friedman_across(cfg, design).factor
+    others, combos = _inner(design, first)
+    markers = _combo_markers(design, others, combos)
+    level_colours = _level_colours(design, first)
     n_panels = len(design.groups)
     fig, axes = style.new_figure(figures_cfg, "double", 90.0, ncols=n_panels, sharex=True, sharey=True)
     axes = axes[0]
@@ -236,8 +262,9 @@ def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFr
         ax.axvline(0, color="#777777", linewidth=0.6, zorder=1)
         for level in design.within[first]:
             for i, combo in enumerate(combos):
-                use = stats.loc[("usefulness", in_stats, level, *combo)]
-                sat = stats.loc[("satisfaction", in_stats, level, *combo)]
+                condition = _condition(design, first, level, others, combo)
+                use = stats.loc[("usefulness", in_stats, *condition)]
+                sat = stats.loc[("satisfaction", in_stats, *condition)]
                 if not (np.isfinite(use["median"]) and np.isfinite(sat["median"])):
                     continue
                 colour = level_colours[level]
@@ -260,12 +287,12 @@ def satisfaction_usefulness_figure(descriptives: pd.DataFrame, scored: pd.DataFr
         ax.set_title(f"{_group_subtitle(scored, group, expected)}\n{n_text} per scale and condition")
         ax.set_xlabel("Usefulness [-2 .. 2]")
     axes[0].set_ylabel("Satisfaction [-2 .. 2]")
-    level_handles = [Line2D([], [], color=level_colours[level], marker="o", linestyle="", label=_level_label(first, level))
+    level_handles = [Line2D([], [], color=level_colours[level], marker="o", linestyle="", label=_level_label(design, first, level))
                      for level in design.within[first]]
     combo_handles = [Line2D([], [], color="black", marker=markers[i], linestyle="",
                             markerfacecolor="black" if i == last else "white", label=_combo_label(others, combo))
                      for i, combo in enumerate(combos)] if others else []
-    legend_title = " / ".join(_FACTOR_SHORT.get(f, f) for f in design.factors)
+    legend_title = " / ".join([first, *others])
     fig.legend(handles=level_handles + combo_handles, loc="outside right center", frameon=False, title=legend_title)
     if not style.journal(figures_cfg):
         note = _incomplete_note(scored, design, expected)

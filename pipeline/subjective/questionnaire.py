@@ -67,7 +67,7 @@ class _Problems:
         raise PipelineError(f"{message} (file line {row + 1})", file=self.path, row=row, column=column, hint=hint_text)
 
 
-def _read_raw(path: Path, design) -> pd.DataFrame:
+def _read_raw(path: Path, design, allow_empty: bool = False) -> pd.DataFrame:
     if not path.exists():
         raise PipelineError("questionnaire file not found", file=path, hint="pass the file with --data or set experiment.questionnaires")
     try:
@@ -98,7 +98,7 @@ def _read_raw(path: Path, design) -> pd.DataFrame:
     # 1-based data row numbers of the file, kept through dropping blank lines.
     raw.index = pd.RangeIndex(1, len(raw) + 1, name="row")
     raw = raw[(raw != "").any(axis=1)]
-    if raw.empty:
+    if raw.empty and not allow_empty:
         raise PipelineError("the file has a header but no data rows", file=path)
     return raw
 
@@ -129,7 +129,8 @@ def _declared_cells(raw: pd.DataFrame, column: str, declared: list, what: str, p
     return values
 
 
-def read_questionnaires(path: str | Path, design, participants: pd.Series | None = None) -> pd.DataFrame:
+def read_questionnaires(path: str | Path, design, participants: pd.Series | None = None,
+                        allow_empty: bool = False) -> pd.DataFrame:
     """Read and validate the questionnaire CSV against the design.
 
     Parameters
@@ -141,6 +142,9 @@ def read_questionnaires(path: str | Path, design, participants: pd.Series | None
     participants : participants.csv as read by :func:`read_participant_groups` (participant
         -> group), or None. When given, every participant of the file must be in it, in the
         same group.
+    allow_empty : whether a file with a header and no data rows is valid (an empty table):
+        the experiment's own file when every respondent was added with ``hsc add-participant``
+        (:func:`pipeline.subjective.sources.read_all_questionnaires`).
 
     Returns
     -------
@@ -161,7 +165,7 @@ def read_questionnaires(path: str | Path, design, participants: pd.Series | None
     """
     path = Path(path)
     _check_group_names(design)
-    raw = _read_raw(path, design)
+    raw = _read_raw(path, design, allow_empty)
     problems = _Problems(path)
 
     for row in raw.index[raw["participant"] == ""]:
@@ -194,7 +198,7 @@ def read_questionnaires(path: str | Path, design, participants: pd.Series | None
             **{c: v.to_numpy() for c, v in items.items()},
         }
     )
-    if table["participant"].str.fullmatch(r"\d+").all():
+    if len(table) and table["participant"].str.fullmatch(r"\d+").all():
         table["participant"] = table["participant"].astype(int)
 
     _check_design(table, path, design)
@@ -278,19 +282,42 @@ def read_participant_groups(path: str | Path, design) -> pd.Series:
     from pipeline.ingest.manifest import read_participants
 
     path = Path(path)
-    table = read_participants(path)
+    return check_participant_groups(read_participants(path)["group"], path, design)
+
+
+def check_participant_groups(group: pd.Series, path: Path, design) -> pd.Series:
+    """The ``group`` column of one participants.csv (indexed by participant, in file order) as declared groups.
+
+    Parameters
+    ----------
+    group : the column's text, one cell per participant.
+    path : the file, for the error.
+    design : the ``design`` section.
+
+    Returns
+    -------
+    Series
+        participant (text) -> the declared group, None where the cell is empty.
+
+    Raises
+    ------
+    PipelineError
+        A non-empty group that ``design.groups`` does not declare (naming the file's row).
+    """
     problems = _Problems(path)
-    raw = pd.DataFrame({"group": table["group"].to_numpy()}, index=pd.RangeIndex(1, len(table) + 1, name="row"))
+    raw = pd.DataFrame({"group": group.to_numpy()}, index=pd.RangeIndex(1, len(group) + 1, name="row"))
     named = raw[raw["group"] != ""]
     groups = pd.Series(None, index=raw.index, dtype=object)
     groups[named.index] = _declared_cells(named, "group", list(design.groups), "design.groups", problems)
     problems.raise_first(hint="a participant without a group (e.g. day 1 only) has an empty group cell")
-    return pd.Series(groups.to_numpy(), index=table.index.astype(str), name="group")
+    return pd.Series(groups.to_numpy(), index=group.index.astype(str), name="group")
 
 
 def _check_participants(table: pd.DataFrame, path: Path, participants: pd.Series) -> None:
     """Each participant of the questionnaires is in participants.csv, in the same group."""
     problems = _Problems(path)
+    from pipeline.subjective.sources import id_key as _id_key
+
     known = {_id_key(p): g for p, g in participants.items()}
     for _, rows in table.groupby("participant", sort=False):
         rec = rows.iloc[0]
@@ -302,11 +329,6 @@ def _check_participants(table: pd.DataFrame, path: Path, participants: pd.Series
                          f"participant {rec['participant']} is in group {rec['group']!r} here but "
                          + (f"{known[key]!r}" if known[key] is not None else "has no group") + " in participants.csv")
     problems.raise_first(hint="the questionnaires and participants.csv must list the same participants in the same groups")
-
-
-def _id_key(participant) -> str:
-    text = str(participant).strip()
-    return str(int(text)) if text.isdigit() else text
 
 
 def participants_per_group(table: pd.DataFrame, design, participants: pd.Series | None = None) -> dict[str, int]:

@@ -7,14 +7,10 @@ from pathlib import Path
 import pandas as pd
 
 from pipeline.io import write_csv
-from pipeline.subjective import analysis, figures
+from pipeline.subjective import analysis, figures, sources
 from pipeline.experiment import level_text
-from pipeline.subjective.questionnaire import (
-    participants_per_group,
-    read_participant_groups,
-    read_questionnaires,
-    score_van_der_laan,
-)
+from pipeline.subjective.config import friedman_across
+from pipeline.subjective.questionnaire import score_van_der_laan
 
 #: Output tables and figures, by key of the dict :func:`run_subjective` returns.
 TABLES = {
@@ -60,6 +56,7 @@ def run_subjective(
     figures_dir: str | Path,
     participants: str | Path | None = None,
     figures_cfg=None,
+    added_dir: str | Path | None = None,
 ) -> dict[str, Path]:
     """Validate, score and analyse the questionnaires against the design; write tables and figures.
 
@@ -74,6 +71,10 @@ def run_subjective(
         labelled incomplete) and every questionnaire participant must be in it, in the same
         group; when None they are counted from the questionnaire file.
     figures_cfg : the ``figures`` section (formats, widths, journal mode; default its defaults).
+    added_dir : the folder of the participants added with ``hsc add-participant``
+        (``data/raw/added``), or None. Their participants.csv count in the groups (one without
+        answers is a non-respondent, printed) and their questionnaires.csv are analysed with
+        the experiment's answers; all through :mod:`pipeline.subjective.sources`.
 
     Everything is read, validated and computed before the first file is written, so invalid
     input (a :class:`~pipeline.errors.PipelineError`) leaves no output; each file is written
@@ -85,9 +86,17 @@ def run_subjective(
     """
     from pipeline.figures.render import FORMATS, FigureJob, render_figures
 
-    groups_of = read_participant_groups(participants, design) if participants is not None else None
-    table = read_questionnaires(questionnaires_path, design, groups_of)
-    expected = participants_per_group(table, design, groups_of)
+    friedman_across(cfg, design)  # an undeclared factor fails before any file is read
+    everyone = sources.read_all_participants(participants, added_dir)
+    groups_of = sources.participant_groups(everyone, design) if len(everyone) else None
+    # without the main participants.csv (the demo), its questionnaire participants are not checked
+    table = sources.read_all_questionnaires(questionnaires_path, design, added_dir,
+                                            groups_of if participants is not None else None)
+    expected = sources.expected_per_group(table, groups_of, design)
+    for rec in sources.respondents(table, groups_of, design).to_dict("records"):
+        if rec["non_respondents"]:
+            print(f"subjective: group {rec['group']}: {rec['participants'] - rec['respondents']} of {rec['participants']} "
+                  f"participant(s) without answers (non-respondents): {rec['non_respondents'].replace(';', ', ')}")
     scored = score_van_der_laan(table, cfg)
     tables = analyse(scored, cfg, design)
     written: dict[str, Path] = {}

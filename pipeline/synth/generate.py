@@ -17,6 +17,11 @@ Steps (METHOD.md sections 1, 4, 5):
    profiles, centreline, placed on the road (:func:`pipeline.hcr.hcr.road_reference`);
 5. day 2: per driver a manual and an R4L4-0.92 training run, then the 8 conditions in an
    order from a 4x4 Latin square over the HCRs (both gains of an HCR in a row).
+
+The generated condition is a reference trajectory the controller follows and its gain
+K_LoHS: the manifest (``runs.csv``) and the run metadata name them by the design's roles
+(``design.roles.reference`` and ``design.roles.gain``, in the demo ``hcr`` and ``ff``), in the
+design's factor order (:func:`runs_columns`).
 """
 
 from __future__ import annotations
@@ -39,7 +44,31 @@ from pipeline.synth.driver import (
     SteeringParams,
 )
 
-RUNS_COLUMNS = ["file", "participant", "day", "hcr", "ff", "trial", "training", "synthetic", "group", "order"]
+def runs_columns(factors: list[str]) -> list[str]:
+    """Columns of the generated ``runs.csv``: the manifest's, with the design's within ``factors``
+    (the reference and the gain factor) between ``day`` and ``trial``."""
+    return ["file", "participant", "day", *factors, "trial", "training", "synthetic", "group", "order"]
+
+
+def condition_factors(design: Any) -> tuple[str, str]:
+    """The (reference, gain) factors of ``design`` the generator's conditions are levels of.
+
+    The generator's haptic condition is a reference trajectory and a feedforward gain: it needs
+    both roles, and no other within factor (it could not give a run a level of it).
+    """
+    reference, gain = design.reference_factor, design.gain_factor
+    if reference is None or gain is None:
+        missing = [r for r, f in (("reference", reference), ("gain", gain)) if f is None]
+        raise PipelineError(f"the synthetic demo needs design.roles.{' and design.roles.'.join(missing)}: its runs follow a "
+                            "reference trajectory with a feedforward gain K_LoHS", column="design.roles",
+                            hint="e.g. design.roles: {reference: hcr, gain: ff} (the factors whose levels are the "
+                                 "reference trajectories and the gains)")
+    other = [f for f in design.factors if f not in (reference, gain)]
+    if other:
+        raise PipelineError(f"the synthetic demo generates a reference trajectory and a gain per run, no level of "
+                            f"{', '.join(other)}", column="design.within",
+                            hint="declare only the reference and the gain factor (design.roles) for hsc synth")
+    return reference, gain
 PARTICIPANT_COLUMNS = ["participant", "group", "intended_right_class", "intended_left_class", "adaptation",
                        "synthetic", "age", "gender", "licence_years"]
 GROUP_R3L5, GROUP_CUTTERS = "R3L5", "curve_cutters"
@@ -177,14 +206,17 @@ def _simulate_task(task: dict) -> dict:
     driver: SynthDriver = task["driver"]
     run_driver = run_driver_params(driver, road.curves, rng, cfg)
     loop = Loop(params.sim, wheel=cfg.wheel, feedforward=cfg.feedforward, k_co_driver=cfg.k_co_driver, k_co_hsc=cfg.k_co_hsc)
-    controller = None if task["reference"] is None else Controller(task["reference"], task["ff"])
+    controller = None if task["reference"] is None else Controller(task["reference"], task["gain_level"])
     df = simulate_run(road, run_driver, loop, seed=int(rng.integers(2**31)), controller=controller)
-    meta = RunMeta(participant=driver.participant, day=task["day"], trial=task["trial"], hcr=task["hcr"],
-                   ff=task["ff"], training=task["training"], synthetic=True, group=task["group"],
+    reference, gain = condition_factors(params.design)
+    levels = {reference: task["reference_level"], gain: task["gain_level"]}
+    condition = {f: levels[f] for f in params.design.factors}  # in the design's order, as ingest lays it out
+    meta = RunMeta(participant=driver.participant, day=task["day"], trial=task["trial"], condition=condition,
+                   training=task["training"], synthetic=True, group=task["group"],
                    extra={"generator": "hsc synth", "seed": cfg.seed, "order": task["order"]})
     name = f"synthetic_{meta.run_id}.parquet"
     write_run(df, meta, Path(task["out_dir"]) / name)
-    row = dict(file=name, participant=meta.participant, day=meta.day, hcr=meta.hcr, ff=meta.ff, trial=meta.trial,
+    row = dict(file=name, participant=meta.participant, day=meta.day, **condition, trial=meta.trial,
                training=meta.training, synthetic=True, group=meta.group, order=task["order"])
     result = {"run": row, "n_samples": len(df)}
     if task["day"] == 1:
@@ -305,14 +337,20 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
 
     Returns
     -------
-    The ``runs.csv`` table (:data:`RUNS_COLUMNS`), with ``attrs["n_samples"]`` and
-    ``attrs["warnings"]``.
+    The ``runs.csv`` table (:func:`runs_columns` of the design's factors), with
+    ``attrs["n_samples"]`` and ``attrs["warnings"]``.
+
+    Raises
+    ------
+    PipelineError
+        ``params.design`` lacks the reference or the gain role (:func:`condition_factors`).
     """
     from pipeline.classify.drivers import driver_classes, driver_labels
     from pipeline.hcr.hcr import CurveProfiles
     from pipeline.io import write_csv, write_text
 
     cfg = params.synth
+    condition_factors(params.design)  # before any simulation: the manifest could not name the conditions
     seed = cfg.seed if seed is None else int(seed)
     scale_name = cfg.scale if scale is None else scale
     if scale_name not in cfg.scales:
@@ -328,9 +366,10 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
     drivers, demo = draw_population(cfg, sc, rng)
 
-    def task(d: SynthDriver, day: int, k: int, trial: int, training: bool, hcr=None, ff=None, reference=None,
+    def task(d: SynthDriver, day: int, k: int, trial: int, training: bool, level=None, gain=None, reference=None,
              group=None, order=0) -> dict:
-        return dict(driver=d, day=day, trial=trial, training=training, hcr=hcr, ff=ff, reference=reference,
+        # level / gain: the run's reference trajectory and K_LoHS (None on a manual run); reference: its path
+        return dict(driver=d, day=day, trial=trial, training=training, reference_level=level, gain_level=gain, reference=reference,
                     group=group, order=order, out_dir=str(out_dir), seed_key=[seed, int(d.participant), day, k])
 
     day1 = []
@@ -340,7 +379,7 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
 
     curves = pd.concat([r["curves"] for r in res1], ignore_index=True)
     profiles = CurveProfiles(curves=curves, station_rel_m=res1[0]["grid"], lateral_m=np.vstack([r["profiles"] for r in res1]))
-    classes = driver_classes(curves, params.classify.dominant_tie)
+    classes = driver_classes(curves, params.classify.dominant_tie, factors=[])  # day-1 curves only: no condition
     labels = driver_labels(classes)
     r3l5, cutters, warnings = select_day2(labels, sc.n_day2_r3l5, sc.n_day2_cutters, np.random.default_rng(np.random.SeedSequence([seed, 1])))
     day2_ids = r3l5 + cutters
@@ -359,7 +398,7 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
             day2.append(task(d, 2, k, 1, False, hcr, float(ff), ref, g, order=k))
     res2 = _run_tasks(day2, params_dict, sc.directions, workers, desc="synth day 2")
 
-    runs = pd.DataFrame([r["run"] for r in res1 + res2], columns=RUNS_COLUMNS)
+    runs = pd.DataFrame([r["run"] for r in res1 + res2], columns=runs_columns(params.design.factors))
     groups = pd.Series(group_of)
     participants = pd.DataFrame([dict(participant=d.participant, group=groups.get(d.participant, "none"),
                                       intended_right_class=d.right_class, intended_left_class=d.left_class,

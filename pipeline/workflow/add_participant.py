@@ -3,14 +3,20 @@
 A new participant's logs are copied (never moved) into ``data/raw/added/<id>/logs/``, keeping
 their paths relative to the logs folder (``day-1/run1.parquet`` and ``day-2/run1.parquet`` stay
 two files), with the participant's own ``runs.csv`` and ``participants.csv`` beside
-``logs/``; the ingest stage reads those manifests beside the main one.
+``logs/``, and ``questionnaires.csv`` when the participant brings questionnaire answers
+(``--questionnaires FILE``, or a ``questionnaires.csv`` in the logs folder); the ingest stage
+reads those manifests beside the main one, and every reader of participants or answers reads
+these folders through :mod:`pipeline.subjective.sources`.
 
 The add is all or nothing:
 
 1. before anything is copied, the group must be one of ``design.groups`` and every row of
    runs.csv must name a session of ``design.sessions`` (``day``) and, in the haptic session,
    declared levels of every within factor of ``design.within`` (compared with
-   :func:`pipeline.experiment.same_level`, so ``0.50`` is the level ``0.5``);
+   :func:`pipeline.experiment.same_level`, so ``0.50`` is the level ``0.5``); the answers, if
+   any, must pass the subjective stage's own validation
+   (:func:`pipeline.subjective.questionnaire.read_questionnaires`: factor columns and levels,
+   group, item ranges, one row per condition) and be the new participant's, in its group;
 2. the logs are copied into a staging folder that no reader scans (``<added_dir>/../.staging/``:
    the ingest reads ``<added_dir>/*/runs.csv`` only) and every run is validated there;
 3. only then is the staging folder renamed, in one step, to ``<added_dir>/<id>``.
@@ -18,6 +24,9 @@ The add is all or nothing:
 A failure, an exception or a stop signal (Ctrl-C, SIGTERM: ``hsc`` turns them into exceptions)
 removes the staging folder. A process killed outright (SIGKILL, power loss) can leave it behind,
 where nothing reads it; the next add of the same id removes it first, so a retry works.
+
+A participant added without answers is in the objective analyses and, in the subjective
+ones, a non-respondent of its group.
 
 Re-running the pipeline afterwards (``hsc run`` or ``dvc repro``) processes only the new
 participant's runs, because per-run outputs are cached by content, and then recomputes the
@@ -53,15 +62,15 @@ def staging_folder(added_dir: str | Path, pid: str) -> Path:
 
 
 def existing_participants(main_manifest: Path, added_dir: Path) -> set[str]:
-    """Participant ids already in the experiment (main participants.csv and every added one)."""
-    from pipeline.ingest.manifest import read_participants
+    """Participant ids already in the experiment (main participants.csv and every added one).
 
-    added = [f for f in sorted(Path(added_dir).glob("*/participants.csv")) if not f.parent.name.startswith(".")]
-    ids: set[str] = set()
-    for f in [Path(main_manifest).with_name("participants.csv"), *added]:
-        if f.exists():
-            ids |= set(read_participants(f).index)
-    return ids
+    Read by :func:`pipeline.subjective.sources.read_all_participants`, the one reader of the
+    experiment's participants.
+    """
+    from pipeline.subjective.sources import read_all_participants
+
+    main = Path(main_manifest).with_name("participants.csv")
+    return set(read_all_participants(main if main.exists() else None, added_dir).index)
 
 
 def _declared(values) -> str:
@@ -146,6 +155,55 @@ def _read_new_runs(logs: Path, runs_file: Path, pid: str, design) -> pd.DataFram
     return runs[[*order, *[c for c in runs.columns if c not in order]]]
 
 
+def answers_file(logs: Path, questionnaires) -> Path | None:
+    """The answer file of an add: ``questionnaires`` when given, else ``logs/questionnaires.csv`` when it exists.
+
+    ``questionnaires=False`` means none (an experiment without questionnaires).
+    """
+    from pipeline.subjective.sources import QUESTIONNAIRES
+
+    if questionnaires is False:
+        return None
+    if questionnaires is not None:
+        return Path(questionnaires)
+    default = Path(logs) / QUESTIONNAIRES
+    return default if default.is_file() else None
+
+
+def _check_answers(path: Path, pid: str, group: str, design, main_questionnaires) -> pd.DataFrame:
+    """The new participant's answers, validated as the subjective stage validates a questionnaire file.
+
+    Every row must be the new participant's (``--id``) in its group (``--group``), and the
+    experiment's own questionnaire file must not already hold answers of that id (the stage
+    would refuse two sets of answers of one participant).
+    """
+    from pipeline.subjective.questionnaire import _check_participants, _read_raw, read_questionnaires
+    from pipeline.subjective.sources import id_key
+
+    if not path.is_file():
+        raise PipelineError("questionnaire file not found", file=path,
+                            hint="give the new participant's answers with --questionnaires FILE (columns as data/raw/questionnaires.csv)")
+    # another participant's row first: it would otherwise show as that participant's missing conditions
+    raw = _read_raw(path, design)
+    other = raw[(raw["participant"] != "") & (raw["participant"].map(id_key) != id_key(pid))]  # empty: the reader's error
+    if len(other):
+        raise PipelineError(f"participant {other['participant'].iloc[0]!r} differs from --id {pid}", file=path,
+                            row=int(other.index[0]), column="participant",
+                            hint="the answer file of an add holds the new participant's rows only")
+    table = read_questionnaires(path, design)
+    _check_participants(table, path, pd.Series({pid: group}))
+    if main_questionnaires is not None and Path(main_questionnaires).is_file():
+        try:
+            ids = pd.read_csv(main_questionnaires, dtype=str, usecols=["participant"], keep_default_na=False,
+                              encoding="utf-8-sig")["participant"]
+        except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+            ids = pd.Series([], dtype=str)  # an unreadable main file is the subjective stage's error to report
+        if (ids.map(id_key) == id_key(pid)).any():
+            raise PipelineError(f"participant {pid} already has answers in {main_questionnaires}", file=path,
+                                hint="remove those rows from the experiment's questionnaire file, or add the participant without answers")
+    return table
+
+
 def _remove(folder: Path) -> None:
     if folder.exists():
         shutil.rmtree(folder)
@@ -153,13 +211,32 @@ def _remove(folder: Path) -> None:
 
 def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: str | Path, added_dir: str | Path,
                     ingest_cfg, road_cfg, info: dict[str, str] | None = None, runs_file: str | Path | None = None,
-                    design=None) -> Path:
-    """Validate and add one participant's logs; returns the participant's folder.
+                    design=None, questionnaires: str | Path | None | bool = None,
+                    main_questionnaires: str | Path | None = None) -> Path:
+    """Validate and add one participant's logs and answers; returns the participant's folder.
 
-    Raises :class:`PipelineError` (and adds nothing) when the id exists, the group or a level
-    is not in ``design`` (default: the default design; pass ``params.design``), a log is
-    missing or any run fails validation; the message lists every failing run. A full disk or
-    an unwritable folder is a :class:`~pipeline.errors.ResourceError`, and adds nothing either.
+    Parameters
+    ----------
+    pid, group : the new participant's id and group (one of ``design.groups``).
+    logs : the folder of the participant's logs (with its runs.csv unless ``runs_file``).
+    main_manifest, added_dir : the experiment's runs.csv and the folder of added participants.
+    ingest_cfg, road_cfg : the ``ingest`` and ``road`` sections (every run is validated).
+    info : further participants.csv columns (age, gender, ...).
+    runs_file : the participant's runs.csv when it is not in ``logs``.
+    design : the ``design`` section (default: the default design; pass ``params.design``).
+    questionnaires : the participant's answer file (the questionnaire file's columns, its
+        rows only); None = ``logs/questionnaires.csv`` when it exists; False = no answers.
+    main_questionnaires : the experiment's questionnaire file (``experiment.questionnaires``),
+        which must not hold answers of ``pid`` already when answers are added.
+
+    Raises
+    ------
+    PipelineError
+        (and adds nothing, logs included) when the id exists, the group or a level is not in
+        ``design``, a log is missing, the answers are invalid or not the participant's, or any
+        run fails validation; the message lists every failing run.
+    ResourceError
+        A full disk or an unwritable folder; adds nothing either.
     """
     from pipeline.experiment import DesignConfig
     from pipeline.ingest.ingest import ingest_run
@@ -182,6 +259,9 @@ def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: st
                             hint="remove or rename the folder, then add the participant again")
     user_runs = Path(runs_file) if runs_file else logs / "runs.csv"
     runs = _read_new_runs(logs, user_runs, pid, design)
+    answers = answers_file(logs, questionnaires)
+    if answers is not None:  # checked before anything is copied: a bad answer file adds nothing
+        _check_answers(answers, pid, group, design, main_questionnaires)
 
     staging = staging_folder(added_dir, pid)
     _remove(staging)  # left by an add that was killed outright: a retry starts afresh
@@ -196,6 +276,13 @@ def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: st
             written = runs.assign(file=[f"{LOGS}/{n}" for n in runs["file"]])
             written.to_csv(staging / "runs.csv", index=False)
             pd.DataFrame([{"participant": pid, "group": group, **(info or {})}]).to_csv(staging / "participants.csv", index=False)
+            if answers is not None:
+                from pipeline.subjective.sources import QUESTIONNAIRES
+
+                # the file as the lab wrote it (validated above), read-only like the logs
+                dest = staging / QUESTIONNAIRES
+                shutil.copy2(answers, dest)
+                dest.chmod(dest.stat().st_mode & ~(stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH))
         except OSError as err:
             found = resource_error(err, getattr(err, "filename", None) or staging)
             if found is None:
@@ -204,7 +291,7 @@ def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: st
 
         road = road_from_config(road_cfg, ingest_cfg.frame)
         failures = []
-        for run in read_manifest(staging / "runs.csv"):
+        for run in read_manifest(staging / "runs.csv", design=design):
             source = logs / runs["file"].iloc[run.row - 1]
             if run.error is not None:
                 e = run.error

@@ -7,9 +7,12 @@ def register(sub) -> None:
     register_run(sub)
     p = sub.add_parser("add-participant", help="validate and add one participant's logs, then re-run what changed")
     p.add_argument("--id", required=True, help="new participant id")
-    p.add_argument("--group", required=True, help="the participant's group (e.g. R3L5, curve_cutters)")
-    p.add_argument("--logs", required=True, help="folder with the participant's logs and a runs.csv (file, day, hcr, ff, trial, training)")
+    p.add_argument("--group", required=True, help="the participant's group, one of design.groups")
+    p.add_argument("--logs", required=True, help="folder with the participant's logs and a runs.csv (file, day, the design's within factors, trial, training)")
     p.add_argument("--runs", default=None, help="runs.csv if not in --logs")
+    p.add_argument("--questionnaires", default=None, metavar="FILE",
+                   help="the participant's questionnaire answers (columns of experiment.questionnaires, its rows only; "
+                        "default: questionnaires.csv in --logs when there); without answers the participant is a non-respondent")
     p.add_argument("--info", action="append", default=[], metavar="KEY=VALUE", help="extra participants.csv column (age=31, gender=f, ...)")
     p.add_argument("--added-dir", default="data/raw/added", help="where added participants live (default: data/raw/added)")
     p.add_argument("--no-run", action="store_true", help="only add; run `hsc run` or `dvc repro` yourself")
@@ -49,13 +52,17 @@ def _schedule(args, params) -> int:
     start: dict[str, int] = {}
     existing: list[str] = []
     if args.manifest:
-        from pipeline.ingest.manifest import read_manifest, read_participants
+        from pipeline.ingest.ingest import find_manifests
+        from pipeline.ingest.manifest import read_manifest
+        from pipeline.subjective.sources import read_all_participants
+        from pipeline.workflow.paths import ADDED
 
         parts_file = Path(args.manifest).with_name("participants.csv")
-        parts = read_participants(parts_file)
+        parts = read_all_participants(parts_file, ADDED)  # added participants count for the balance and the ids
         existing = list(parts.index)
         haptic_day = design.sessions.haptic
-        haptic = {r.meta.participant for r in read_manifest(args.manifest) if r.meta is not None and r.meta.day == haptic_day}
+        haptic = {r.meta.participant for manifest in [args.manifest, *find_manifests(ADDED)]
+                  for r in read_manifest(manifest, design=design) if r.meta is not None and r.meta.day == haptic_day}
         counts = parts.loc[parts.index.isin(haptic), "group"].value_counts()
         for name, count in counts.items():
             declared = design.group(name)
@@ -201,10 +208,20 @@ def _add_participant(args, params) -> int:
         if not sep or not key.strip():
             raise PipelineError(f"--info {item!r} is not KEY=VALUE")
         info[key.strip()] = value.strip()
+    answers = args.questionnaires
+    if params.experiment.questionnaires is None:
+        if answers is not None:
+            raise PipelineError("--questionnaires: the experiment has no questionnaires (experiment.questionnaires is null)",
+                                hint="leave out --questionnaires, or set experiment.questionnaires in params.yaml")
+        if (Path(args.logs) / "questionnaires.csv").is_file():
+            print(f"hsc add-participant: {Path(args.logs) / 'questionnaires.csv'} not added: experiment.questionnaires is null")
+        answers = False
     folder = add_participant(args.id, args.group, args.logs, main_manifest=Path(params.experiment.manifest),
                              added_dir=Path(args.added_dir), ingest_cfg=params.ingest, road_cfg=params.road,
-                             info=info, runs_file=args.runs, design=params.design)
-    print(f"added participant {args.id} ({args.group}) -> {folder}")
+                             info=info, runs_file=args.runs, design=params.design, questionnaires=answers,
+                             main_questionnaires=params.experiment.questionnaires)
+    with_answers = "with answers" if (folder / "questionnaires.csv").is_file() else "without answers (a non-respondent)"
+    print(f"added participant {args.id} ({args.group}) {with_answers} -> {folder}")
     if args.no_run:
         print("run `hsc run` (or `dvc repro`) to process it")
         return 0

@@ -50,6 +50,7 @@ PROJECT_OVERRIDES: dict[str, dict] = {
     "design": {"roles": {"reference": "hcr", "gain": "ff"}},
     "objective": {"subgroups": []},
     "sim": {"enabled": False},
+    "figures": {"factor_labels": {"hcr": "HCR", "ff": "K$_{LoHS}$"}},
 }
 
 

@@ -63,16 +63,19 @@ def small_study():
     return pd.DataFrame(rows)
 
 
+FACTORS = ["hcr", "ff"]
+
+
 def test_driver_classes_and_labels_by_hand():
     curves = small_study()
-    classes = driver_classes(curves).set_index(["participant", "direction"])
+    classes = driver_classes(curves, factors=FACTORS).set_index(["participant", "direction"])
     assert classes.loc[("A", "right"), ["dominant_class", "n_curves"]].tolist() == [3, 6]
     assert classes.loc[("A", "right"), "consistency"] == pytest.approx(5 / 6)
     assert classes.loc[("A", "left"), "dominant_class"] == 5  # the training class 1s are ignored
     assert classes.loc[("B", "right"), ["dominant_class", "tie", "tie_classes"]].tolist() == [1, True, "1|2"]
     assert classes.loc[("B", "left"), ["dominant_class", "consistency", "n_curves", "n_unclassified"]].tolist() == [1, 1.0, 5, 1]
     groups = participant_groups(curves)
-    labels = driver_labels(driver_classes(curves), groups).set_index("participant")
+    labels = driver_labels(driver_classes(curves, factors=FACTORS), groups).set_index("participant")
     assert labels.loc["A", ["label", "right_class", "left_class", "group"]].tolist() == ["R3L5", 3, 5, "R3L5"]
     assert labels.loc["B", ["label", "group"]].tolist() == ["R1L1", "curve_cutters"]
 
@@ -80,8 +83,8 @@ def test_driver_classes_and_labels_by_hand():
 def test_reclassification_by_hand():
     curves = small_study()
     groups = participant_groups(curves)
-    classes = driver_classes(curves)
-    by_driver = reclassification_by_driver(curves, classes, groups).set_index(["participant", "direction"])
+    classes = driver_classes(curves, factors=FACTORS)
+    by_driver = reclassification_by_driver(curves, classes, groups, factors=FACTORS).set_index(["participant", "direction"])
     assert len(by_driver) == 4  # the day-2 training run is not a condition
     assert by_driver.loc[("A", "right"), ["day1_class", "day2_class", "kept"]].tolist() == [3, 3, True]
     assert by_driver.loc[("A", "left"), ["day1_class", "day2_class", "kept"]].tolist() == [5, 1, False]

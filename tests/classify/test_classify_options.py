@@ -69,9 +69,9 @@ def test_dominant_tie_unresolved_gives_class_0_and_an_r0_label():
     assert dominant_class(np.array([5, 5, 3]), tie_rule="unresolved").dominant_class == 5
     curves = pd.DataFrame(dict(participant="7", day=1, training=False, trial=[1, 1, 2, 2, 1, 2],
                                direction=["right"] * 4 + ["left"] * 2, **{"class": [2, 2, 3, 3, 5, 5]}))
-    classes = driver_classes(curves, "unresolved")
+    classes = driver_classes(curves, "unresolved", factors=["hcr", "ff"])
     assert driver_labels(classes)["label"].tolist() == ["R0L5"]
-    assert driver_labels(driver_classes(curves))["label"].tolist() == ["R3L5"]
+    assert driver_labels(driver_classes(curves, factors=["hcr", "ff"]))["label"].tolist() == ["R3L5"]
     # a tied driver still has a consistency (the share of each tied class)
     table = consistency_by_group(classes, pd.DataFrame(columns=["participant", "group", "hcr", "ff", "direction",
                                                                 "day2_class", "day2_consistency", "n_curves"]), pd.Series({"7": "R3L5"}))

@@ -6,6 +6,7 @@ import pytest
 
 from pipeline.classify.config import Config as ClassifyConfig
 from pipeline.classify.run import run_classify
+from pipeline.experiment import DesignConfig
 from pipeline.hcr.config import Config as HcrConfig
 from pipeline.hcr.run import run_hcr
 from pipeline.road.config import Config as RoadConfig
@@ -15,6 +16,7 @@ from pipeline.segment.config import Config as SegmentConfig
 from pipeline.sim.config import VehicleConfig
 
 V = 22.22
+DESIGN = DesignConfig(roles={"reference": "hcr", "gain": "ff"})
 # inward-offset waypoints over the curve phase (6 s) per class
 SHAPES = {3: [0.3, 0.3], 5: [-0.3, -0.3], 2: [-0.3, 0.3], 1: [-0.3, 0.3, -0.3]}
 
@@ -47,18 +49,18 @@ def study(tmp_path):
     write_run(make_run(road, {"right": 3, "left": 5}), RunMeta("1", 1, 1), runs / "a.parquet")
     write_run(make_run(road, {"right": 3, "left": 5}, off_road_curve=1), RunMeta("1", 1, 2), runs / "b.parquet")
     write_run(make_run(road, {"right": 1, "left": 1}), RunMeta("1", 1, 0, training=True), runs / "c.parquet")
-    write_run(make_run(road, {"right": 2, "left": 5}), RunMeta("1", 2, 1, hcr="R2L1", ff=0.5, group="R3L5"), runs / "d.parquet")
+    write_run(make_run(road, {"right": 2, "left": 5}), RunMeta("1", 2, 1, condition={"hcr": "R2L1", "ff": 0.5}, group="R3L5"), runs / "d.parquet")
     # participant 2: R2L1
     write_run(make_run(road, {"right": 2, "left": 1}), RunMeta("2", 1, 1), runs / "e.parquet")
     write_run(make_run(road, {"right": 2, "left": 1}), RunMeta("2", 1, 2), runs / "f.parquet")
-    write_run(make_run(road, {"right": 2, "left": 1}), RunMeta("2", 2, 1, hcr="R2L1", ff=0.5, group="curve_cutters"), runs / "g.parquet")
+    write_run(make_run(road, {"right": 2, "left": 1}), RunMeta("2", 2, 1, condition={"hcr": "R2L1", "ff": 0.5}, group="curve_cutters"), runs / "g.parquet")
     return tmp_path, road, road_cfg
 
 
 def test_classify_stage_tables(study):
     tmp, road, road_cfg = study
     out = tmp / "processed" / "curves.csv"
-    run_classify(tmp / "runs", out, ClassifyConfig(), SegmentConfig(), road, road_cfg)
+    run_classify(tmp / "runs", out, ClassifyConfig(), SegmentConfig(), road, road_cfg, design=DESIGN)
     curves = pd.read_csv(out, dtype={"participant": str})
     assert len(curves) == 7 * 4  # every curve of every run, none dropped
     off = curves[(curves["participant"] == "1") & (curves["day"] == 1) & (curves["trial"] == 2) & (curves["curve"] == 1)]
@@ -79,8 +81,8 @@ def test_hcr_stage_reference_files(study):
     tmp, road, road_cfg = study
     out = tmp / "processed" / "curves.csv"
     seg = SegmentConfig()
-    run_classify(tmp / "runs", out, ClassifyConfig(), seg, road, road_cfg)
-    result = run_hcr(out, tmp / "runs", tmp / "hcr", HcrConfig(), seg, road, road_cfg, VehicleConfig())
+    run_classify(tmp / "runs", out, ClassifyConfig(), seg, road, road_cfg, design=DESIGN)
+    result = run_hcr(out, tmp / "runs", tmp / "hcr", HcrConfig(), seg, road, road_cfg, VehicleConfig(), design=DESIGN)
     index = result["index"].set_index("file")
     assert sorted(index.index) == sorted({"centreline.parquet", "class_R4L4.parquet", "class_R3L5.parquet",
                                           "class_R2L1.parquet", "personalised_p1.parquet", "personalised_p2.parquet"})

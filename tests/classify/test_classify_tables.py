@@ -4,6 +4,9 @@ import pandas as pd
 import pytest
 
 from pipeline.classify.run import summarise
+from pipeline.experiment import DesignConfig
+
+THESIS = DesignConfig(roles={"reference": "hcr", "gain": "ff"})
 
 
 def _curve_rows(participant, group, day, classes, direction, hcr=None, ff=None, trial=1, training=False):
@@ -36,7 +39,7 @@ def _curves() -> pd.DataFrame:
 
 @pytest.fixture(scope="module")
 def tables():
-    return summarise(_curves())
+    return summarise(_curves(), design=THESIS)
 
 
 def _row(table, **where):

@@ -153,7 +153,7 @@ def truth_table(shape: Shape) -> pd.DataFrame:
     return constants.groupby(keys, sort=False)["torque_driver_nm"].median().rename("driver_torque_nm").reset_index()
 
 
-def _drive(shape: Shape, rd, constants: dict[int, float] | None, haptic: bool, gain: float, rng) -> pd.DataFrame:
+def drive(shape: Shape, rd, constants: dict[int, float] | None, haptic: bool, gain: float, rng) -> pd.DataFrame:
     """Canonical channels of one run: t, station, lateral, curvature, steer, torques [SI]."""
     t = np.arange(0.0, (rd.length_m - 1.0) / V, 1.0 / RATE_HZ)
     s = V * t
@@ -184,6 +184,61 @@ def _lab_text(frame: pd.DataFrame, units: list[str], path: Path) -> None:
     path.write_bytes(("\r\n".join(lines) + "\r\n").encode("cp1252"))
 
 
+def write_log(shape: Shape, rd, raw: Path, name: str, df: pd.DataFrame) -> str:
+    """One run's canonical channels written as the lab's log (its columns, units, text format)."""
+    if shape.world_rotation_deg is not None:  # a world-frame log: station, lateral, curvature come from the centreline
+        x, y = rd.to_world(df["station"].to_numpy(), df["lateral"].to_numpy())
+        a = math.radians(shape.world_rotation_deg)
+        df = df.assign(x=x * math.cos(a) - y * math.sin(a) + 5000.0, y=x * math.sin(a) + y * math.cos(a) - 1200.0)
+        df = df.drop(columns=["station", "lateral", "curvature"])
+    out = pd.DataFrame()
+    units = []
+    canonical_unit = {"t": "s", "station": "m", "lateral": "m", "x": "m", "y": "m", "curvature": "1/m", "steer": "rad"}
+    for ch in df.columns:
+        column, unit = shape.columns.get(ch, (ch, canonical_unit.get(ch, "Nm")))
+        values = df[ch].to_numpy(np.float64)
+        if ch == "t" and unit == "ms":
+            values = values * 1000.0
+        elif ch == "steer" and unit == "deg":
+            values = np.degrees(values)
+        elif ch.startswith("torque"):
+            values = values * {"N cm": 100.0, "Nm": 1.0}[unit]
+        out[column] = values
+        units.append({"Nm": "N·m", "N cm": "N cm", "deg": "°"}.get(unit, unit))
+    rel = f"logs/{name}.csv"
+    (raw / rel).parent.mkdir(parents=True, exist_ok=True)
+    if shape.text_format == "lab":
+        _lab_text(out, units, raw / rel)
+    else:
+        out.to_csv(raw / rel, index=False, float_format="%.17g")
+    return rel
+
+
+def participant_runs(shape: Shape, participant: str, raw: Path, rng, by_run: dict | None = None,
+                     trials: int = 1) -> list[dict]:
+    """Write one participant's logs under ``raw/logs`` (a manual run when the design has a manual
+    session, a training run, ``trials`` runs of every condition); returns their runs.csv rows.
+    ``by_run``: (participant, *levels) -> {curve: driver torque}; without it any smooth torque."""
+    rd = road()
+    rows = []
+    gain_factor = shape.roles.get("gain")
+    gain_of = (lambda c: float(c[gain_factor])) if gain_factor else (lambda c: 0.5)
+    if shape.manual_session:
+        rel = write_log(shape, rd, raw, f"{participant}_manual", drive(shape, rd, None, False, 0.0, rng))
+        rows.append({"file": rel, "participant": participant, "day": 1, **{f: "" for f in shape.factors},
+                     "trial": 1, "training": 0})
+    training = shape.training_condition()
+    rel = write_log(shape, rd, raw, f"{participant}_training", drive(shape, rd, None, True, gain_of(training), rng))
+    rows.append({"file": rel, "participant": participant, "day": shape.haptic_day, **training, "trial": 1, "training": 1})
+    for trial in range(1, trials + 1):
+        for k, condition in enumerate(shape.conditions()):
+            constants = by_run[(participant, *condition.values())] if by_run is not None else None
+            rel = write_log(shape, rd, raw, f"{participant}_c{k:02d}_t{trial}", drive(shape, rd, constants, True, gain_of(condition), rng))
+            rows.append({"file": rel, "participant": participant, "day": shape.haptic_day, **condition, "trial": trial,
+                         "training": 0})
+    return rows
+
+
 def write_experiment(shape: Shape, raw: Path) -> dict:
     """Logs, runs.csv, participants.csv, questionnaires.csv (and the centreline file) of ``shape`` under ``raw``.
 
@@ -194,53 +249,9 @@ def write_experiment(shape: Shape, raw: Path) -> dict:
     constants = truth_constants(shape)
     by_run = {key: dict(zip(g["curve"], g["torque_driver_nm"]))
               for key, g in constants.groupby(["participant", *shape.factors], sort=False)}
-    logs = raw / "logs"
-    logs.mkdir(parents=True, exist_ok=True)
     rows = []
-    unit_of = {"N cm": 100.0, "Nm": 1.0}
-
-    def write_log(name: str, df: pd.DataFrame) -> str:
-        if shape.world_rotation_deg is not None:
-            x, y = rd.to_world(df["station"].to_numpy(), df["lateral"].to_numpy())
-            a = math.radians(shape.world_rotation_deg)
-            df = df.assign(x=x * math.cos(a) - y * math.sin(a) + 5000.0, y=x * math.sin(a) + y * math.cos(a) - 1200.0)
-        if shape.world_rotation_deg is not None:  # a world-frame log: station, lateral, curvature come from the centreline
-            df = df.drop(columns=["station", "lateral", "curvature"])
-        out = pd.DataFrame()
-        units = []
-        canonical_unit = {"t": "s", "station": "m", "lateral": "m", "x": "m", "y": "m", "curvature": "1/m", "steer": "rad"}
-        for ch in df.columns:
-            column, unit = shape.columns.get(ch, (ch, canonical_unit.get(ch, "Nm")))
-            values = df[ch].to_numpy(np.float64)
-            if ch == "t" and unit == "ms":
-                values = values * 1000.0
-            elif ch == "steer" and unit == "deg":
-                values = np.degrees(values)
-            elif ch.startswith("torque"):
-                values = values * unit_of[unit]
-            out[column] = values
-            units.append({"Nm": "N·m", "N cm": "N cm", "deg": "°"}.get(unit, unit))
-        rel = f"logs/{name}.csv"
-        if shape.text_format == "lab":
-            _lab_text(out, units, raw / rel)
-        else:
-            out.to_csv(raw / rel, index=False, float_format="%.17g")
-        return rel
-
-    for participant, group in shape.participants:
-        if shape.manual_session:
-            rel = write_log(f"{participant}_manual", _drive(shape, rd, None, False, 0.0, rng))
-            rows.append({"file": rel, "participant": participant, "day": 1, **{f: "" for f in shape.factors},
-                         "trial": 1, "training": 0})
-        training = shape.training_condition()
-        gain_factor = shape.roles.get("gain")
-        gain_of = (lambda c: float(c[gain_factor])) if gain_factor else (lambda c: 0.5)
-        rel = write_log(f"{participant}_training", _drive(shape, rd, None, True, gain_of(training), rng))
-        rows.append({"file": rel, "participant": participant, "day": shape.haptic_day, **training, "trial": 1, "training": 1})
-        for k, condition in enumerate(shape.conditions()):
-            key = (participant, *condition.values())
-            rel = write_log(f"{participant}_c{k:02d}", _drive(shape, rd, by_run[key], True, gain_of(condition), rng))
-            rows.append({"file": rel, "participant": participant, "day": shape.haptic_day, **condition, "trial": 1, "training": 0})
+    for participant, _ in shape.participants:
+        rows += participant_runs(shape, participant, raw, rng, by_run)
     pd.DataFrame(rows).to_csv(raw / "runs.csv", index=False)
     people = pd.DataFrame([{"participant": p, "group": g, "age": 20 + i, "gender": "fm"[i % 2]}
                            for i, (p, g) in enumerate(shape.participants)])
@@ -267,6 +278,13 @@ def write_experiment(shape: Shape, raw: Path) -> dict:
         params["ingest"]["columns"].update({"x": {"column": "PosX", "unit": "m"}, "y": {"column": "PosY", "unit": "m"}})
         params["ingest"]["frame"] = {"origin_m": [5000.0, -1200.0], "rotation_deg": -shape.world_rotation_deg, "mirror_y": False}
     return params
+
+
+def with_participants(shape: Shape, per_group: dict[str, int]) -> Shape:
+    """``shape`` with ``per_group[g]`` participants in group ``g`` (ids g1, g2, ...; for benchmarks)."""
+    import dataclasses
+
+    return dataclasses.replace(shape, groups={g: [f"{g}{i}" for i in range(1, n + 1)] for g, n in per_group.items()})
 
 
 def questionnaires(shape: Shape) -> pd.DataFrame:

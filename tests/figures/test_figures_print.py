@@ -71,7 +71,7 @@ def labels():
 
 def by_driver():
     return pd.DataFrame({"participant": ["1", "2", "3", "4"] * 2, "group": ["A", "A", "B", "B"] * 2,
-                         "direction": ["left"] * 4 + ["right"] * 4, "hcr": "mid", "ff": [0.5, 0.92] * 4,
+                         "direction": ["left"] * 4 + ["right"] * 4, "cond": "mid", "gain": [1.0, 2.0] * 4,
                          "day1_class": [1, 2, 2, 3, 1, 1, 2, 4], "day2_class": [1, 3, 2, 3, 1, 2, 2, 4],
                          "kept": [True, False, True, True, True, False, True, True]})
 

@@ -6,25 +6,28 @@ from pipeline.config import load_params, parse_params
 from pipeline.figures import style
 
 ROOT = Path(__file__).resolve().parents[2]
-DEMO = load_params(ROOT / "params.yaml").design
+DEMO_PARAMS = load_params(ROOT / "params.yaml")
+DEMO, DEMO_FIGURES = DEMO_PARAMS.design, DEMO_PARAMS.figures
 LAB = parse_params({"design": {"groups": ["young", "old"], "training": [], "roles": {"gain": "gain"},
                                "within": {"reference": ["inner", "centre", "outer"], "gain": [0.2, 0.8], "visual_field": ["wide", "narrow"]}}}).design
 
 
-def test_demo_labels_are_unchanged():
-    # the demo declares roles {reference: hcr, gain: ff}: its labels are the ones it had by name
-    assert style.factor_label("hcr", DEMO) == style.factor_label("hcr") == "HCR"
-    assert style.factor_label("ff", DEMO) == style.factor_label("ff") == "K$_{LoHS}$"
-    assert style.condition_label({"hcr": "R4L4", "ff": 0.92}, design=DEMO) == style.condition_label("R4L4", 0.92)
+def test_demo_labels_are_its_declared_labels():
+    # the demo's params declare figures.factor_labels {hcr: HCR, ff: K_LoHS}: the labels it always had
+    assert style.factor_label("hcr", DEMO, DEMO_FIGURES) == "HCR"
+    assert style.factor_label("ff", DEMO, DEMO_FIGURES) == "K$_{LoHS}$"
+    assert style.condition_label({"hcr": "R4L4", "ff": 0.92}, DEMO, DEMO_FIGURES) == "R4L4 (centreline), K$_{LoHS}$=0.92"
     assert style.factor_colors("hcr", DEMO) == style.HCR_COLOR
 
 
-def test_lab_factors_are_labelled_by_role_else_by_name():
-    assert style.factor_label("gain", LAB) == "K$_{LoHS}$"  # the gain role
-    assert style.factor_label("reference", LAB) == "reference"  # named so, but no role: its name
+def test_lab_factors_are_labelled_by_name_unless_labelled():
+    assert style.factor_label("gain", LAB) == "gain"  # no name is assumed: hcr/ff too are just names
+    assert style.factor_label("hcr", LAB) == "hcr"
     assert style.factor_label("visual_field", LAB) == "visual field"
+    labelled = parse_params({"figures": {"factor_labels": {"gain": "$K$ [-]"}}}).figures
+    assert style.factor_label("gain", LAB, labelled) == "$K$ [-]"
     assert style.factor_level_label("reference", "inner", LAB) == "inner"
-    assert style.condition_label({"reference": "inner", "gain": 0.8}, design=LAB) == "reference=inner, K$_{LoHS}$=0.8"
+    assert style.condition_label({"reference": "inner", "gain": 0.8}, LAB, labelled) == "reference=inner, $K$ [-]=0.8"
 
 
 def test_one_colour_per_level_in_the_design_order():

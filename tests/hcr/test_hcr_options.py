@@ -72,10 +72,10 @@ def test_class_averages_from_a_folder_of_earlier_day1_runs(tmp_path):
     profiles, _ = day1_profiles(now, curves, GRID, SEG, road)
     classes = driver_classes(curves)
     cfg = Config(class_pairs=["R3L5", "R4L4"])
-    built, index = build_references(profiles, classes, cfg, road, SimConfig())
+    built, index = build_references(profiles, classes, cfg, road, SimConfig(), reference="hcr")
     np.testing.assert_allclose(built["class_R3L5"]["left"].lateral_m, -0.2)
     source = earlier_day1_source(earlier, GRID, SEG, cls_cfg, road, RoadConfig())
-    built, index = build_references(profiles, classes, cfg, road, SimConfig(), class_source=source)
+    built, index = build_references(profiles, classes, cfg, road, SimConfig(), class_source=source, reference="hcr")
     np.testing.assert_allclose(built["class_R3L5"]["left"].lateral_m, -0.4)  # mean of -0.3 and -0.5
     np.testing.assert_allclose(built["class_R3L5"]["right"].lateral_m, -0.4)
     assert index.set_index("hcr").loc["R3L5", "left_n_drivers"] == 2

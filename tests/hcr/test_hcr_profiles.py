@@ -61,7 +61,7 @@ def profiles_table():
     rows, lat = [], []
 
     def add(participant, direction, cls, profile, day=1, training=False):
-        rows.append(dict(participant=participant, direction=direction, day=day, hcr=None if day == 1 else "R4L4",
+        rows.append(dict(participant=participant, direction=direction, day=day, haptic=day != 1,
                          training=training, trial=1,
                          run_id=f"p{participant}", curve=len(rows) + 1, **{"class": cls}))
         lat.append(profile)

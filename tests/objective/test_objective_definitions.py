@@ -24,7 +24,7 @@ def conflicts():
 
 
 def test_ranking_by_hand():
-    t = compare_definitions(conflicts()).set_index(["conflict_definition", "hcr"])
+    t = compare_definitions(conflicts(), factors=["hcr", "ff"]).set_index(["conflict_definition", "hcr"])
     assert t.loc[("thesis", "R2L1"), "conflict_time_pct"] == pytest.approx(40.0)  # mean of medians 30, 50
     assert t.loc[("thesis", "R4L4"), "conflict_time_pct"] == pytest.approx(15.0)
     assert t.loc[("feedback", "R4L4"), "conflict_time_pct"] == pytest.approx(40.0)
@@ -38,6 +38,24 @@ def test_ranking_by_hand():
 
 
 def test_mean_aggregation_counts_every_curve():
-    t = compare_definitions(conflicts(), how="mean").set_index(["conflict_definition", "hcr"])
+    t = compare_definitions(conflicts(), how="mean", factors=["hcr", "ff"]).set_index(["conflict_definition", "hcr"])
     # mean over the 3 curves adds 100 / 3
     assert t.loc[("thesis", "R4L4"), "conflict_time_pct"] == pytest.approx(15.0 + 100 / 3)
+
+
+def test_other_factor_names_and_three_factors():
+    """The conditions are the cells of the factors given, whatever their names; the worst
+    condition's text joins the levels in factor order."""
+    base = conflicts()
+    data = base.rename(columns={"hcr": "reference", "ff": "gain"}).assign(reference=lambda d: d["reference"].map(
+        {"R4L4": "inner", "R2L1": "outer"}))
+    # a third factor: at 'off' every conflict time doubles, so 'off' ranks above 'on' everywhere
+    data = pd.concat([data.assign(visibility="on"), data.assign(visibility="off",
+                                                                   conflict_time_pct=data["conflict_time_pct"] * 2)])
+    t = compare_definitions(data, factors=["reference", "gain", "visibility"])
+    assert list(t.columns[:4]) == ["conflict_definition", "reference", "gain", "visibility"]
+    assert "hcr" not in t and "ff" not in t
+    thesis = t[t["conflict_definition"] == "thesis"].set_index(["reference", "visibility"])
+    assert thesis.loc[("outer", "off"), "conflict_time_pct"] == pytest.approx(80.0)  # 2 x mean of medians 30, 50
+    assert thesis.loc[("outer", "off"), "rank"] == 1 and thesis.loc[("inner", "on"), "rank"] == 4
+    assert set(thesis["worst_condition"]) == {"outer-0.5-off"}

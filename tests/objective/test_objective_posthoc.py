@@ -1,4 +1,4 @@
-"""Pairwise comparisons, marginal means, descriptives and FF change of the objective stage.
+"""Pairwise comparisons, marginal means, descriptives and gain change of the objective stage.
 
 The tables the stage writes from a condition table are recomputed here independently: with
 pandas on the condition table and the issue's formulas (issue 12 item 1: z_i = c . y_i, SE from
@@ -21,6 +21,8 @@ HCRS = ["R4L4", "R3L5", "R2L1", "Personalised"]
 FFS = [0.5, 0.92]
 GROUPS = {"R3L5": ["1", "2", "3", "4"], "curve_cutters": ["5", "6", "7", "8", "9"]}  # unequal groups
 MEASURES = ["conflict_time_pct", "driver_torque_nm"]
+#: the demo's design: ff is the gain role (the default design declares no role)
+DESIGN = DesignConfig(roles={"reference": "hcr", "gain": "ff"})
 
 
 def _conditions(groups=GROUPS) -> pd.DataFrame:
@@ -45,15 +47,20 @@ def written(tmp_path_factory):
     conditions = _conditions()
     conditions.to_csv(root / "condition_metrics.csv", index=False)
     cfg = Config(measures=MEASURES, pairwise=["hcr", "ff", "hcr|ff", "hcr|group"])
-    files = run_tables(conditions, cfg, StatsConfig(), root / "tables", "condition_metrics.csv", design=DesignConfig())
+    files = run_tables(conditions, cfg, StatsConfig(), root / "tables", "condition_metrics.csv", design=DESIGN)
     read = pd.read_csv(root / "condition_metrics.csv", dtype={"participant": str})
     return read, {k: pd.read_csv(v) for k, v in files.items() if str(v).endswith(".csv")}
 
 
 def test_the_new_tables_are_written(written):
     _, tables = written
-    for key in ("pairwise", "emmeans", "descriptives", "ff_change"):
+    for key in ("pairwise", "emmeans", "descriptives", "gain_change", "ff_change"):
         assert key in tables and len(tables[key]), key
+    # the legacy copy: the same numbers under the former column names
+    legacy = tables["ff_change"].rename(columns={"ff_low": "gain_from", "ff_high": "gain_to", "mean_low": "mean_from",
+                                                 "mean_high": "mean_to"})
+    pd.testing.assert_frame_equal(legacy, tables["gain_change"])
+    assert list(tables["ff_change"].columns[4:8]) == ["ff_low", "ff_high", "mean_low", "mean_high"]
     assert list(tables["pairwise"].columns[:13]) == ["measure", "direction", "phase", "spec", "by", "level_a", "level_b",
                                                      "estimate", "se", "df", "t", "p", "p_adj"]
     assert "apa" in tables["pairwise"]
@@ -127,9 +134,9 @@ def test_descriptives_recomputed_with_pandas(written):
         np.testing.assert_allclose(got[col], got[f"{col}_pandas"], rtol=1e-12)
 
 
-def test_ff_change_recomputed_with_pandas(written):
+def test_gain_change_recomputed_with_pandas(written):
     conditions, tables = written
-    change = tables["ff_change"]
+    change = tables["gain_change"]
     for (direction, phase), part in conditions.groupby(["direction", "phase"]):
         cells = part.groupby(["group", "hcr", "ff"])["conflict_time_pct"].mean()
         per_group = cells.groupby(["group", "ff"]).mean().unstack("ff")  # mean over the HCRs
@@ -137,20 +144,21 @@ def test_ff_change_recomputed_with_pandas(written):
             low, high = (per_group[0.5].mean(), per_group[0.92].mean()) if group == "all" else per_group.loc[group]
             row = change[(change["measure"] == "conflict_time_pct") & (change["direction"] == direction)
                          & (change["phase"] == phase) & (change["group"] == group)].iloc[0]
-            assert row["mean_low"] == pytest.approx(low, rel=1e-12)
-            assert row["mean_high"] == pytest.approx(high, rel=1e-12)
+            assert (row["gain_from"], row["gain_to"]) == (0.5, 0.92)
+            assert row["mean_from"] == pytest.approx(low, rel=1e-12)
+            assert row["mean_to"] == pytest.approx(high, rel=1e-12)
             assert row["change_pct"] == pytest.approx(100 * (high - low) / low, rel=1e-12)
 
 
 def test_one_group_has_no_group_spec_nor_group_rows(tmp_path):
     conditions = _conditions({"drivers": ["1", "2", "3", "4", "5"]})
-    design = DesignConfig(groups=["drivers"])
+    design = DesignConfig(groups=["drivers"], roles={"reference": "hcr", "gain": "ff"})
     cfg = Config(measures=["conflict_time_pct"])
     files = run_tables(conditions, cfg, StatsConfig(), tmp_path, "condition_metrics.csv", design=design)
     pairwise = pd.read_csv(files["pairwise"])
     assert set(pairwise["spec"]) == {"hcr", "hcr|ff"}
     assert not pairwise["by"].fillna("").str.contains("group").any()
-    change = pd.read_csv(files["ff_change"])
+    change = pd.read_csv(files["gain_change"])
     assert set(change["group"]) == {"all"}
     anova = pd.read_csv(files["anova"])
     assert not anova["effect"].str.contains("group").any()
@@ -188,16 +196,16 @@ def test_default_specs_follow_the_design():
 
 def test_tables_from_shared_analysis_subsets_equal_those_made_alone():
     """The stage makes the analyses' subsets once for its three tables (analysis_subsets)."""
-    from pipeline.objective.posthoc import analysis_subsets, ff_change, objective_descriptives, objective_posthoc
+    from pipeline.objective.posthoc import analysis_subsets, gain_change, objective_descriptives, objective_posthoc
 
-    conditions, design = _conditions(), DesignConfig()
+    conditions, design = _conditions(), DESIGN
     analyses = analysis_subsets(conditions, MEASURES, design)
     assert len(analyses) == len(MEASURES) * 4
     for shared, alone in (
         (objective_posthoc(conditions, MEASURES, ["hcr", "hcr|ff"], "holm", design, analyses),
          objective_posthoc(conditions, MEASURES, ["hcr", "hcr|ff"], "holm", design)),
         ((objective_descriptives(conditions, MEASURES, design, analyses),), (objective_descriptives(conditions, MEASURES, design),)),
-        ((ff_change(conditions, MEASURES, design, analyses),), (ff_change(conditions, MEASURES, design),)),
+        ((gain_change(conditions, MEASURES, design, analyses),), (gain_change(conditions, MEASURES, design),)),
     ):
         for a, b in zip(shared, alone):
             pd.testing.assert_frame_equal(a, b)

@@ -10,17 +10,24 @@ from pipeline.errors import PipelineError
 from pipeline.report.hypotheses import (NOT_EVALUATED, NOT_SUPPORTED, SUPPORTED, apa_anova, combine,
                                         evaluate_hypotheses, tost)
 
-DESIGN = parse_params({}).design
+#: the demo's roles on the default design (whose roles are null)
+ROLES = {"reference": "hcr", "gain": "ff"}
+DESIGN = parse_params({"design": {"roles": ROLES}}).design
 
 
-def _params(hypotheses):
-    return parse_params({"report": {"hypotheses": hypotheses}})
+def _params(hypotheses, design=None):
+    return parse_params({"report": {"hypotheses": hypotheses}, "design": design or {"roles": ROLES}})
 
 
-def _verdicts(root, hypotheses):
-    params = _params(hypotheses)
+def _verdicts(root, hypotheses, design=None):
+    params = _params(hypotheses, design)
     return [(h.verdict, [r.verdict for _, r in h.tests])
             for h in evaluate_hypotheses(params.report.hypotheses, root, params.design)]
+
+
+def _evidence(root, hypotheses, design=None):
+    params = _params(hypotheses, design)
+    return [[r.evidence for _, r in h.tests] for h in evaluate_hypotheses(params.report.hypotheses, root, params.design)]
 
 
 def _anova(root, p_left=0.001, p_gg_right=0.001):
@@ -225,3 +232,58 @@ def test_optimal_in_a_table_without_directions_needs_one_hcr_in_every_direction(
     assert _verdicts(tmp_path, h)[0][0] == SUPPORTED
     opt.assign(min_tlc_s=[1.0, 2.0, 3.0, 2.0]).to_csv(tmp_path / "reports/tables/hcr_optimality.csv", index=False)
     assert _verdicts(tmp_path, h)[0][0] == NOT_EVALUATED  # right: no HCR best on both
+
+
+# -- a lab's own factors and roles --------------------------------------------------------------------
+LAB = {"groups": ["drivers"], "within": {"reference": ["inner", "centre", "outer"], "gain": [0.2, 0.5, 0.8]},
+       "training": [], "roles": {"reference": "reference", "gain": "gain"}}
+NO_ROLES = dict(LAB, roles={"reference": None, "gain": None})
+
+
+def _lab_pairwise(root):
+    # inner has less conflict than the other references; the gain 0.8 less than 0.2
+    _pairwise(root, [_row("inner", o, -2.0, 0.01, spec="reference") for o in ("centre", "outer")]
+              + [_row("0.8", "0.2", -3.0, 0.01, spec="gain")])
+    opt = pd.DataFrame({"reference": ["inner", "centre", "outer"], "reference_file": ["a.csv", "b.csv", "c.csv"],
+                        "direction": "left", "min_tlc_s": [2.5, 1.0, 1.5], "max_lat_acc_mps2": [2.0, 3.0, 2.8]})
+    opt.to_csv(root / "reports/tables/hcr_optimality.csv", index=False)
+
+
+def test_optimal_is_a_level_of_the_reference_role(tmp_path):
+    """@optimal reads the optimality table's column of the reference factor (here named reference)."""
+    _lab_pairwise(tmp_path)
+    h = _contrast("@optimal", "@others", "less", factor="reference", subset={"direction": "left"})
+    assert _verdicts(tmp_path, h, LAB)[0][0] == SUPPORTED
+    # a worse optimal level (outer) makes the prediction fail: the verdict does depend on the table
+    pd.read_csv(tmp_path / "reports/tables/hcr_optimality.csv").assign(min_tlc_s=[1.0, 1.2, 2.5], max_lat_acc_mps2=[3.0, 2.9, 2.0]) \
+        .to_csv(tmp_path / "reports/tables/hcr_optimality.csv", index=False)
+    # outer - inner = +2 (the inner - outer row negated): not less; outer - centre has no row
+    assert _verdicts(tmp_path, h, LAB)[0][0] == NOT_SUPPORTED
+    # @optimal of a factor that is not the reference one
+    g = _contrast("@optimal", "@others", "less", factor="gain")
+    assert "not of gain" in _evidence(tmp_path, g, LAB)[0][0]
+
+
+def test_without_the_role_a_shortcut_is_not_tested(tmp_path):
+    _lab_pairwise(tmp_path)
+    h = _contrast("@optimal", "@others", "less", factor="reference", subset={"direction": "left"})
+    assert _verdicts(tmp_path, h, NO_ROLES) == [(NOT_EVALUATED, [NOT_EVALUATED])]
+    assert _evidence(tmp_path, h, NO_ROLES) == [["not tested: design.roles.reference is null"]]
+    gain = _contrast(0.8, 0.2, "less", factor="@gain")
+    assert _evidence(tmp_path, gain, NO_ROLES) == [["not tested: design.roles.gain is null"]]
+    effect = [{"id": "H", "text": "t", "tests": [{"kind": "anova_effect", "measure": "conflict_time_pct", "effect": "group:@gain"}]}]
+    assert _evidence(tmp_path, effect, NO_ROLES) == [["not tested: design.roles.gain is null"]]
+
+
+def test_role_shortcuts_name_the_lab_factors(tmp_path):
+    _lab_pairwise(tmp_path)
+    gain = _contrast(0.8, 0.2, "less", factor="@gain")
+    assert _verdicts(tmp_path, gain, LAB)[0][0] == SUPPORTED  # the row gain 0.8 - 0.2 = -3
+    assert _verdicts(tmp_path, _contrast(0.8, 0.2, "greater", factor="@gain"), LAB)[0][0] == NOT_SUPPORTED
+    ref = _contrast("inner", "@others", "less", factor="@reference")
+    assert _verdicts(tmp_path, ref, LAB)[0][0] == SUPPORTED
+    anova = pd.DataFrame([dict(measure="conflict_time_pct", direction="left", phase="curve", effect="gain", F=9.0, df1=2,
+                               df2=40, p=0.001, correction="none")])
+    anova.to_csv(tmp_path / "reports/tables/objective_anova.csv", index=False)
+    effect = [{"id": "H", "text": "t", "tests": [{"kind": "anova_effect", "measure": "conflict_time_pct", "effect": "@gain"}]}]
+    assert _verdicts(tmp_path, effect, LAB)[0][0] == SUPPORTED

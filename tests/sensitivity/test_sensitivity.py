@@ -17,7 +17,7 @@ import yaml
 
 from pipeline.config import parse_params
 from pipeline.errors import PipelineError
-from pipeline.sensitivity.headline import class_quantities, compare, condition_quantities, ff_change
+from pipeline.sensitivity.headline import class_quantities, compare, condition_quantities, gain_change
 from pipeline.sensitivity.stage import Reading, largest_changes, plan
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -48,14 +48,49 @@ def test_class_quantities_by_hand():
     assert _q(q, "consistency", "direction=all") == pytest.approx((1.0 + 0.5 + 0.75 + 1.0 + 0.5) / 5)
 
 
-def test_ff_change_by_hand():
+def test_gain_change_by_hand():
+    from pipeline.experiment import DesignConfig
+
     rows = [("1", "a", 0.5, 2.0), ("2", "a", 0.5, 4.0), ("1", "b", 0.5, 6.0), ("2", "b", 0.5, 6.0),
             ("1", "a", 0.9, 3.0), ("2", "a", 0.9, 3.0), ("1", "b", 0.9, 3.0), ("2", "b", 0.9, 3.0)]
     c = pd.DataFrame(rows, columns=["participant", "hcr", "ff", "m"]).assign(group="g", direction="left", phase="curve")
-    q = ff_change(c, "m")
+    design = DesignConfig(groups=["g"], within={"hcr": ["a", "b"], "ff": [0.5, 0.9]}, training=[],
+                          roles={"reference": "hcr", "gain": "ff"})
+    q = gain_change(c, "m", design)
     # L = mean over HCRs of the participant means: ((2 + 4)/2 + 6) / 2 = 4.5; H = 3
-    assert _q(q, "ff_change", "measure=m, direction=left, phase=curve, group=g") == pytest.approx(100 * (3 - 4.5) / 4.5)
-    assert _q(q, "ff_change", "measure=m, direction=left, phase=curve, group=all") == pytest.approx(100 * (3 - 4.5) / 4.5)
+    assert _q(q, "gain_change", "measure=m, direction=left, phase=curve, group=g") == pytest.approx(100 * (3 - 4.5) / 4.5)
+    assert _q(q, "gain_change", "measure=m, direction=left, phase=curve, group=all") == pytest.approx(100 * (3 - 4.5) / 4.5)
+    # the levels as declared: the first is the base, whatever their numeric order
+    reversed_design = design.model_copy(update={"within": {"hcr": ["a", "b"], "ff": [0.9, 0.5]}})
+    assert _q(gain_change(c, "m", reversed_design), "gain_change",
+              "measure=m, direction=left, phase=curve, group=g") == pytest.approx(100 * (4.5 - 3) / 3)
+
+
+def test_gain_change_of_three_levels_and_other_names():
+    """reference x gain with three gains: one set of rows per gain level after the first, the level in
+    the subset; checked against pandas."""
+    from pipeline.experiment import DesignConfig
+
+    rng = np.random.default_rng(8)
+    rows = [dict(participant=str(p), group="A" if p < 3 else "B", reference=r, gain=g, direction=d, phase="curve",
+                 m=10 + 5 * g + i + rng.normal(0, 1))
+            for p in range(7) for i, r in enumerate(["inner", "centre", "outer"]) for g in (0.2, 0.5, 0.8)
+            for d in ("left", "right")]
+    c = pd.DataFrame(rows)
+    design = DesignConfig(groups=["A", "B"], within={"reference": ["inner", "centre", "outer"], "gain": [0.2, 0.5, 0.8]},
+                          training=[], roles={"reference": "reference", "gain": "gain"})
+    q = gain_change(c, "m", design)
+    assert len(q) == 2 * 2 * 3 and set(q["quantity"]) == {"gain_change"}
+    for direction in ("left", "right"):
+        for group in ("A", "B", "all"):
+            part = c[c.direction == direction]
+            part = part if group == "all" else part[part.group == group]
+            per = part.groupby(["gain", "reference"])["m"].mean().groupby("gain").mean()
+            for level in (0.5, 0.8):
+                subset = f"measure=m, direction={direction}, phase=curve, gain={level:g}, group={group}"
+                assert _q(q, "gain_change", subset) == pytest.approx(100 * (per[level] - per[0.2]) / per[0.2], rel=1e-12)
+    # without the gain role: no rows
+    assert gain_change(c, "m", design.model_copy(update={"roles": design.roles.model_copy(update={"gain": None})})).empty
 
 
 def test_condition_quantities_means_and_anova_against_pingouin():
@@ -78,6 +113,7 @@ def test_condition_quantities_means_and_anova_against_pingouin():
     c = pd.DataFrame(rows)
     design = DesignConfig(groups=["A", "B"], within={"hcr": ["x", "y"], "ff": [0.5, 0.92]}, training=[])
     q = condition_quantities(c, ["m"], StatsConfig(), design)
+    assert "gain_change" not in set(q["quantity"])  # no gain role declared
     cell = c[(c.direction == "left") & (c.phase == "curve") & (c.hcr == "y") & (c.ff == 0.92)]
     assert _q(q, "condition_mean", "measure=m, direction=left, phase=curve, hcr=y, ff=0.92") == pytest.approx(cell["m"].sum() / 10)
     part = c[(c.direction == "right") & (c.phase == "prepositioning")]
@@ -194,6 +230,22 @@ def experiment(tmp_path_factory):
 
 def _rows(table, reading, quantity):
     return table[(table["reading"] == reading) & (table["quantity"] == quantity)]
+
+
+def test_default_gain_change_from_the_condition_table(experiment):
+    """The demo's params name ff the gain role: the default's gain_change rows are the pooled means'
+    change from its first level (pandas on condition_metrics.csv)."""
+    params, _, processed, table = experiment
+    gain = params.design.roles.gain
+    first, last = params.design.within[gain][0], params.design.within[gain][-1]
+    others = [f for f in params.design.factors if f != gain]
+    conditions = pd.read_csv(processed / "condition_metrics.csv", dtype={"participant": str})
+    rows = _rows(table, "default", "gain_change")
+    assert len(rows) == len(params.sensitivity.measures) * 4 * (conditions["group"].nunique() + 1)
+    part = conditions[(conditions.direction == "right") & (conditions.phase == "curve")]
+    per = part.groupby([gain, *others])["conflict_time_pct"].mean().groupby(gain).mean()
+    subset = "measure=conflict_time_pct, direction=right, phase=curve, group=all"
+    assert _q(rows, "gain_change", subset) == pytest.approx(100 * (per[last] - per[first]) / per[first], rel=1e-12)
 
 
 def test_default_reading_reproduces_the_stages_tables(experiment):

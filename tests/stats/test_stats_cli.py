@@ -205,7 +205,7 @@ def test_docs_example_runs_on_a_condition_table(tmp_path, monkeypatch):
     import shlex
     from pathlib import Path
 
-    from pipeline.metrics.aggregate import CONDITION_KEYS
+    from pipeline.metrics.aggregate import condition_keys
 
     docs = (Path(__file__).resolve().parents[2] / "docs" / "statistics.md").read_text()
     command = re.search(r"^hsc anova data/processed/condition_metrics\.csv.*?(?=\n```)", docs, re.S | re.M).group(0)
@@ -215,7 +215,8 @@ def test_docs_example_runs_on_a_condition_table(tmp_path, monkeypatch):
     table = pd.concat([base.assign(direction=d, phase=p, driver_torque_nm=base.driver_torque_nm + i)
                        for i, (d, p) in enumerate([("left", "curve"), ("left", "prepositioning"),
                                                    ("right", "curve"), ("right", "prepositioning")])])
-    assert set(CONDITION_KEYS) <= set(table.columns)
+    # the demo's factors (the docs' example names them: --within hcr,ff)
+    assert set(condition_keys(["hcr", "ff"])) <= set(table.columns)
     (tmp_path / "data" / "processed").mkdir(parents=True)
     table.to_csv(tmp_path / "data" / "processed" / "condition_metrics.csv", index=False)
     monkeypatch.chdir(tmp_path)

@@ -83,7 +83,8 @@ def test_three_groups_kruskal_equals_scipy(three_groups):
 def test_three_groups_friedman_across_the_first_factor_equals_scipy(three_groups):
     df, root, _ = three_groups
     friedman = pd.read_csv(root / "tables" / "subjective_friedman.csv")
-    assert list(friedman.columns) == ["measure", "group", "gain", "chi2", "df", "p", "kendall_w", "n", "n_excluded", "sig", "note"]
+    assert list(friedman.columns) == ["measure", "group", "gain", "chi2", "df", "p", "kendall_w", "n", "n_excluded", "sig", "note",
+                                       "across", "across_reason"]
     assert friedman["group"].unique().tolist() == ["all", "A", "B", "C"]
     assert len(friedman) == 3 * 4 * 2 and (friedman["df"] == 2).all()
     df = df.assign(gain=df["gain"].map(_gain), satisfaction=df[SATISFACTION].mean(axis=1))
@@ -198,7 +199,8 @@ def test_one_group_design_without_a_group_column(tmp_path):
     assert kruskal["H"].isna().all() and kruskal["p"].isna().all() and (kruskal["df"] == 0).all()
     assert (kruskal["note"] == "one group (solo) in the design: no between-group test").all() and (kruskal["n_solo"] == 6).all()
     friedman = pd.read_csv(written["friedman"])
-    assert list(friedman.columns) == ["measure", "group", "chi2", "df", "p", "kendall_w", "n", "n_excluded", "sig", "note"]
+    assert list(friedman.columns) == ["measure", "group", "chi2", "df", "p", "kendall_w", "n", "n_excluded", "sig", "note",
+                                       "across", "across_reason"]
     assert friedman["group"].tolist() == ["all"] * 3
     for measure in ("cars", "usefulness"):
         use = df.assign(usefulness=df[["q1", "q3", "q5", "q7", "q9"]].mean(axis=1))

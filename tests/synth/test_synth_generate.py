@@ -7,6 +7,7 @@ import pytest
 from pipeline.classify.classify import classify_run
 from pipeline.classify.drivers import driver_classes, driver_labels
 from pipeline.config import parse_params
+from pipeline.errors import PipelineError
 from pipeline.road.geometry import default_road
 from pipeline.schema import read_run, read_run_meta
 from pipeline.segment.segment import segment_run
@@ -15,7 +16,7 @@ from pipeline.synth.generate import generate_experiment
 TINY = {"synth": {"scale": "tiny", "scales": {
     "tiny": {"n_day1": 6, "n_day2_r3l5": 2, "n_day2_cutters": 2, "directions": "LR",
              "class_mix": {"R3L5": 0.4, "R2L1": 0.4, "R2L2": 0.2}},
-}}}
+}}, "design": {"roles": {"reference": "hcr", "gain": "ff"}}}
 PARAMS = parse_params(TINY)
 
 
@@ -94,3 +95,35 @@ def test_day2_groups_follow_the_classifier_rerun_on_the_written_day1_logs(two_ge
         elif labels[str(r.participant)] not in ("R2L1", "R2L2", "R1L1"):
             # a fill-in from other curve-cutting labels is allowed only when reported
             assert runs.attrs["warnings"] and labels[str(r.participant)][1] in "12" and labels[str(r.participant)][3] in "12"
+
+
+def test_without_the_roles_the_demo_refuses_before_simulating(tmp_path):
+    params = parse_params({"synth": TINY["synth"]})  # design.roles null/null
+    with pytest.raises(PipelineError, match=r"design\.roles\.reference and design\.roles\.gain") as err:
+        generate_experiment(params, tmp_path, seed=11, workers=1)
+    assert err.value.column == "design.roles"
+    assert not list(tmp_path.glob("*.parquet"))
+
+
+def test_the_roles_name_the_manifest_columns(two_generations, tmp_path):
+    # the same experiment with the factors named otherwise and the gain written first
+    a, _, runs_a, _ = two_generations
+    lab = parse_params({**TINY, "design": {
+        "within": {"authority": [0.5, 0.92], "trajectory": ["R4L4", "R3L5", "R2L1", "Personalised"]},
+        "roles": {"reference": "trajectory", "gain": "authority"},
+        "training": [{"trajectory": "R4L4", "authority": 0.92}]}})
+    runs = generate_experiment(lab, tmp_path, seed=11, workers=2)
+    assert list(runs.columns) == ["file", "participant", "day", "authority", "trajectory", "trial", "training",
+                                  "synthetic", "group", "order"]
+    expected = runs_a.rename(columns={"hcr": "trajectory", "ff": "authority"})[list(runs.columns)]
+    # the same runs; a run's file name spells its condition in the design's order (0.5-R3L5)
+    pd.testing.assert_frame_equal(runs.drop(columns="file"), expected.drop(columns="file"))
+    assert "synthetic_p1_d2_0.92-R4L4_train1.parquet" in set(runs["file"])
+    written = pd.read_csv(tmp_path / "runs.csv")
+    assert list(written.columns) == list(runs.columns)
+    for fa, fb in zip(runs_a["file"].iloc[[0, 19, -1]], runs["file"].iloc[[0, 19, -1]]):
+        da, ma = read_run(a / fa)
+        db, mb = read_run(tmp_path / fb)
+        assert np.array_equal(da.to_numpy(), db.to_numpy())
+        assert mb.condition == {"authority": ma.level("ff"), "trajectory": ma.level("hcr")}
+        assert list(mb.condition) == ["authority", "trajectory"]

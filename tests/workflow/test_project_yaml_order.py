@@ -95,7 +95,8 @@ def test_init_params_keys_are_in_the_models_order(project):
     models = section_models()
     assert list(raw) == list(models)
     for name, model in models.items():
-        default = model().model_dump(mode="json")
+        # the defaults, with what hsc init writes instead (its example's roles and factor labels) in their place
+        default = {**model().model_dump(mode="json"), **PROJECT_OVERRIDES.get(name, {})}
         expected = _declared_order(model, default, name)
         written = _written_order(raw[name] or {}, name) if default else {}
         for path, keys in expected.items():

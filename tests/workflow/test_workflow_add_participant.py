@@ -8,8 +8,10 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
+import scipy.stats
 
 from pipeline.errors import PipelineError
 from pipeline.experiment import DesignConfig
@@ -76,10 +78,11 @@ def test_sub_folders_are_kept_and_same_names_do_not_clash(project, logs_bytes):
     assert folder == project / "data/raw/added/900"
     assert (folder / "logs/day-1/run1.parquet").read_bytes() == logs_bytes["manual"]
     assert (folder / "logs/day-2/run1.parquet").read_bytes() == logs_bytes["haptic"]
-    runs = read_manifest(folder / "runs.csv")
+    runs = read_manifest(folder / "runs.csv", design=DesignConfig())
     assert [r.error for r in runs] == [None, None]
     assert [r.path for r in runs] == [folder / "logs/day-1/run1.parquet", folder / "logs/day-2/run1.parquet"]
-    assert [(r.meta.day, r.meta.hcr, r.meta.ff, r.meta.group) for r in runs] == [(1, None, None, "R3L5"), (2, "R3L5", 0.92, "R3L5")]
+    assert [(r.meta.day, r.meta.condition, r.meta.group) for r in runs] == [
+        (1, {"hcr": None, "ff": None}, "R3L5"), (2, {"hcr": "R3L5", "ff": 0.92}, "R3L5")]
     assert not staging_folder(project / "data/raw/added", "900").exists()
     assert not (project / "data/raw/.staging").exists()
     # the ingest of main + added manifests gets both runs, each from its own log
@@ -185,3 +188,172 @@ def test_stopped_add_cleans_up(project, signame, status):
         f"hsc add-participant: stopped by {signame}: worker processes stopped, unfinished files removed; run it again to finish"]
     _nothing_added(project)
     assert not (project / "data/raw/.staging").exists()
+
+
+# -- answers (questionnaires) added with the logs -------------------------------------------------
+# A lab design unlike the thesis's: its own factor and group names, roles declared.
+LAB_PARAMS = textwrap.dedent("""
+    experiment: {source: manifest, manifest: data/raw/runs.csv, questionnaires: data/raw/questionnaires.csv}
+    design:
+      groups: [early, late]
+      within: {path: [inner, centre, outer], gain: [0.5, 0.92]}
+      roles: {reference: path, gain: gain}
+      sessions: {manual: 1, haptic: 2}
+      training: []
+    ingest: {workers: 1}
+    road: {directions: L}
+""")
+LAB = DesignConfig(groups=["early", "late"], within={"path": ["inner", "centre", "outer"], "gain": [0.5, 0.92]},
+                   roles={"reference": "path", "gain": "gain"}, training=[])
+LAB_HEADER = "file,day,path,gain,trial,training\n"
+ITEMS = [f"q{i}" for i in range(1, 10)]
+
+
+def _answers(participants: dict, seed: int) -> pd.DataFrame:
+    """Complete random answers of each participant (id -> group) at the 6 conditions of LAB."""
+    rng = np.random.default_rng(seed)
+    rows = [{"participant": pid, "group": group, "path": path, "gain": gain,
+             "cars": int(rng.integers(1, 11)), "confidence": "ABC"[int(rng.integers(0, 3))],
+             **{q: int(rng.integers(-2, 3)) for q in ITEMS}}
+            for pid, group in participants.items() for path in LAB.within["path"] for gain in ("0.5", "0.92")]
+    return pd.DataFrame(rows)
+
+
+@pytest.fixture
+def lab(tmp_path, logs_bytes):
+    """A lab project (params.yaml, 6 participants with answers, one manual run) and participant 900's logs and answers."""
+    raw = tmp_path / "data/raw"
+    raw.mkdir(parents=True)
+    (tmp_path / "params.yaml").write_text(LAB_PARAMS)
+    (raw / "existing.parquet").write_bytes(logs_bytes["manual"])
+    (raw / "runs.csv").write_text("file,participant,day,path,gain,trial,training\nexisting.parquet,1,1,,,1,0\n")
+    main = {i: ("early" if i <= 3 else "late") for i in range(1, 7)}
+    pd.DataFrame({"participant": list(main), "group": list(main.values())}).to_csv(raw / "participants.csv", index=False)
+    _answers(main, seed=5).to_csv(raw / "questionnaires.csv", index=False)
+    (raw / "added").mkdir()
+    incoming = tmp_path / "incoming"
+    for day, kind in (("day-1", "manual"), ("day-2", "haptic")):
+        (incoming / day).mkdir(parents=True)
+        (incoming / day / "run1.parquet").write_bytes(logs_bytes[kind])
+    (incoming / "runs.csv").write_text(LAB_HEADER + "day-1/run1.parquet,1,,,1,0\nday-2/run1.parquet,2,centre,0.92,1,0\n")
+    _answers({900: "late"}, seed=9).to_csv(tmp_path / "answers.csv", index=False)
+    return tmp_path
+
+
+def _lab_add(proj, answers="answers.csv", pid="900", group="late"):
+    return add_participant(pid, group, proj / "incoming", main_manifest=proj / "data/raw/runs.csv", added_dir=proj / "data/raw/added",
+                           ingest_cfg=IngestConfig(workers=1), road_cfg=RoadConfig(directions="L"), design=LAB,
+                           questionnaires=proj / answers if isinstance(answers, str) else answers,
+                           main_questionnaires=proj / "data/raw/questionnaires.csv")
+
+
+def test_added_answers_are_in_the_kruskal_and_friedman_tables(lab, monkeypatch, capsys):
+    from pipeline.cli import main
+
+    monkeypatch.chdir(lab)
+    assert main(["add-participant", "--id", "900", "--group", "late", "--logs", "incoming", "--questionnaires", "answers.csv",
+                 "--no-run"]) == 0
+    assert "added participant 900 (late) with answers" in capsys.readouterr().out
+    assert (lab / "data/raw/added/900/questionnaires.csv").read_bytes() == (lab / "answers.csv").read_bytes()
+    # participant 901 comes without answers: in the groups' counts, a non-respondent
+    (lab / "incoming/questionnaires.csv").unlink(missing_ok=True)
+    assert main(["add-participant", "--id", "901", "--group", "late", "--logs", "incoming", "--no-run"]) == 0
+    assert "901 (late) without answers (a non-respondent)" in capsys.readouterr().out
+    assert main(["subjective", "--out-dir", "reports"]) == 0
+    assert "group late: 1 of 5 participant(s) without answers (non-respondents): 901" in capsys.readouterr().out
+
+    # the reference: every answer, the main file's and the added one's, with plain pandas and scipy
+    everyone = pd.concat([pd.read_csv(lab / "data/raw/questionnaires.csv"), pd.read_csv(lab / "answers.csv")], ignore_index=True)
+    everyone["usefulness"] = everyone[["q1", "q3", "q5", "q7", "q9"]].mean(axis=1)
+    kruskal = pd.read_csv(lab / "reports/tables/subjective_kruskal.csv")
+    friedman = pd.read_csv(lab / "reports/tables/subjective_friedman.csv")
+    for measure in ("cars", "usefulness"):
+        for gain in (0.5, 0.92):
+            cell = everyone[(everyone["path"] == "outer") & (everyone["gain"] == gain)]
+            h, p = scipy.stats.kruskal(*(cell.loc[cell["group"] == g, measure] for g in ("early", "late")))
+            row = kruskal[(kruskal["measure"] == measure) & (kruskal["path"] == "outer") & (kruskal["gain"] == gain)].iloc[0]
+            assert (row["H"], row["p"], row["n_early"], row["n_late"]) == (pytest.approx(h, rel=1e-12), pytest.approx(p, rel=1e-12), 3, 4)
+            wide = everyone[everyone["gain"] == gain].pivot(index="participant", columns="path", values=measure)
+            chi2, p = scipy.stats.friedmanchisquare(wide["inner"], wide["centre"], wide["outer"])
+            row = friedman[(friedman["measure"] == measure) & (friedman["group"] == "all") & (friedman["gain"] == gain)].iloc[0]
+            assert (row["chi2"], row["p"], row["n"]) == (pytest.approx(chi2, rel=1e-12), pytest.approx(p, rel=1e-12), 7)
+            assert (row["across"], row["across_reason"]) == ("path", "role")
+    scores = pd.read_csv(lab / "reports/tables/subjective_scores.csv")
+    assert sorted(scores["participant"].unique()) == [1, 2, 3, 4, 5, 6, 900]
+
+
+def _bad_item(df):
+    df.loc[4, "q3"] = "5"
+    return r"answers.csv, row 5, column 'q3': q3 = '5' is out of range: must be an integer from -2 to 2"
+
+
+def _bad_level(df):
+    df.loc[2, "path"] = "middle"
+    return r"row 3, column 'path': unknown path 'middle': the design declares inner, centre, outer"
+
+
+def _other_participant(df):
+    df.loc[1, "participant"] = "17"
+    return r"row 2, column 'participant': participant '17' differs from --id 900"
+
+
+def _other_group(df):
+    df["group"] = "early"
+    return r"participant 900 is in group 'early' here but 'late' in participants.csv"
+
+
+def _missing_condition(df):
+    return df.drop(index=3), r"participant 900 has no row for condition\(s\) centre-0.92"
+
+
+def _no_factor_column(df):
+    return df.drop(columns="gain"), r"missing column\(s\) gain"
+
+
+@pytest.mark.parametrize("corrupt", [_bad_item, _bad_level, _other_participant, _other_group, _missing_condition, _no_factor_column])
+def test_a_bad_answer_file_adds_nothing_and_a_retry_works(lab, logs_bytes, corrupt):
+    good = pd.read_csv(lab / "answers.csv", dtype=str, keep_default_na=False)
+    bad = good.copy()
+    result = corrupt(bad)
+    bad, message = result if isinstance(result, tuple) else (bad, result)
+    bad.to_csv(lab / "answers.csv", index=False)
+    with pytest.raises(PipelineError, match=message):
+        _lab_add(lab)
+    _nothing_added(lab)  # the logs neither
+    good.to_csv(lab / "answers.csv", index=False)
+    folder = _lab_add(lab)  # the retry
+    assert (folder / "logs/day-2/run1.parquet").read_bytes() == logs_bytes["haptic"]
+    assert pd.read_csv(folder / "questionnaires.csv", dtype=str, keep_default_na=False).equals(good)
+
+
+def test_a_failing_run_adds_no_answers_either(lab):
+    bad = pd.read_parquet(lab / "incoming/day-2/run1.parquet").drop(columns=["steer"])
+    bad.to_parquet(lab / "incoming/day-2/run1.parquet", index=False)
+    with pytest.raises(PipelineError, match=r"1 run\(s\) failed validation"):
+        _lab_add(lab)
+    _nothing_added(lab)
+
+
+def test_answers_in_the_logs_folder_are_taken(lab):
+    (lab / "answers.csv").rename(lab / "incoming/questionnaires.csv")
+    folder = _lab_add(lab, answers=None)
+    assert (folder / "questionnaires.csv").read_bytes() == (lab / "incoming/questionnaires.csv").read_bytes()
+    assert not (folder / "logs/questionnaires.csv").exists()  # not a log: only runs.csv's files are copied
+
+
+def test_answers_of_an_id_already_answered_are_refused(lab):
+    _answers({900: "late"}, seed=1).to_csv(lab / "data/raw/questionnaires.csv", mode="a", header=False, index=False)
+    with pytest.raises(PipelineError, match=r"participant 900 already has answers in .*questionnaires.csv"):
+        _lab_add(lab)
+    _nothing_added(lab)
+    assert _lab_add(lab, answers=False) == lab / "data/raw/added/900"  # without answers it can be added
+
+
+def test_questionnaires_refused_when_the_experiment_has_none(lab, monkeypatch):
+    from pipeline.cli import main
+
+    (lab / "params.yaml").write_text(LAB_PARAMS.replace("questionnaires: data/raw/questionnaires.csv", "questionnaires: null"))
+    monkeypatch.chdir(lab)
+    assert main(["add-participant", "--id", "900", "--group", "late", "--logs", "incoming", "--questionnaires", "answers.csv",
+                 "--no-run"]) == 2
+    _nothing_added(lab)
