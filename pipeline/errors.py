@@ -129,6 +129,33 @@ def take_resource_error() -> ResourceError | None:
     return first
 
 
+class MissingExtra(ResourceError):
+    """An optional dependency the command needs is not installed (the installation, not the data).
+
+    One line naming the extra to install, e.g. ``reading MATLAB v7.3 logs needs h5py: pip install
+    "hsc-pipeline[mat]"``. A :class:`ResourceError`, so it stops the whole stage at once even
+    inside a per-run function that reports its run's errors (every run would fail alike).
+    """
+
+    def __init__(self, what: str, module: str, extra: str) -> None:
+        self.module = module
+        self.extra = extra
+        super().__init__(f'{what} needs {module}: pip install "hsc-pipeline[{extra}]"')
+
+
+def need_extra(module: str, extra: str, what: str):
+    """Import and return ``module``, or raise (and note) :class:`MissingExtra` naming ``extra``.
+
+    Example: ``h5py = need_extra("h5py", "mat", "reading MATLAB v7.3 logs")``.
+    """
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise note_resource_error(MissingExtra(what, module, extra)) from None
+
+
 class Interrupted(KeyboardInterrupt):
     """A stop signal (SIGTERM, SIGHUP) turned into an exception, so that cleanup code runs.
 

@@ -39,7 +39,7 @@ from typing import Any, TypeVar
 
 from tqdm import tqdm
 
-from pipeline.errors import PipelineError, take_resource_error
+from pipeline.errors import PipelineError, need_extra, take_resource_error
 
 T = TypeVar("T")
 
@@ -339,10 +339,8 @@ def map_runs(
 
 
 def _map_dask(func: Callable[..., T], items: list[Any], address: str, desc: str, show: bool) -> list[T]:
-    try:
-        from dask.distributed import Client, as_completed as dask_completed
-    except ImportError:
-        raise PipelineError("--scheduler needs dask.distributed", hint="pip install 'hsc-pipeline[dask]'") from None
+    distributed = need_extra("dask.distributed", "dask", "--scheduler (a Dask cluster)")
+    Client, dask_completed = distributed.Client, distributed.as_completed
     try:
         client = Client(address, timeout="4s")
     except (OSError, TimeoutError) as err:

@@ -27,7 +27,7 @@ import pyarrow.compute  # noqa: F401  (pa.compute)
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
-from pipeline.errors import PipelineError
+from pipeline.errors import PipelineError, need_extra
 
 CSV_SUFFIXES = (".csv", ".txt", ".tsv", ".dat", ".asc")
 PARQUET_SUFFIXES = (".parquet", ".pq")
@@ -80,9 +80,7 @@ def read_log(path: str | Path, columns: Iterable[str] | None = None, text: TextF
     if suffix in PARQUET_SUFFIXES:
         return read_parquet_log(path, columns)
     if suffix in MAT_SUFFIXES:
-        import h5py
-
-        if h5py.is_hdf5(path):
+        if _is_hdf5(path):
             return read_mat73_log(path, columns)
         with open(path, "rb") as fh:
             head = fh.read(128)
@@ -348,9 +346,26 @@ def read_mat5_log(path: Path, columns: Iterable[str] | None) -> tuple[Columns, l
     return _mat_columns(found, origins, columns, path)
 
 
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def _is_hdf5(path: Path) -> bool:
+    """An HDF5 file (a MATLAB v7.3 .mat): its signature at byte 0, 512, 1024, 2048, ... (after a
+    user block, 512 bytes in MATLAB's files), as ``h5py.is_hdf5`` finds it, without needing h5py."""
+    size = path.stat().st_size
+    offset = 0
+    with open(path, "rb") as fh:
+        while offset + len(_HDF5_SIGNATURE) <= size:
+            fh.seek(offset)
+            if fh.read(len(_HDF5_SIGNATURE)) == _HDF5_SIGNATURE:
+                return True
+            offset = 512 if offset == 0 else 2 * offset
+    return False
+
+
 def read_mat73_log(path: Path, columns: Iterable[str] | None) -> tuple[Columns, list[str]]:
     """MATLAB v7.3 .mat (HDF5): datasets stored transposed (column-major)."""
-    import h5py
+    h5py = need_extra("h5py", "mat", "reading MATLAB v7.3 logs")
 
     def vector(ds: h5py.Dataset) -> np.ndarray | None:
         cls = ds.attrs.get("MATLAB_class", b"double")
