@@ -71,7 +71,7 @@ def init_project(folder: str | Path, force: bool = False) -> Path:
         "data/raw/questionnaires.csv": ",".join(QUESTIONNAIRE_COLUMNS[:3] + factors + QUESTIONNAIRE_COLUMNS[3:]) + "\n",
         "data/processed/.gitkeep": "",
         "reports/.gitkeep": "",
-        ".gitignore": "/data/processed/*\n!/data/processed/.gitkeep\n/reports/*\n!/reports/.gitkeep\n/.hsc/\n/.dvc/tmp\n/.dvc/cache\n",
+        ".gitignore": "/data/processed/*\n!/data/processed/.gitkeep\n/data/cache/\n/reports/*\n!/reports/.gitkeep\n/.hsc/\n/.dvc/tmp\n/.dvc/cache\n",
         ".dvcignore": "",
     }
     for rel, text in files.items():
