@@ -18,9 +18,16 @@ endif
 all: install
 	$(RUN_ENV) $(PYTHON) -m pipeline.cli run
 
-# Install with the test extras, then run the test suite on 2 cores.
+# Install with the test extras; build the wheel and sdist (dist/), install the wheel alone in a
+# fresh venv outside the checkout and run `hsc init` + a tiny synthetic experiment + `hsc run` +
+# `hsc report` there (tests/installed/smoke.sh); then run the test suite on 2 cores, with that
+# venv's python as HSC_INSTALLED_PYTHON and the wheel as HSC_WHEEL. The venv is removed after.
 test: install-test
-	$(RUN_ENV) $(PYTHON) -m pytest -n 2 -q
+	rm -rf dist && $(RUN_ENV) $(PYTHON) -m build --outdir dist .
+	@work=$$(mktemp -d "$${TMPDIR:-/tmp}/hsc-wheel.XXXXXX") && wheel=$$(ls "$(CURDIR)"/dist/*.whl) && status=0 && \
+	  { PYTHON="$(PYTHON)" tests/installed/smoke.sh "$$wheel" "$$work" && \
+	    $(RUN_ENV) HSC_INSTALLED_PYTHON="$$work/venv/bin/python" HSC_WHEEL="$$wheel" $(PYTHON) -m pytest -n 2 -q; } || status=$$?; \
+	  rm -rf "$$work"; exit $$status
 
 venv:
 	@if [ "$(PYTHON)" = ".venv/bin/python" ] && [ ! -x .venv/bin/python ]; then $(SYSTEM_PYTHON) -m venv .venv; fi
