@@ -26,7 +26,7 @@ test: install-test
 	rm -rf dist && $(RUN_ENV) $(PYTHON) -m build --outdir dist .
 	@work=$$(mktemp -d "$${TMPDIR:-/tmp}/hsc-wheel.XXXXXX") && wheel=$$(ls "$(CURDIR)"/dist/*.whl) && status=0 && \
 	  { PYTHON="$(PYTHON)" tests/installed/smoke.sh "$$wheel" "$$work" && \
-	    $(RUN_ENV) HSC_INSTALLED_PYTHON="$$work/venv/bin/python" HSC_WHEEL="$$wheel" $(PYTHON) -m pytest -n 2 -q; } || status=$$?; \
+	    $(RUN_ENV) HSC_INSTALLED_PYTHON="$$work/venv/bin/python" HSC_WHEEL="$$wheel" $(PYTHON) -m pytest -n 2 --dist loadgroup -q; } || status=$$?; \
 	  rm -rf "$$work"; exit $$status
 
 venv:

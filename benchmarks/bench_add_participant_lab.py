@@ -65,6 +65,7 @@ def main() -> None:
     ap.add_argument("--keep", default=None, help="project folder to keep (default: a temporary folder, removed)")
     args = ap.parse_args()
     base = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_add_lab_"))
+    base.mkdir(parents=True, exist_ok=True)
     shape = with_participants(SHAPES["two_groups_world"], {"novice": 10, "expert": 6})
     try:
         proj = make_project(shape, base / "lab")

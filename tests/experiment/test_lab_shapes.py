@@ -25,7 +25,7 @@ from tests.experiment.lab_shapes import SHAPES, make_project, truth_table
 
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "lab_shapes"
 THESIS_LABELS = ("R4L4", "R3L5", "R2L1", "curve_cutters", "METHOD.md section")
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("lab_shapes")]  # one worker makes each project once
 
 
 @pytest.fixture(scope="module", params=list(SHAPES))
