@@ -26,16 +26,21 @@ def _count_matrix(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     return mat
 
 
-def _matrix_axes(ax, mat: np.ndarray, xlabel: str, ylabel: str, vmax: int | None = None, labels: bool = True):
-    """A 7 x 7 count matrix with its counts written in; returns the image (for a colour bar)."""
+def _matrix_axes(ax, mat: np.ndarray, xlabel: str, ylabel: str, vmax: int | None = None, labels: bool = True,
+                 ticks: bool = True):
+    """A 7 x 7 count matrix with its counts written in; returns the image (for a colour bar).
+
+    ``ticks=False`` leaves the ticks alone: panels sharing their axes get them from the first
+    (setting them on each of n shared panels would update all n each time)."""
     vmax = max(int(mat.max()) if vmax is None else int(vmax), 1)
     im = ax.imshow(mat, cmap="Blues", origin="lower", vmin=0, vmax=vmax)
     for (i, j), n in np.ndenumerate(mat):
         if n:
             ax.text(j, i, str(n), ha="center", va="center", fontsize=style.MIN_FONT_PT,
                     color="white" if n > 0.6 * vmax else "black")
-    ax.set_xticks(range(7), CLASSES if labels else [])
-    ax.set_yticks(range(7), CLASSES)
+    if ticks:
+        ax.set_xticks(range(7), CLASSES if labels else [])
+        ax.set_yticks(range(7), CLASSES)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(False)
@@ -91,8 +96,13 @@ def reclassification_figure(by_driver: pd.DataFrame, level: Any, synthetic: bool
 
     Rows = curve direction; columns = group x each combination of the other within factors'
     levels (e.g. the FF gains; groups in design order, each headed by its name), so the groups
-    are told apart by panel. One colour scale for all panels, with a labelled colour bar
-    (drivers). Double column width.
+    are told apart by panel. Each panel's title: group, each other factor's level, drivers kept. One colour
+    scale for all panels, with a labelled colour bar (drivers). Double column width; the
+    height fits the square panels (at most 108 mm). Tick labels on the outer panels only.
+
+    Laid out by :func:`_panel_grid` (margins computed once from the font sizes and the
+    measured titles) instead of constrained layout, which measured every panel's decorations
+    twice per draw: 1.7 of the figure's 2.1 s with 12 panels.
     """
     import itertools
 
@@ -117,26 +127,96 @@ def reclassification_figure(by_driver: pd.DataFrame, level: Any, synthetic: bool
             mats[(direction, g, combo)] = (_count_matrix(cell["day1_class"].to_numpy(int), cell["day2_class"].to_numpy(int)),
                                            int(cell["kept"].sum()), len(cell))
     vmax = max([int(m.max()) for m, _, _ in mats.values()] + [1])
-    fig, axes = style.new_figure(cfg, "double", 108, nrows=len(directions), ncols=len(cells), sharex=True, sharey=True)
+    titles = {}
+    for direction in directions:
+        for g, combo in cells:
+            _, kept, n = mats[(direction, g, combo)]
+            # a line per factor: a title as narrow as its panel, however many factors
+            condition = [f"{style.factor_label(f, design, cfg)}={style.level_label(v)}" for f, v in zip(others, combo)]
+            lines = [style.GROUP_LABEL.get(g, style.level_label(g)), *condition, f"{kept}/{n} kept"]
+            titles[(direction, g, combo)] = "\n".join(lines)
+    journal = style.journal(cfg)
+    fig, axes, cax = _panel_grid(cfg, len(directions), len(cells), list(titles.values()),
+                                 top_in=0.0 if journal else 0.3, bottom_in=_STAMP_IN if synthetic and not journal else 0.0)
+    colour = style.level_colors(groups, style.GROUP_PALETTE)
     im = None
     for i, direction in enumerate(directions):
         for j, (g, combo) in enumerate(cells):
             mat, kept, n = mats[(direction, g, combo)]
             ax = axes[i, j]
             im = _matrix_axes(ax, mat, "day-2 class [-]" if i == len(directions) - 1 else "",
-                              f"{direction}: day-1 class [-]" if j == 0 else "", vmax=vmax)
+                              f"{direction}: day-1 class [-]" if j == 0 else "", vmax=vmax, ticks=i == j == 0)
             ax.plot([-0.5, 6.5], [-0.5, 6.5], color="#999999", lw=0.6, ls=":")
-            condition = ", ".join(f"{style.factor_label(f, design, cfg)}={style.level_label(v)}" for f, v in zip(others, combo))
-            ax.set_title(f"{style.GROUP_LABEL.get(g, style.level_label(g))}\n{condition + ': ' if condition else ''}{kept}/{n} kept")
+            # at the axes' top, as matplotlib would place it (no ticks on top); given, it is not searched for
+            ax.set_title(titles[(direction, g, combo)], y=1.0)
             for side in ("top", "right", "bottom", "left"):
                 # the group's colour frames its panels: groups told apart at a glance, too
                 ax.spines[side].set_visible(True)
-                ax.spines[side].set_color(style.level_colors(groups, style.GROUP_PALETTE)[g])
+                ax.spines[side].set_color(colour[g])
                 ax.spines[side].set_linewidth(1.2)
     if im is not None:
-        style.labelled_colorbar(fig, im, list(axes.ravel()), "drivers [-]", integer=True, shrink=0.8, aspect=30)
+        style.labelled_colorbar(fig, im, None, "drivers [-]", integer=True, cax=cax)
     style.finish(fig, cfg, f"Reclassification day 1 -> day 2 with {style.factor_label(factor, design, cfg)} {style.level_label(level)}", synthetic)
     return fig
+
+
+#: Height of the synthetic stamp's strip at the bottom of a figure [in] (as :func:`pipeline.figures.style.mark_synthetic`).
+_STAMP_IN = 3.2 / style.MM_PER_INCH
+
+
+def _panel_grid(cfg: Any, nrows: int, ncols: int, titles: list[str], *, top_in: float, bottom_in: float,
+                max_height_mm: float = 108.0):
+    """A double-column figure of ``nrows`` x ``ncols`` square count-matrix panels (shared axes)
+    and a colour bar beside them, laid out once: returns (figure, 2-D axes, colour bar axes).
+
+    Margins come from the style's font sizes (single-digit class ticks, one-line axis labels)
+    and the widest / tallest of ``titles`` (measured), so no title touches its neighbour's and
+    no label an axis. ``top_in`` is kept free for the figure title, ``bottom_in`` for the stamp.
+    The figure's height fits the square panels, at most ``max_height_mm``.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.text import Text
+
+    style.apply()
+    rc = plt.rcParams
+    width = style.width_inches(cfg, "double")
+    fig = plt.figure(figsize=(width, max_height_mm / style.MM_PER_INCH))
+    renderer = fig.canvas.get_renderer()
+    probe = Text(0, 0, "", fontsize=rc["axes.titlesize"], figure=fig)
+    title_w = title_h = 0.0
+    for text in dict.fromkeys(titles):
+        probe.set_text(text)
+        box = probe.get_window_extent(renderer)
+        title_w, title_h = max(title_w, box.width / fig.dpi), max(title_h, box.height / fig.dpi)
+    pt = 1 / 72
+    tick = (rc["xtick.major.size"] + rc["xtick.major.pad"]) * pt
+    label = (rc["axes.labelpad"] + 1.25 * rc["axes.labelsize"]) * pt  # one line of axis label
+    digits = 1.4 * rc["xtick.labelsize"] * pt  # a tick label of one or two digits
+    left = 0.04 + label + digits + tick
+    bottom = bottom_in + 0.04 + label + 1.25 * rc["xtick.labelsize"] * pt + tick
+    bar_w, bar_gap = 0.1, 0.18
+    right = 0.04 + label + 2 * digits + tick + bar_w + bar_gap
+    head = title_h + rc["axes.titlepad"] * pt + 0.03  # a panel's title above it
+    top = top_in + head
+    min_gap = 0.08
+    avail_w = width - left - right
+    # the panel pitch must hold the widest title; else the gaps grow and the panels shrink
+    gap = max(min_gap, ncols * (title_w + 0.06) - avail_w)
+    side = (avail_w - (ncols - 1) * gap) / ncols
+    side_h = (max_height_mm / style.MM_PER_INCH - top - bottom - (nrows - 1) * (head + tick)) / nrows
+    if side_h < side:  # height-limited: narrower panels, the spare width in the gaps
+        side = side_h
+    side = max(side, 0.3)  # titles too wide for so many panels: the panels keep a readable size
+    gap = (avail_w - ncols * side) / (ncols - 1) if ncols > 1 else 0.0
+    row_gap = head + tick  # the titles of a row below the tick marks of the row above
+    height = top + bottom + nrows * side + (nrows - 1) * row_gap
+    fig.set_size_inches(width, height)
+    grid_right = left + ncols * side + (ncols - 1) * gap
+    axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False, gridspec_kw=dict(
+        left=left / width, right=grid_right / width, bottom=bottom / height, top=1 - top / height,
+        wspace=gap / side, hspace=row_gap / side))
+    cax = fig.add_axes(((grid_right + bar_gap) / width, bottom / height, bar_w / width, (height - top - bottom) / height))
+    return fig, axes, cax
 
 
 def write_figures(tables: dict[str, pd.DataFrame], out_dir: str | Path, synthetic: bool, force: bool = False,

@@ -185,6 +185,38 @@ def mark_synthetic(fig, synthetic: bool) -> None:
         fig.text(0.995, 0.002, SYNTHETIC_TAG, ha="right", va="bottom", fontsize=MIN_FONT_PT, color="#B00000", alpha=0.8)
 
 
+def fit_layout(fig, cfg: Any, synthetic: bool, legend=None, *, legend_side: str = "bottom") -> None:
+    """Lay out a figure made with ``new_figure(..., constrained=False)`` once, after its title and stamp (:func:`finish`).
+
+    One pass of matplotlib's tight layout (:meth:`matplotlib.figure.Figure.tight_layout`:
+    axes, tick labels, axis labels, titles and the figure title kept apart), with room kept for
+    a figure ``legend`` (placed at the ``legend_side``, ``"bottom"`` or ``"right"``, measured)
+    and the synthetic stamp's strip at the bottom. The constrained layout engine instead lays
+    the figure out at every draw, and a saved figure is drawn twice: for a 2 x 2 interaction
+    figure that was 0.5 of its 1.2 s; with this pass (and one draw) it takes ~0.8 s in all.
+    """
+    width, height = fig.get_size_inches()
+    stamp = 3.2 / MM_PER_INCH / height if synthetic and not journal(cfg) else 0.0
+    rect = [0.0, stamp, 1.0, 1.0]
+    if legend is not None:
+        box = legend.get_window_extent(fig.canvas.get_renderer()).transformed(fig.dpi_scale_trans.inverted())
+        pad = 0.03  # [in]
+        if legend_side == "bottom":
+            legend.set_loc("lower center")
+            legend.set_bbox_to_anchor((0.5, stamp), transform=fig.transFigure)
+            rect[1] = stamp + (box.height + pad) / height
+        elif legend_side == "right":
+            legend.set_loc("center right")
+            legend.set_bbox_to_anchor((1.0, 0.5), transform=fig.transFigure)
+            rect[2] = 1.0 - (box.width + pad) / width
+        else:
+            raise ValueError(f"legend_side must be 'bottom' or 'right', not {legend_side!r}")
+    fig.tight_layout(rect=tuple(rect))
+    # tight_layout leaves a placeholder layout engine behind, for which savefig draws the
+    # figure once more before drawing it (a layout pass that does nothing): none at all
+    fig.set_layout_engine(None)
+
+
 # -- levels of the design ----------------------------------------------------------------------
 def ordered_levels(values, order: Sequence | None = None) -> list:
     """The distinct ``values`` in the order of ``order`` (design levels, compared as
@@ -335,6 +367,7 @@ def labelled_colorbar(fig, mappable, ax, label: str, *, integer: bool = False, *
     from matplotlib.ticker import MaxNLocator
 
     bar = fig.colorbar(mappable, ax=ax, **kw)
+    bar.ax.grid(False)  # a colour bar in an axes of its own (``cax``) would take the style's grid
     bar.set_label(label)
     if integer:
         bar.locator = MaxNLocator(integer=True)

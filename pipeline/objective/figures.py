@@ -207,7 +207,9 @@ def interaction(conditions: pd.DataFrame, measure: str, design: Any = None, cfg:
     positions = {t: [j + offsets[t] for j in range(len(x_levels))] for t in traces}
     jitter_rng = np.random.default_rng(0)  # fixed: the same data give the same file
 
-    fig, axes = style.new_figure(cfg, "double", 118, nrows=len(DIRECTIONS), ncols=len(PHASES), sharex=True)
+    # laid out once at the end (style.fit_layout), not at every draw
+    fig, axes = style.new_figure(cfg, "double", 118, nrows=len(DIRECTIONS), ncols=len(PHASES), sharex=True,
+                                 constrained=False)
     for i, direction in enumerate(DIRECTIONS):
         for j, phase in enumerate(PHASES):
             ax = axes[i, j]
@@ -252,10 +254,11 @@ def interaction(conditions: pd.DataFrame, measure: str, design: Any = None, cfg:
         handles += [Line2D([], [], color="#444444", marker=combo_marker[c], ls=combo_line[c], lw=1.0, ms=3.5,
                            label=", ".join(f"{style.factor_label(f, design, cfg)} = {style.level_label(v)}" for f, v in zip(trace_factors, c)))
                     for c in combos]
-    fig.legend(handles=handles, loc="outside lower center", ncol=max(1, len(handles)))
+    legend = fig.legend(handles=handles, loc="lower center", ncol=max(1, len(handles)))
     pct = f"{confidence * 100:g}"
     style.finish(fig, cfg, f"{MEASURE_TITLE.get(measure, measure)}: mean and {pct} % within-subject CI "
                  "(Cousineau-Morey); points = participants", synthetic)
+    style.fit_layout(fig, cfg, synthetic, legend)
     return fig
 
 

@@ -270,8 +270,9 @@ def friedman_choice(root: Path, params) -> dict | None:
 #: stems, figure keys' prefixes under reports/figures, the stage whose graph must hold it).
 ROLE_OUTPUTS = {
     "gain": ("No gain-change table", ("objective_gain_change", "objective_ff_change"), (), "objective"),
+    # the reclassification figures stay: without the role they are per level of the first factor
     "reference": ("No reference trajectories or reclassification by reference", ("hcr_", "reclassification_shares"),
-                  ("hcr/", "classify/reclassification_"), "hcr"),
+                  ("hcr/",), "hcr"),
 }
 
 
@@ -434,21 +435,44 @@ def screen_image(path: Path, max_width: int) -> tuple[str, int, int]:
     Kept in the report's cache folder (``data/cache/report/screen/``) by the figure's content
     digest and the width: a figure that did not change is not decoded and re-encoded again
     (about 0.2 s a figure), which is most of a re-built report's time."""
+    return screen_images([(path, max_width)])[0]
+
+
+def screen_images(requests: list[tuple[Path, int]], workers: int = 0) -> list[tuple[str, int, int]]:
+    """:func:`screen_image` of every (figure, max_width) of ``requests``, in their order.
+
+    The figures not kept yet (new or changed: after an added participant, most of them) are
+    downscaled in parallel (:func:`pipeline.parallel.map_runs`; ``workers=1``: in this process,
+    as for a single one); each is ~0.12 s of decoding and encoding, which on two cores took
+    1.6 s of the report's 2.5 s for 13 changed figures, serially.
+    """
     import json
 
     from pipeline.cache import file_digest, stage_cache
     from pipeline.io import write_text
+    from pipeline.parallel import map_runs
 
-    kept = stage_cache("report") / "screen" / f"{file_digest(path)}_{max_width}.json"
-    try:
-        uri, width, height = json.loads(kept.read_text())
-        return str(uri), int(width), int(height)
-    except (OSError, ValueError, TypeError):
-        pass  # not kept yet, or a damaged file: made anew
-    made = _screen_image(path, max_width)
-    kept.parent.mkdir(parents=True, exist_ok=True)
-    write_text(json.dumps(list(made)), kept)
-    return made
+    folder = stage_cache("report") / "screen"
+    kept = [folder / f"{file_digest(path)}_{max_width}.json" for path, max_width in requests]
+    out: list = [None] * len(requests)
+    for i, file in enumerate(kept):
+        try:
+            uri, width, height = json.loads(file.read_text())
+            out[i] = (str(uri), int(width), int(height))
+        except (OSError, ValueError, TypeError):
+            pass  # not kept yet, or a damaged file: made anew
+    todo = [i for i, made in enumerate(out) if made is None]
+    made = map_runs(_screen_job, [requests[i] for i in todo], workers=1 if len(todo) < 2 else workers,
+                    desc="figures", progress=False)
+    for i, result in zip(todo, made):
+        out[i] = tuple(result)
+        kept[i].parent.mkdir(parents=True, exist_ok=True)
+        write_text(json.dumps(list(result)), kept[i])
+    return out
+
+
+def _screen_job(request: tuple[Path, int]) -> tuple[str, int, int]:
+    return _screen_image(*request)
 
 
 def _screen_image(path: Path, max_width: int) -> tuple[str, int, int]:
@@ -558,16 +582,19 @@ def collect_items(root: Path, params, out: Path, stages, logs_synthetic, friedma
     pngs = [p for p in sorted(figures_dir.rglob("*.png"))
             if shown("figure", p.relative_to(figures_dir).with_suffix("").as_posix())]
     per_folder = pd.Series([p.parent for p in pngs]).value_counts() if pngs else pd.Series(dtype=int)
-    for path in pngs:
+    galleries = [bool(per_folder.get(p.parent, 0) > 6) for p in pngs]
+    if cfg.embed_figures:  # all at once: the changed ones are downscaled in parallel
+        screens = screen_images([(p, cfg.figure_max_width_px // 2 if g else cfg.figure_max_width_px)
+                                 for p, g in zip(pngs, galleries)])
+    for n, path in enumerate(pngs):
         key = path.relative_to(figures_dir).with_suffix("").as_posix()
         info = provenance(path, root, stages, mtimes)
         syn = bool(logs_synthetic) and info["stage"] in synthetic_stages
-        gallery = bool(per_folder.get(path.parent, 0) > 6)
+        gallery = galleries[n]
         item = Item("figure", key, captions.section_of(key), captions.figure_caption(path.stem, design), info, syn,
                     full=_rel(path, out), gallery=gallery, anchor="figure-" + key.replace("/", "-"))
         if cfg.embed_figures:
-            width = cfg.figure_max_width_px // 2 if gallery else cfg.figure_max_width_px
-            item.src = screen_image(path, width)[0]
+            item.src = screens[n][0]
         else:
             item.src = item.full
         if path.with_suffix(".pdf").exists():

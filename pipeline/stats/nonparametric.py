@@ -319,6 +319,12 @@ def pairwise_wilcoxon(data: pd.DataFrame, dv: str, within: str, subject: str, pa
     1       a       c  6  0.0  0.0335  0.1005
     2       b       c  4  0.0  0.0719  0.1437
     """
+    return _pairwise_wilcoxon(data, dv, within, subject, padjust)[0]
+
+
+def _pairwise_wilcoxon(data: pd.DataFrame, dv: str, within: str, subject: str, padjust: str) -> tuple[pd.DataFrame, np.ndarray]:
+    """:func:`pairwise_wilcoxon` and the subjects x levels array it tested (the subjects used), for
+    callers that need the differences too (without reshaping the data a second time)."""
     levels = _declared_levels(data[within])
     if len(levels) < 2:
         raise ValueError(f"pairwise_wilcoxon needs at least two levels of '{within}', got {levels}")
@@ -344,7 +350,7 @@ def pairwise_wilcoxon(data: pd.DataFrame, dv: str, within: str, subject: str, pa
     pairs = pd.DataFrame(rows, columns=["level_a", "level_b", "n", "V", "z", "p"])
     pairs["p_adj"] = adjust_pvalues(pairs["p"], padjust)
     pairs["n_excluded"] = len(excluded)
-    return pairs
+    return pairs, used
 
 
 def dunn_test(data: pd.DataFrame, dv: str, between: str, padjust: str = "holm") -> pd.DataFrame:

@@ -229,7 +229,7 @@ def pairwise_wilcoxon_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
         p_adj, n_excluded, apa, friedman_followup``.
     """
     from pipeline.stats.apa import apa_z
-    from pipeline.stats.nonparametric import _complete_wide, pairwise_wilcoxon
+    from pipeline.stats.nonparametric import _pairwise_wilcoxon
 
     follows = wilcoxon_factors(cfg, design)[0]
     rows = []
@@ -245,8 +245,8 @@ def pairwise_wilcoxon_within(scored: pd.DataFrame, cfg, design) -> pd.DataFrame:
                         mask &= (in_group[other] == level).to_numpy()
                     data = in_group[mask]
                     data = data.assign(**{factor: pd.Categorical(data[factor], categories=levels)})
-                    pairs = pairwise_wilcoxon(data, measure, factor, "participant", padjust="holm")
-                    used, _ = _complete_wide(data, measure, factor, "participant", levels, "pairwise_wilcoxon")
+                    # the tests and the array they used (the differences' medians), reshaped once
+                    pairs, used = _pairwise_wilcoxon(data, measure, factor, "participant", "holm")
                     position = {lv: i for i, lv in enumerate(levels)}
                     for pair in pairs.to_dict("records"):
                         i, j = position[pair["level_a"]], position[pair["level_b"]]

@@ -150,7 +150,9 @@ def test_reclassification_groups_in_separate_panels_with_labelled_integer_scale(
     # design order B before A, two gains each, both directions
     assert len(titles) == 8 and titles[0].startswith("B") and titles[2].startswith("A")
     # left curves: B at 0.5 (participant 3) and 0.92 (4) kept; A at 0.5 (1) kept, at 0.92 (2) not
-    assert [t.split(": ")[1] for t in titles[:4]] == ["1/1 kept", "1/1 kept", "1/1 kept", "0/1 kept"]
+    # each title: group, condition, drivers kept (one line each: no title wider than its panel pitch)
+    assert [t.splitlines() for t in titles[:2]] == [["B", "gain=1", "1/1 kept"], ["B", "gain=2", "1/1 kept"]]
+    assert [t.splitlines()[-1] for t in titles[:4]] == ["1/1 kept", "1/1 kept", "1/1 kept", "0/1 kept"]
     bars = [ax for ax in fig.axes if ax.get_ylabel() == "drivers [-]"]
     assert len(bars) == 1 and _integer_ticks(bars[0].get_yticks())
     plt.close(fig)
@@ -243,3 +245,67 @@ def test_questionnaire_figures_at_double_width_and_without_titles_in_journal_mod
             if titled:
                 assert "real questionnaire data" in fig._suptitle.get_text()
             plt.close(fig)
+
+
+def _tick_labels(ax):
+    """The tick labels drawn (matplotlib keeps labels of ticks beyond the view limits, undrawn)."""
+    out = []
+    for ticks, labels, (lo, hi) in [(ax.get_xticks(), ax.get_xticklabels(), sorted(ax.get_xlim())),
+                                    (ax.get_yticks(), ax.get_yticklabels(), sorted(ax.get_ylim()))]:
+        out += [label for tick, label in zip(ticks, labels) if lo - 1e-9 <= tick <= hi + 1e-9]
+    return out
+
+
+def _overlaps(fig, texts):
+    """Pairs of the given texts whose drawn boxes overlap (after a draw)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = [(t.get_text()[:20], t.get_window_extent(renderer)) for t in texts if t.get_visible() and t.get_text().strip()]
+    return [(a, b) for n, (a, ba) in enumerate(boxes) for b, bb in boxes[n + 1:] if ba.overlaps(bb)]
+
+
+def test_reclassification_fixed_layout_keeps_titles_labels_and_panels_apart():
+    """The many-panel figure is laid out once (no layout engine): titles do not touch each other
+    or the panels' tick labels, every panel is inside the figure, the colour bar beside them."""
+    from pipeline.classify.figures import reclassification_figure
+
+    design = DesignConfig(groups=["curve_cutters", "R3L5"], within={"cond": ["low", "mid"], "gain": [0.5, 0.92, 1.5]},
+                          training=[])
+    by = by_driver().assign(group=["curve_cutters", "curve_cutters", "R3L5", "R3L5"] * 2, gain=[0.5, 0.92, 1.5, 0.5] * 2)
+    for cfg in (SINGLE, JOURNAL):
+        fig = reclassification_figure(by, "mid", True, cfg, design)
+        assert fig.get_layout_engine() is None
+        panels = [ax for ax in fig.axes if ax.get_title()]
+        assert len(panels) == 2 * 2 * 3
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        texts = [ax.title for ax in panels] + [t for ax in panels for t in _tick_labels(ax)]
+        texts += [ax.xaxis.label for ax in panels] + [ax.yaxis.label for ax in panels] + list(fig.texts)  # title, stamp
+        assert not _overlaps(fig, texts)
+        whole = fig.bbox
+        for ax in fig.axes:
+            box = ax.get_tightbbox(renderer)
+            assert box.x0 >= whole.x0 - 1 and box.x1 <= whole.x1 + 1 and box.y0 >= whole.y0 - 1 and box.y1 <= whole.y1 + 1
+        bar = fig.axes[-1]
+        assert bar.get_ylabel() == "drivers [-]" and bar.get_position().x0 > max(ax.get_position().x1 for ax in panels)
+        _check_print(fig, 180, cfg)
+        plt.close(fig)
+
+
+def test_interaction_laid_out_once_without_overlaps():
+    """The interaction figure is laid out by one tight-layout pass: no layout engine is left for
+    savefig to run again, and the legend, the stamp, titles and labels stay apart."""
+    from pipeline.objective.figures import interaction
+
+    fig = interaction(conditions(), "driver_torque_nm", DESIGN, SINGLE, synthetic=True)
+    assert fig.get_layout_engine() is None
+    legend = fig.legends[0]
+    texts = [ax.title for ax in fig.axes] + [ax.xaxis.label for ax in fig.axes] + [ax.yaxis.label for ax in fig.axes]
+    texts += [t for ax in fig.axes for t in _tick_labels(ax)] + list(fig.texts)
+    assert not _overlaps(fig, texts)
+    renderer = fig.canvas.get_renderer()
+    box = legend.get_window_extent(renderer)
+    assert all(not box.overlaps(ax.get_tightbbox(renderer)) for ax in fig.axes)
+    assert all(not box.overlaps(t.get_window_extent(renderer)) for t in fig.texts)  # the stamp
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.x1 and box.y0 >= 0
+    plt.close(fig)
