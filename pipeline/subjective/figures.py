@@ -42,8 +42,12 @@ _PALETTE = ("#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#
 _MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
-def _factor_label(design, factor: str) -> str:
-    """Axis wording of a factor: what its role says it is (the factor's own name otherwise)."""
+def _factor_label(design, factor: str, figures_cfg=None) -> str:
+    """Axis wording of a factor: the lab's label (``figures.factor_labels``), else what its role
+    says it is, else the factor's own name."""
+    labels = getattr(figures_cfg, "factor_labels", None) or {}
+    if factor in labels:
+        return labels[factor]
     if factor == design.reference_factor:
         return f"reference trajectory ({factor})"
     if factor == design.gain_factor:
@@ -213,11 +217,11 @@ def cars_figure(scored: pd.DataFrame, descriptives: pd.DataFrame, cfg, design, e
             ax.annotate(_level_label(design, first, level), xy=(centre, 0), xycoords=ax.get_xaxis_transform(),
                         xytext=(0, -14), textcoords="offset points", ha="center", va="top", fontsize=8, fontweight="bold",
                         color=level_colours[level] if colour_levels else "black", annotation_clip=False)
-        inner_label = " x ".join(_factor_label(design, f) for f in others)
-        ax.set_xlabel(f"{inner_label} within each {_factor_label(design, first)}", labelpad=16)
+        inner_label = " x ".join(_factor_label(design, f, figures_cfg) for f in others)
+        ax.set_xlabel(f"{inner_label} within each {_factor_label(design, first, figures_cfg)}", labelpad=16)
     else:
         ax.set_xticklabels([_level_label(design, first, level) for level in design.within[first]])
-        ax.set_xlabel(_factor_label(design, first))
+        ax.set_xlabel(_factor_label(design, first, figures_cfg))
     ax.set_xlim(-0.6, len(slots) - 0.4)
     ax.set_ylim(0.2, 10.6)
     ax.set_yticks(range(1, 11))
