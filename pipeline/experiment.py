@@ -68,6 +68,14 @@ RESERVED_COLUMNS = (
     "curve", "kind", "status", "class", "label", "manual_class", "condition", "measure", "effect", "source",
     "level", "level_a", "level_b", "contrast", "estimate", "n", "mean", "sd", "median", "by", "spec", "family",
     "value", "session", "group_label", "reading", "quantity", "subset", "hypothesis", "verdict", "reference_file",
+    # per-curve and questionnaire columns beside the factors
+    "n_curves", "complete", "run_key", "entry_side", "transitions", "reason", "station_start", "t_start",
+    "conflict_definition", "cars", "confidence", "usefulness", "satisfaction", "iqr", "n_missing",
+    *(f"q{i}" for i in range(1, 10)),
+    # the metrics of the condition table (pipeline.metrics.curves.METRIC_COLUMNS)
+    "driver_torque_nm", "hsc_torque_nm", "feedback_torque_nm", "feedforward_torque_nm", "conflict_time_pct",
+    "conflict_torque_nm", "conflict_torque_all_nm", "srr_per_min", "tlc_min_s", "sdlp_m", "lat_acc_max_mps2",
+    "lane_exceedances", "lane_exceedance_s", "steering_entropy",
 )
 
 

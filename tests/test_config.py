@@ -174,3 +174,27 @@ def test_range_boundaries_are_accepted():
     params = parse_params({"sim": {"controller": {"K_LoHS": 1.0}, "grid_k_lohs": [0.0, 1.0]}, "synth": {"seed": 0, "training_ff": 1.0}})
     assert params.sim.controller.K_LoHS == 1.0 and params.sim.grid_k_lohs == [0.0, 1.0]
     assert parse_params({"sim": {"controller": {"K_LoHS": 0.0}}}).sim.controller.K_LoHS == 0.0
+
+
+def test_a_factor_named_like_a_table_column_is_refused_with_the_reserved_names():
+    """Issue 23: a factor may not take the name of a column the tables have for something else
+    (no table gets two columns of one name); `reference` and `gain` stay free for a lab's factors."""
+    from pipeline.experiment import RESERVED_COLUMNS
+    from pipeline.metrics.curves import METRIC_COLUMNS
+
+    assert set(METRIC_COLUMNS) <= set(RESERVED_COLUMNS)
+    assert not {"reference", "gain", "hcr", "ff"} & set(RESERVED_COLUMNS)
+    for name in ("phase", "cars", "q3", "driver_torque_nm", "status"):
+        with pytest.raises(PipelineError, match=f"within factor '{name}'.*reserved: participant, group"):
+            parse_params({"design": {"within": {name: ["a", "b"]}, "training": []}})
+    parse_params({"design": {"within": {"reference": ["a", "b"], "gain": [1, 2]}, "training": [],
+                             "roles": {"reference": "reference", "gain": "gain"}}})
+
+
+def test_roles_must_name_declared_factors():
+    with pytest.raises(PipelineError, match="design.roles.gain names 'ff'"):
+        parse_params({"design": {"within": {"trajectory": ["a", "b"]}, "training": [], "roles": {"gain": "ff"}}})
+    with pytest.raises(PipelineError, match="both the reference and the gain"):
+        parse_params({"design": {"within": {"t": ["a", "b"]}, "training": [], "roles": {"reference": "t", "gain": "t"}}})
+    with pytest.raises(PipelineError, match="1 to 3"):
+        parse_params({"design": {"within": {f"f{i}": ["a", "b"] for i in range(4)}, "training": []}})
