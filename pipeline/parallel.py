@@ -103,42 +103,8 @@ def _parent_death_signal(signum: int) -> bool:
 @functools.lru_cache(maxsize=1)
 def _libc() -> ctypes.CDLL:
     # found once per process: ctypes.util.find_library runs `ldconfig -p` (~1.5 ms), and every
-    # pool worker asks twice (prctl, mallopt); a forked worker inherits the parent's answer
+    # pool worker asks for prctl; a forked worker inherits the parent's answer
     return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-
-
-#: glibc's mallopt parameters (malloc.h)
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
-#: Arrays up to this size come from the heap, not from a fresh mmap of their own.
-MMAP_THRESHOLD_BYTES = 4 << 20
-#: Free heap a process keeps instead of giving it back to the system at once.
-TRIM_THRESHOLD_BYTES = 128 << 20
-_ALLOCATOR_TUNED = False
-
-
-def tune_allocator() -> bool:
-    """Let glibc's malloc keep the memory of a run's arrays for the next run (once per process).
-
-    A canonical run's channels are arrays of ~170 kB (21 k samples), above glibc's default
-    mmap threshold (128 kB, raised only by frees of such blocks) and its heap-trim threshold:
-    without this, many of a run's temporaries are fresh pages, zeroed by the kernel and faulted
-    in one by one, then handed back. The metrics of a run spent ~1/5 of their time so (6.0 ->
-    4.9 ms per demo run, benchmarks/bench_metrics.py). Costs at most
-    :data:`TRIM_THRESHOLD_BYTES` of kept free memory per process. Not glibc (macOS, musl):
-    nothing changes, False.
-    """
-    global _ALLOCATOR_TUNED
-    if _ALLOCATOR_TUNED:
-        return True
-    if not sys.platform.startswith("linux"):
-        return False
-    try:
-        mallopt = _libc().mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
-    _ALLOCATOR_TUNED = bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)) and bool(mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES))
-    return _ALLOCATOR_TUNED
 
 
 def _watch_parent(parent_pid: int) -> None:
@@ -162,7 +128,6 @@ def _init_worker(parent_pid: int) -> None:
     # for the same cores (the metrics of the demo ran ~10 % slower with them)
     if "pyarrow" in sys.modules:
         sys.modules["pyarrow"].set_cpu_count(1)
-    tune_allocator()
 
 
 def _run_one(func: Callable[..., T], item: Any) -> T:
@@ -295,7 +260,6 @@ def map_runs(
         chunks = [items[i:i + MAX_CHUNK] for i in range(0, len(items), MAX_CHUNK)]
         return [r for chunk in _map_dask(functools.partial(_run_batch, call), chunks, address, desc, show) for r in chunk]
     if n == 1:
-        tune_allocator()
         call = func if shared is None else _with_shared(func, shared)
         if batched:
             size = min(MAX_CHUNK, len(items))

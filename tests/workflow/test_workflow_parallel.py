@@ -128,44 +128,6 @@ def test_a_stage_on_a_local_dask_cluster_equals_local_processes(tmp_path):
     pd.testing.assert_frame_equal(local, remote)
 
 
-def _mmapped_blocks_for_a_2mb_array(_):
-    import ctypes
-    import ctypes.util
-
-    import numpy as np
-
-    class MallInfo2(ctypes.Structure):
-        _fields_ = [(name, ctypes.c_size_t) for name in
-                    ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]
-
-    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-    libc.mallinfo2.restype = MallInfo2
-    before = libc.mallinfo2().hblks
-    held = np.ones(2 ** 18)  # 2 MiB: above glibc's default mmap threshold, below the tuned one
-    during = libc.mallinfo2().hblks
-    del held
-    return during - before
-
-
-def test_workers_take_run_sized_arrays_from_the_heap():
-    """tune_allocator: a run's arrays come from malloc's heap, not from an mmap each (fresh,
-    kernel-zeroed pages per array); serial runs and pool workers alike."""
-    import ctypes
-    import ctypes.util
-    import sys
-
-    from pipeline import parallel
-
-    try:
-        ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallinfo2  # noqa: B018
-    except (OSError, AttributeError):
-        pytest.skip("not glibc >= 2.33")
-    assert sys.platform.startswith("linux")
-    assert set(map_runs(_mmapped_blocks_for_a_2mb_array, [0, 1, 2, 3], workers=2)) == {0}
-    assert map_runs(_mmapped_blocks_for_a_2mb_array, [0], workers=1) == [0]
-    assert parallel.tune_allocator() is True
-
-
 def _batch_work(xs, shared):
     import os
 
