@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from pipeline.config import load_params  # noqa: E402
-from pipeline.metrics.stage import compute_metrics, list_runs  # noqa: E402
+from pipeline.metrics.tables import compute_metrics, list_runs  # noqa: E402
 from pipeline.road.geometry import default_road, road_from_config  # noqa: E402
 from pipeline.schema import RunMeta, read_run, write_run  # noqa: E402
 

@@ -23,7 +23,7 @@ def main() -> None:
     from pipeline.road.geometry import default_road
     from pipeline.synth.driver import class_driver
     from pipeline.synth.generate import generate_experiment
-    from pipeline.synth.run import Loop, simulate_run
+    from pipeline.synth.run_log import Loop, simulate_run
 
     params = load_params()
     road = default_road()

@@ -29,7 +29,7 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.classify.run import run_classify
+    from pipeline.classify.tables import run_classify
     from pipeline.road.geometry import road_from_config
 
     runs_dir = runs_folder(args, params)

@@ -39,7 +39,7 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.hcr.run import run_hcr
+    from pipeline.hcr.references import run_hcr
     from pipeline.road.geometry import road_from_config
 
     runs_dir = runs_folder(args, params)

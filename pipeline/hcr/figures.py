@@ -15,7 +15,7 @@ def hcr_traces(profiles: pd.DataFrame, band_m: float = 0.1, synthetic: bool = Fa
     """Lateral offset against station from curve start: every personalised profile (thin grey)
     and every class average (coloured), left and right curves side by side.
 
-    ``profiles`` is the long table of :func:`pipeline.hcr.run.profiles_long`; ``cfg`` the
+    ``profiles`` is the long table of :func:`pipeline.hcr.references.profiles_long`; ``cfg`` the
     ``figures`` section; ``design`` gives the colour of each reference level (its order among
     the levels of the reference factor, ``design.roles.reference``, as in every other figure).
     Double column width.

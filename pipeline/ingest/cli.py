@@ -23,7 +23,7 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.ingest.ingest import find_manifests, ingest_manifest
+    from pipeline.ingest.canonical import find_manifests, ingest_manifest
 
     manifests = [args.runs or params.experiment.manifest]
     if args.extra_manifests:

@@ -65,7 +65,7 @@ def _fields_of_first_row(line: str) -> list[int]:
 
 def read_joan_log(path: Path, columns: Iterable[str] | None, text_columns: set[str] = frozenset()):
     """A JOAN data-recorder CSV: header ``a.b, c.d``, rows of ``str()`` values, lists expanded."""
-    from pipeline.ingest.readers import _arrow_to_numpy, _wanted, check_duplicated
+    from pipeline.ingest.columns import _arrow_to_numpy, _wanted, check_duplicated
 
     data = Path(path).read_bytes()
     first_nl = data.find(b"\n")

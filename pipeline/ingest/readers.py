@@ -14,7 +14,6 @@ either way and matrices are transposed back before being rejected as "not a vect
 from __future__ import annotations
 
 import dataclasses
-import fnmatch
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -28,6 +27,7 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 from pipeline.errors import PipelineError, need_extra
+from pipeline.ingest.columns import _arrow_to_numpy, _wanted, check_duplicated
 
 CSV_SUFFIXES = (".csv", ".txt", ".tsv", ".dat", ".asc")
 PARQUET_SUFFIXES = (".parquet", ".pq")
@@ -92,33 +92,6 @@ def read_log(path: str | Path, columns: Iterable[str] | None = None, text: TextF
         f"unknown log format '{suffix}'", file=path,
         hint=f"logs are text ({', '.join(CSV_SUFFIXES)}), Parquet ({', '.join(PARQUET_SUFFIXES)}) or MATLAB (.mat)",
     )
-
-
-def _wanted(columns: Iterable[str] | None, available: list[str]) -> list[str]:
-    """The available columns named by ``columns`` (names or glob patterns), each once, in order."""
-    if columns is None:
-        return list(dict.fromkeys(available))
-    have = set(available)
-    out: list[str] = []
-    for c in dict.fromkeys(columns):
-        if c in have:
-            out.append(c)
-        elif any(ch in c for ch in "*?["):
-            out += fnmatch.filter(available, c)
-    return list(dict.fromkeys(out))
-
-
-def check_duplicated(names: list[str], wanted: Iterable[str], file: Path, where: str = "column") -> None:
-    """A column that is read and occurs twice in the file is an error (which copy is right is unknown)."""
-    wanted = set(wanted)
-    seen: dict[str, int] = {}
-    for i, name in enumerate(names):
-        if name in seen and name in wanted:
-            raise PipelineError(
-                f"{where} '{name}' occurs twice (positions {seen[name] + 1} and {i + 1}); which one is the channel is unknown",
-                file=file, column=name, hint="rename or remove one of the two in the export",
-            )
-        seen.setdefault(name, i)
 
 
 # -- text (CSV, whitespace-delimited, .dat) --------------------------------------------------
@@ -369,12 +342,6 @@ def read_parquet_log(path: Path, columns: Iterable[str] | None) -> tuple[Columns
     except (OSError, pa.ArrowException) as err:
         raise PipelineError(f"cannot read Parquet: {err}", file=path, hint="the file is damaged or not Parquet; re-export it") from None
     return {c: _arrow_to_numpy(table.column(c)) for c in wanted}, names
-
-
-def _arrow_to_numpy(col: pa.ChunkedArray) -> np.ndarray:
-    if pa.types.is_floating(col.type) or pa.types.is_integer(col.type) or pa.types.is_boolean(col.type):
-        return col.cast(pa.float64()).to_numpy()  # nulls -> NaN
-    return col.to_numpy(zero_copy_only=False)
 
 
 # -- MATLAB --------------------------------------------------------------------------------

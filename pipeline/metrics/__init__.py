@@ -8,8 +8,10 @@ from pipeline._lazy import lazy_exports
 
 __getattr__, __all__ = lazy_exports(__name__, {
     'pipeline.metrics.conflict': ['DEFINITIONS', 'thesis_conflict_mask', 'conflict_summary', 'phase_conflict'],
-    'pipeline.metrics.curves': ['METRIC_COLUMNS', 'curve_metrics', 'curve_windows'],
+    'pipeline.metrics.phase_metrics': ['METRIC_COLUMNS'],
+    'pipeline.metrics.batch': ['curve_metrics'],
+    'pipeline.metrics.layout': ['curve_windows'],
     'pipeline.metrics.driving': ['steering_reversal_rate', 'steering_reversal_rates', 'frenet_kinematics', 'time_to_line_crossing', 'sd_lateral_position'],
     'pipeline.metrics.aggregate': ['aggregate_conditions'],
-    'pipeline.metrics.stage': ['run_metrics'],
+    'pipeline.metrics.tables': ['run_metrics'],
 })

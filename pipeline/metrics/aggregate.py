@@ -10,7 +10,7 @@ from __future__ import annotations
 import pandas as pd
 
 from pipeline.errors import PipelineError
-from pipeline.metrics.curves import METRIC_COLUMNS
+from pipeline.metrics.phase_metrics import METRIC_COLUMNS
 from pipeline.schema import table_factors
 
 

@@ -32,7 +32,7 @@ def handle(args, params) -> int:
     import pandas as pd
 
     from pipeline.metrics.conflict import get_definition
-    from pipeline.metrics.stage import run_metrics
+    from pipeline.metrics.tables import run_metrics
 
     definition = args.definition or params.metrics.conflict_definition
     get_definition(definition)

@@ -73,7 +73,7 @@ def conflict_summary(mask: np.ndarray, torque_driver: np.ndarray, torque_hsc: np
 # samples provides (WindowTorques.window_max_abs, prep_mean_abs): here 2-D arrays, one row per
 # curve window and one column per sample (shorter windows padded with NaN), so that all curves
 # of a run -- or of many runs -- are evaluated in one vectorised pass; the curve metrics lay
-# the windows end to end instead (pipeline.metrics.curves.FlatWindowTorques).
+# the windows end to end instead (pipeline.metrics.layout.FlatWindowTorques).
 
 
 @dataclass(frozen=True)
@@ -165,7 +165,7 @@ def _threshold_max(values: np.ndarray, run_max, w: WindowTorques, p: ConflictPar
                             hint=f"use one of {', '.join(MAX_WINDOWS)}")
     if run_max is None:
         raise PipelineError(f"max|{name}| over the run is not known for these windows", column="metrics.conflict_max_window",
-                            hint="lay the windows out with pipeline.metrics.curves.window_torques, which records it")
+                            hint="lay the windows out with pipeline.metrics.layout.window_torques, which records it")
     return w.per_window(run_max)
 
 

@@ -34,7 +34,7 @@ def register(subparsers) -> None:
 def handle(args, params) -> int:
     import pandas as pd
 
-    from pipeline.objective.stage import left_out, read_conditions, run_figures, run_tables
+    from pipeline.objective.tables import left_out, read_conditions, run_figures, run_tables
     from pipeline.road.geometry import road_from_config
 
     conditions = read_conditions(args.conditions)

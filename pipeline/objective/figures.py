@@ -2,7 +2,7 @@
 
 Each function takes tables/arrays, the design (``params.design``: group and level order) and
 the ``figures`` section (width, journal mode) and returns a matplotlib figure drawn at print
-width; :func:`pipeline.objective.stage.run_figures` saves them. Figures made from synthetic
+width; :func:`pipeline.objective.tables.run_figures` saves them. Figures made from synthetic
 data carry the synthetic stamp and say so in their title (in journal mode: in the file name).
 """
 

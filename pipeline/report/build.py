@@ -18,7 +18,7 @@ The report never presents stale numbers as current: every table and figure carri
 was computed and the inputs of the stage that made it (from the stage graph), and is flagged
 STALE when any of those inputs is newer than it. Whether the logs are synthetic comes from the
 ingested run index's ``synthetic`` column; a failing stage marks an existing report with
-:func:`mark_report_failed`.
+:func:`pipeline.report.banner.mark_report_failed`.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ import pandas as pd
 import yaml
 
 from pipeline.report import captions
+from pipeline.report.banner import FAILED_BEGIN, FAILED_END, mark_report_failed  # noqa: F401  (their old home)
 from pipeline.report.hypotheses import apa_anova, applied_anova, evaluate_hypotheses, fmt_p
 
 TEMPLATES = Path(__file__).parent / "templates"
@@ -547,7 +548,7 @@ def collect_items(root: Path, params, out: Path, stages, logs_synthetic, friedma
         elif stem == "objective_anova":
             item.html = anova_apa_html(df, params.stats.alpha)
         elif stem == "sensitivity":
-            from pipeline.sensitivity.stage import largest_changes
+            from pipeline.sensitivity.readings import largest_changes
 
             # the full table has every quantity of every reading; the report shows what moved most
             item.html = ("<p class='note'>Per reading, the three quantities that changed most: an ANOVA effect whose "
@@ -723,37 +724,3 @@ def build_report(root: Path, params, out: Path, verdicts: list | None = None) ->
     env = _environment(root, template)
     name = Path(template).name if template is not None else GENERIC_TEMPLATE
     return env.get_template(name).render(**build_context(root, params, Path(out), verdicts))
-
-
-# -- a failed stage -------------------------------------------------------------------------------
-FAILED_BEGIN, FAILED_END = "<!-- hsc:failed-stage -->", "<!-- /hsc:failed-stage -->"
-
-
-def mark_report_failed(report_path: Path, stage: str, when: datetime | str, command_hint: str) -> bool:
-    """Put a visible banner on an existing report: ``stage`` failed at ``when``; run ``command_hint``.
-
-    The banner goes right after ``<body>`` (a previous failure banner is replaced, so there is
-    at most one), and the file is rewritten atomically. Returns False, doing nothing, when there
-    is no report at ``report_path``. The next successful ``hsc report`` writes a fresh report
-    without it.
-    """
-    from pipeline.io import write_text
-
-    report_path = Path(report_path)
-    if not report_path.is_file():
-        return False
-    text = report_path.read_text(encoding="utf-8")
-    when_text = when.isoformat(timespec="seconds") if isinstance(when, datetime) else str(when)
-    banner = (f"{FAILED_BEGIN}<div class='failed' role='alert' id='failed-stage' style='border:3px solid #b00000;"
-              f"background:#ffe9e9;padding:.6em 1em;margin:1em 0;font-weight:bold'>Stage <code>{html.escape(stage)}</code> "
-              f"failed at {html.escape(when_text)}: the results below come from an earlier run and may be out of date. "
-              f"Fix the error and run <code>{html.escape(command_hint)}</code>.</div>{FAILED_END}")
-    start, end = text.find(FAILED_BEGIN), text.find(FAILED_END)
-    if start != -1 and end != -1:
-        text = text[:start] + banner + text[end + len(FAILED_END):]
-    else:
-        m = re.search(r"<body[^>]*>", text, flags=re.IGNORECASE)
-        at = m.end() if m else 0
-        text = text[:at] + banner + text[at:]
-    write_text(text, report_path)
-    return True

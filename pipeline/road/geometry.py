@@ -317,7 +317,7 @@ def road_from_centreline(xy: np.ndarray, smoothing_m: float = 5.0, curvature_thr
     """
     from types import SimpleNamespace
 
-    from pipeline.segment.segment import curves_from_curvature
+    from pipeline.road.curves import curves_from_curvature
 
     station, kappa = polyline_curvature(xy, smoothing_m)
     rule = SimpleNamespace(curvature_threshold=curvature_threshold, min_curve_length_m=min_curve_length_m,
@@ -465,7 +465,8 @@ def read_road_table(path: str | Path, what: str, required: list[str], hint: str)
         The file cannot be read, has no header or delimiter, lacks a required column, or a
         row has a different number of fields than the header.
     """
-    from pipeline.ingest.readers import TextFormat, check_duplicated, detect_text_layout, text_encoding
+    from pipeline.ingest.columns import check_duplicated
+    from pipeline.ingest.readers import TextFormat, detect_text_layout, text_encoding
 
     path = Path(path)
     try:

@@ -6,5 +6,6 @@ Public names are imported on first use (pipeline._lazy).
 from pipeline._lazy import lazy_exports
 
 __getattr__, __all__ = lazy_exports(__name__, {
-    'pipeline.segment.segment': ['SEGMENT_COLUMNS', 'curves_from_curvature', 'phase_slices', 'run_segment', 'segment_columns', 'segment_run', 'segment_runs', 'time_at_station'],
+    'pipeline.road.curves': ['curves_from_curvature'],
+    'pipeline.segment.curves': ['SEGMENT_COLUMNS', 'phase_slices', 'run_segment', 'segment_columns', 'segment_run', 'segment_runs', 'time_at_station'],
 })

@@ -25,7 +25,7 @@ def register(subparsers) -> None:
 
 def handle(args, params) -> int:
     from pipeline.road.geometry import road_from_config
-    from pipeline.segment.segment import run_segment
+    from pipeline.segment.curves import run_segment
 
     runs_dir = runs_folder(args, params)
     table = run_segment(runs_dir, args.out, params.segment, road_from_config(params.road, params.ingest.frame), reuse=not args.recompute)

@@ -7,5 +7,5 @@ from pipeline._lazy import lazy_exports
 
 __getattr__, __all__ = lazy_exports(__name__, {
     'pipeline.sensitivity.headline': ['class_quantities', 'condition_quantities', 'gain_change', 'ff_change', 'compare'],
-    'pipeline.sensitivity.stage': ['Reading', 'plan', 'sensitivity_table', 'largest_changes'],
+    'pipeline.sensitivity.readings': ['Reading', 'plan', 'sensitivity_table', 'largest_changes'],
 })

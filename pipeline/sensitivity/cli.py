@@ -31,7 +31,7 @@ def register(subparsers) -> None:
 def handle(args, params) -> int:
     from pipeline.io import write_csv
     from pipeline.sensitivity.figures import write_figures
-    from pipeline.sensitivity.stage import sensitivity_table
+    from pipeline.sensitivity.readings import sensitivity_table
 
     table = sensitivity_table(runs_folder(args, params), params, args.processed, workers=args.workers,
                               reuse=not args.recompute)

@@ -34,7 +34,11 @@ def parse_reading(text: str) -> tuple[str, str, object]:
     import yaml
     from pydantic import ValidationError
 
-    from pipeline.config import section_models
+    # the reading sections' own models, not pipeline.config.section_models: that module loads
+    # this one (every section's model), so importing it back would close a circle
+    from pipeline.classify.config import Config as ClassifyConfig
+    from pipeline.metrics.config import Config as MetricsConfig
+    from pipeline.segment.config import Config as SegmentConfig
 
     head, sep, raw = str(text).partition("=")
     section, dot, key = head.strip().partition(".")
@@ -42,7 +46,7 @@ def parse_reading(text: str) -> tuple[str, str, object]:
         raise ValueError(f"reading {text!r} is not 'section.key=value' (e.g. metrics.day2_runs=first)")
     if section not in READING_SECTIONS:
         raise ValueError(f"reading {text!r}: section {section!r} is not an analysis section ({', '.join(READING_SECTIONS)})")
-    model = section_models()[section]
+    model = {"classify": ClassifyConfig, "segment": SegmentConfig, "metrics": MetricsConfig}[section]
     if key not in model.model_fields or key in NOT_ANALYSIS_KEYS:
         raise ValueError(f"reading {text!r}: {section}.{key} is not an analysis option of {section}")
     try:

@@ -10,4 +10,4 @@ validate, score one file), :mod:`.config` (the section and the Friedman factor),
 
 from pipeline._lazy import lazy_exports
 
-__getattr__, __all__ = lazy_exports(__name__, {"pipeline.subjective.run": ["run_subjective"]})
+__getattr__, __all__ = lazy_exports(__name__, {"pipeline.subjective.tables": ["run_subjective"]})

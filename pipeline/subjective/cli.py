@@ -29,7 +29,7 @@ def register(subparsers) -> None:
 
 
 def _handle(args, params) -> int:
-    from pipeline.subjective.run import run_subjective
+    from pipeline.subjective.tables import run_subjective
     from pipeline.workflow.paths import ADDED
 
     data = args.data if args.data is not None else params.experiment.questionnaires

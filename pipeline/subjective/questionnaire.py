@@ -313,15 +313,19 @@ def check_participant_groups(group: pd.Series, path: Path, design) -> pd.Series:
     return pd.Series(groups.to_numpy(), index=group.index.astype(str), name="group")
 
 
+def id_key(participant) -> str:
+    """A participant id as a comparable text: ``'07'``, ``7`` and ``'7'`` are one participant, ``'P7'`` another."""
+    text = str(participant).strip()
+    return str(int(text)) if text.isdigit() else text
+
+
 def _check_participants(table: pd.DataFrame, path: Path, participants: pd.Series) -> None:
     """Each participant of the questionnaires is in participants.csv, in the same group."""
     problems = _Problems(path)
-    from pipeline.subjective.sources import id_key as _id_key
-
-    known = {_id_key(p): g for p, g in participants.items()}
+    known = {id_key(p): g for p, g in participants.items()}
     for _, rows in table.groupby("participant", sort=False):
         rec = rows.iloc[0]
-        key = _id_key(rec["participant"])
+        key = id_key(rec["participant"])
         if key not in known:
             problems.add(int(rec["row"]), "participant", f"participant {rec['participant']} is not in participants.csv")
         elif known[key] != rec["group"]:

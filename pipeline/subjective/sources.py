@@ -25,6 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 from pipeline.errors import PipelineError
+from pipeline.subjective.questionnaire import id_key
 
 #: The answer file of an added participant, in its folder (and the default one in ``--logs``).
 QUESTIONNAIRES = "questionnaires.csv"
@@ -53,12 +54,6 @@ def questionnaire_files(main: str | Path | None, added_dir: str | Path | None) -
     """``main`` (the experiment's questionnaire file, or None) and each added participant's questionnaires.csv that exists."""
     files = [Path(main)] if main is not None else []
     return files + [d / QUESTIONNAIRES for d in added_folders(added_dir) if (d / QUESTIONNAIRES).is_file()]
-
-
-def id_key(participant) -> str:
-    """A participant id as a comparable text: ``'07'``, ``7`` and ``'7'`` are one participant, ``'P7'`` another."""
-    text = str(participant).strip()
-    return str(int(text)) if text.isdigit() else text
 
 
 def read_all_participants(main: str | Path | None, added_dir: str | Path | None) -> pd.DataFrame:

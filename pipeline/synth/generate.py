@@ -197,8 +197,8 @@ def _simulate_task(task: dict) -> dict:
     from pipeline.classify.classify import classify_run, off_road_limit_m
     from pipeline.hcr.hcr import curve_profiles, profile_grid
     from pipeline.schema import RunMeta, write_run
-    from pipeline.segment.segment import segment_run
-    from pipeline.synth.run import Controller, Loop, simulate_run
+    from pipeline.segment.curves import segment_run
+    from pipeline.synth.run_log import Controller, Loop, simulate_run
 
     params, road = _WORKER["params"], _WORKER["road"]
     cfg = params.synth
@@ -298,7 +298,7 @@ def build_references(profiles, classes: pd.DataFrame, hcrs: list[str], participa
     centre = centreline_profiles(profiles.station_rel_m, hcfg.centreline, road, params.sim)
     class_profiles, class_drivers = profiles, classes
     if hcfg.class_average_source != "day1":
-        from pipeline.hcr.run import earlier_day1_source
+        from pipeline.hcr.references import earlier_day1_source
 
         class_profiles, class_drivers = earlier_day1_source(hcfg.class_average_source, profiles.station_rel_m, params.segment,
                                                             params.classify, road, params.road)

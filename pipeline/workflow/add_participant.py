@@ -239,7 +239,7 @@ def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: st
         A full disk or an unwritable folder; adds nothing either.
     """
     from pipeline.experiment import DesignConfig
-    from pipeline.ingest.ingest import ingest_run
+    from pipeline.ingest.canonical import ingest_run
     from pipeline.ingest.manifest import read_manifest
     from pipeline.road.geometry import road_from_config
 

@@ -52,7 +52,7 @@ def _schedule(args, params) -> int:
     start: dict[str, int] = {}
     existing: list[str] = []
     if args.manifest:
-        from pipeline.ingest.ingest import find_manifests
+        from pipeline.ingest.canonical import find_manifests
         from pipeline.ingest.manifest import read_manifest
         from pipeline.subjective.sources import read_all_participants
         from pipeline.workflow.paths import ADDED

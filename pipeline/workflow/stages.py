@@ -355,7 +355,7 @@ def _flag_report(stage: str, report: str = "reports/index.html") -> None:
     """A failed stage at once puts a banner on the existing report: its numbers are no longer current."""
     from datetime import datetime, timezone
 
-    from pipeline.report.build import mark_report_failed
+    from pipeline.report.banner import mark_report_failed
 
     mark_report_failed(Path(report), stage, datetime.now(timezone.utc).isoformat(timespec="seconds"),
                        f"fix the error of `hsc {stage}` and run `hsc run`")

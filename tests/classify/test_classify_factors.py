@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.classify.run import summarise
+from pipeline.classify.tables import summarise
 from pipeline.experiment import DesignConfig
 
 CLASS_PAIRS = {"R2L1": {"right": 2, "left": 1}, "R3L5": {"right": 3, "left": 5}}

@@ -5,10 +5,10 @@ import pandas as pd
 import pytest
 
 from pipeline.classify.config import Config as ClassifyConfig
-from pipeline.classify.run import run_classify
+from pipeline.classify.tables import run_classify
 from pipeline.experiment import DesignConfig
 from pipeline.hcr.config import Config as HcrConfig
-from pipeline.hcr.run import run_hcr
+from pipeline.hcr.references import run_hcr
 from pipeline.road.config import Config as RoadConfig
 from pipeline.road.geometry import road_from_config
 from pipeline.schema import RunMeta, read_run, write_run

@@ -3,7 +3,7 @@
 import pandas as pd
 import pytest
 
-from pipeline.classify.run import summarise
+from pipeline.classify.tables import summarise
 from pipeline.experiment import DesignConfig
 
 THESIS = DesignConfig(roles={"reference": "hcr", "gain": "ff"})

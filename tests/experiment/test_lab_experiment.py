@@ -148,7 +148,7 @@ def test_condition_table_equals_an_independent_aggregation(lab_project):
     assert curves["training"].astype(bool).any()
     # independent: metrics of the canonical (unconverted) source logs, relabelled, aggregated by pandas
     from pipeline.config import parse_params
-    from pipeline.metrics.stage import compute_metrics
+    from pipeline.metrics.tables import compute_metrics
     from pipeline.road.geometry import road_from_config
 
     params = parse_params(yaml.safe_load((proj / "params.yaml").read_text()))

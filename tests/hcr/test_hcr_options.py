@@ -9,9 +9,9 @@ from pipeline.config import parse_params
 from pipeline.errors import PipelineError
 from pipeline.hcr.config import Config
 from pipeline.hcr.hcr import CurveProfiles, driver_model_centreline_profile, profile_grid
-from pipeline.hcr.run import build_references, day1_profiles, earlier_day1_source
+from pipeline.hcr.references import build_references, day1_profiles, earlier_day1_source
 from pipeline.classify.drivers import driver_classes
-from pipeline.classify.run import classify_runs
+from pipeline.classify.tables import classify_runs
 from pipeline.road.config import Config as RoadConfig
 from pipeline.road.geometry import default_road
 from pipeline.schema import RunMeta, write_run

@@ -6,12 +6,12 @@ import pandas as pd
 import pytest
 
 from pipeline.classify.config import Config as ClassifyConfig
-from pipeline.classify.run import run_classify
+from pipeline.classify.tables import run_classify
 from pipeline.config import parse_params
 from pipeline.experiment import DesignConfig
 from pipeline.hcr.config import Config as HcrConfig
 from pipeline.hcr.hcr import CurveProfiles, profile_grid
-from pipeline.hcr.run import NOTES_NAME, build_references, derived_class_pairs, run_hcr
+from pipeline.hcr.references import NOTES_NAME, build_references, derived_class_pairs, run_hcr
 from pipeline.road.config import Config as RoadConfig
 from pipeline.road.geometry import road_from_config
 from pipeline.schema import RunMeta, write_run

@@ -163,7 +163,7 @@ def test_run_order_and_extra_columns_reach_the_metadata(tmp_path):
 def test_a_manifest_without_runs_is_an_error_saying_what_to_add(tmp_path):
     """A fresh `hsc init` project: the templates have headers only; ingest says what to fill in, not 'no runs' later."""
     from pipeline.ingest.config import Config as IngestConfig
-    from pipeline.ingest.ingest import ingest_manifest
+    from pipeline.ingest.canonical import ingest_manifest
     from pipeline.road.config import Config as RoadConfig
 
     (tmp_path / "runs.csv").write_text("file,participant,day,hcr,ff,trial,training\n")

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from pipeline.classify.config import Config as ClassifyConfig
-from pipeline.classify.run import run_classify
+from pipeline.classify.tables import run_classify
 from pipeline.ingest import ingest_manifest
 from pipeline.ingest.config import Config as IngestConfig
 from pipeline.road.config import Config as RoadConfig

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from pipeline.metrics.config import Config
-from pipeline.metrics.curves import MetricRun, curve_metric_columns, curve_metric_columns_of_runs, phase_kinematics, phase_samples
+from pipeline.metrics.batch import MetricRun, curve_metric_columns, curve_metric_columns_of_runs
+from pipeline.metrics.layout import phase_kinematics, phase_samples
 from pipeline.metrics.driving import time_derivative
 from pipeline.segment import segment_columns
 from pipeline.segment.config import Config as SegmentConfig
@@ -104,7 +105,7 @@ def test_phase_kinematics_of_runs_laid_end_to_end_are_each_runs_own():
 
 def test_a_bad_run_in_a_batch_is_named_by_its_file(tmp_path, monkeypatch):
     from pipeline.errors import PipelineError
-    from pipeline.metrics.stage import metrics_of_runs
+    from pipeline.metrics.tables import metrics_of_runs
     from pipeline.road.geometry import default_road
     from pipeline.schema import RunMeta, write_run
 
@@ -141,7 +142,8 @@ def test_a_bad_run_in_a_batch_is_named_by_its_file(tmp_path, monkeypatch):
 
 
 def test_runs_read_end_to_end_are_the_runs_read_alone(tmp_path):
-    from pipeline.metrics.curves import CHANNELS_USED, CONTROLLER_CHANNELS, RunsEndToEnd
+    from pipeline.metrics.phase_metrics import CHANNELS_USED, CONTROLLER_CHANNELS
+    from pipeline.metrics.batch import RunsEndToEnd
     from pipeline.schema import RunMeta, read_run_arrays, read_runs_end_to_end, write_run
 
     haptic, road = known_run(True)

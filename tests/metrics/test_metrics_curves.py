@@ -5,9 +5,9 @@ import pandas as pd
 import pytest
 
 from pipeline.metrics.config import Config
-from pipeline.metrics.curves import curve_metrics
+from pipeline.metrics.batch import curve_metrics
 from pipeline.metrics.driving import steering_reversal_rate
-from pipeline.metrics.stage import run_metrics
+from pipeline.metrics.tables import run_metrics
 from pipeline.road.config import Config as RoadConfig
 from pipeline.schema import RunMeta, read_run, write_run
 from pipeline.segment import segment_run
@@ -143,7 +143,7 @@ def test_stage_writes_curve_and_condition_tables(tmp_path):
 
 def test_windows_follow_the_segmentation_phase_slices(haptic_table):
     # the vectorised window layout must be exactly pipeline.segment.phase_slices, row by row
-    from pipeline.metrics.curves import curve_windows
+    from pipeline.metrics.layout import curve_windows
     from pipeline.segment import phase_slices
 
     df, _, segments, _ = haptic_table

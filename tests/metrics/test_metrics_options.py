@@ -10,7 +10,8 @@ import scipy.io as sio
 from pipeline.classify.drivers import reclassification_by_driver
 from pipeline.metrics.aggregate import aggregate_conditions, condition_runs
 from pipeline.metrics.config import Config
-from pipeline.metrics.curves import _phase_reversal_rates, curve_metrics
+from pipeline.metrics.phase_metrics import _phase_reversal_rates
+from pipeline.metrics.batch import curve_metrics
 from pipeline.metrics.driving import (
     entropy_alpha,
     lane_exceedances,
@@ -20,7 +21,7 @@ from pipeline.metrics.driving import (
     steering_prediction_errors,
     windowed_reversal_rates,
 )
-from pipeline.metrics.stage import baseline_entropy_alphas, compute_metrics
+from pipeline.metrics.tables import baseline_entropy_alphas, compute_metrics
 from pipeline.road.geometry import default_road
 from pipeline.schema import RunMeta, write_run
 from pipeline.segment import segment_run
@@ -204,7 +205,7 @@ def test_entropy_alpha_comes_from_the_participants_manual_runs(tmp_path):
 
 
 def test_every_metric_column_is_described_and_the_all_samples_torque_is_no_conflict_measure():
-    from pipeline.metrics.curves import COLUMN_DESCRIPTIONS, METRIC_COLUMNS
+    from pipeline.metrics.phase_metrics import COLUMN_DESCRIPTIONS, METRIC_COLUMNS
 
     assert list(COLUMN_DESCRIPTIONS) == METRIC_COLUMNS
     assert "not a conflict measure" in COLUMN_DESCRIPTIONS["conflict_torque_all_nm"]

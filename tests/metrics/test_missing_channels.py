@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from pipeline.errors import PipelineError
-from pipeline.metrics.curves import CONTROLLER_CHANNELS
+from pipeline.metrics.phase_metrics import CONTROLLER_CHANNELS
 from pipeline.schema import RunMeta, read_run_arrays, write_run
 
 
@@ -33,7 +33,7 @@ def test_optional_channels_are_left_out(tmp_path):
 
 def test_classify_stage_names_the_run_without_lateral(tmp_path):
     from pipeline.classify.config import Config as ClassifyConfig
-    from pipeline.classify.run import classify_runs
+    from pipeline.classify.tables import classify_runs
     from pipeline.road.config import Config as RoadConfig
     from pipeline.road.geometry import road_from_config
     from pipeline.segment.config import Config as SegmentConfig

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from pipeline.metrics.conflict import DEFINITIONS, ConflictParams, get_definition, phase_conflict
-from pipeline.metrics.curves import conflict_tables, curve_windows, flat_window_torques, phase_samples, window_torques
+from pipeline.metrics.phase_metrics import conflict_tables
+from pipeline.metrics.layout import curve_windows, flat_window_torques, phase_samples, window_torques
 from pipeline.metrics.driving import lane_exceedances, sd_lateral_position
 
 N = 400
@@ -156,7 +157,7 @@ def _wavy_run(n, seed=0):
     {"i_prep_start": np.array([1, 2, 200]), "i_curve_start": np.array([1, 150, 240]), "i_curve_end": np.array([2, 195, 398])},
 ])
 def test_phase_kinematics_equal_the_whole_run_kinematics_bit_for_bit(segments):
-    from pipeline.metrics.curves import phase_kinematics
+    from pipeline.metrics.layout import phase_kinematics
     from pipeline.metrics.driving import frenet_kinematics
 
     run = _wavy_run(N)
@@ -169,7 +170,7 @@ def test_phase_kinematics_equal_the_whole_run_kinematics_bit_for_bit(segments):
 
 
 def test_phase_kinematics_of_a_short_run_fall_back_to_the_whole_run():
-    from pipeline.metrics.curves import phase_kinematics
+    from pipeline.metrics.layout import phase_kinematics
     from pipeline.metrics.driving import frenet_kinematics
 
     run = _wavy_run(2)
@@ -197,7 +198,7 @@ def test_a_curve_phase_before_its_prepositioning_is_an_error():
 
 
 def test_phase_kinematics_gathers_only_the_fields_asked_for():
-    from pipeline.metrics.curves import phase_kinematics
+    from pipeline.metrics.layout import phase_kinematics
 
     run = _wavy_run(N)
     phases = phase_samples(SEGMENTS)

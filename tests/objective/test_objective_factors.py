@@ -15,7 +15,7 @@ import pytest
 from pipeline.errors import PipelineError
 from pipeline.experiment import DesignConfig
 from pipeline.objective.config import Config
-from pipeline.objective.stage import TABLES, left_out, run_tables
+from pipeline.objective.tables import TABLES, left_out, run_tables
 from pipeline.stats.config import Config as StatsConfig
 
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "anova"

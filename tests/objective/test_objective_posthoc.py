@@ -14,7 +14,7 @@ from pipeline.errors import PipelineError
 from pipeline.experiment import DesignConfig
 from pipeline.objective.config import Config
 from pipeline.objective.posthoc import effective_specs, figure_pairwise
-from pipeline.objective.stage import TABLES, run_tables
+from pipeline.objective.tables import TABLES, run_tables
 from pipeline.stats.config import Config as StatsConfig
 
 HCRS = ["R4L4", "R3L5", "R2L1", "Personalised"]

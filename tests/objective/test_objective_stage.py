@@ -5,9 +5,9 @@ import pandas as pd
 import pytest
 
 from pipeline.metrics.config import Config as MetricsConfig
-from pipeline.metrics.stage import run_metrics
+from pipeline.metrics.tables import run_metrics
 from pipeline.objective.config import Config
-from pipeline.objective.stage import TABLES, run_figures, run_tables
+from pipeline.objective.tables import TABLES, run_figures, run_tables
 from pipeline.road.config import Config as RoadConfig
 from pipeline.road.geometry import road_from_config
 from pipeline.segment.config import Config as SegmentConfig
@@ -138,7 +138,7 @@ def test_figures_written_and_marked_synthetic(stage, monkeypatch):
 def test_tables_kept_when_their_data_are_unchanged(stage, monkeypatch):
     """The tables of unchanged data are not recomputed (they were, on every run: the record
     listed the files in another order than the check read them); other data recompute them."""
-    import pipeline.objective.stage as stage_module
+    import pipeline.objective.tables as stage_module
 
     root, conditions, _ = stage
     conflicts = pd.read_parquet(root / "curve_conflict_definitions.parquet")
@@ -160,7 +160,7 @@ def test_deleted_tables_of_unchanged_data_come_back_from_the_cache(stage, monkey
     copied from the cache folder, byte for byte, not recomputed."""
     import shutil
 
-    import pipeline.objective.stage as stage_module
+    import pipeline.objective.tables as stage_module
 
     root, conditions, _ = stage
     conflicts = pd.read_parquet(root / "curve_conflict_definitions.parquet")

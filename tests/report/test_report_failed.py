@@ -2,7 +2,7 @@
 
 from datetime import datetime, timezone
 
-from pipeline.report.build import FAILED_BEGIN, mark_report_failed
+from pipeline.report.banner import FAILED_BEGIN, mark_report_failed
 
 PAGE = "<!DOCTYPE html><html><head><title>r</title></head><body class='x'><h1>Results</h1><p>F = 3.2</p></body></html>"
 

@@ -163,7 +163,7 @@ def bad_centreline(path):
 
 
 def test_ingest_with_a_bad_centreline_fails_once_before_reading_runs(tmp_path, monkeypatch):
-    from pipeline.ingest import ingest as ingest_module
+    from pipeline.ingest import canonical as ingest_module
 
     runs = write_study(tmp_path / "study")
     road_cfg = RoadConfig(centreline_file=str(bad_centreline(tmp_path / "centreline.csv")))

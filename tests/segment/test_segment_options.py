@@ -6,7 +6,7 @@ import pytest
 
 from pipeline.road.geometry import default_road
 from pipeline.segment.config import Config
-from pipeline.segment.segment import segment_run
+from pipeline.segment.curves import segment_run
 
 V = 20.0  # m/s: station = 20 t, exact at 100 Hz
 

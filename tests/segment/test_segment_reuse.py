@@ -6,7 +6,7 @@ from hsc_test_drive import drive_log
 
 from pipeline.schema import RunMeta, read_run, write_run
 from pipeline.segment.config import Config
-from pipeline.segment.segment import run_segment
+from pipeline.segment.curves import run_segment
 
 
 def _runs(tmp_path):

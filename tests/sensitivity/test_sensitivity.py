@@ -18,7 +18,7 @@ import yaml
 from pipeline.config import parse_params
 from pipeline.errors import PipelineError
 from pipeline.sensitivity.headline import class_quantities, compare, condition_quantities, gain_change
-from pipeline.sensitivity.stage import Reading, largest_changes, plan
+from pipeline.sensitivity.readings import Reading, largest_changes, plan
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -197,9 +197,9 @@ READINGS = ["classify.band_entry=literal_table", "classify.dominant_tie=unresolv
 @pytest.fixture(scope="module")
 def experiment(tmp_path_factory):
     """Small synthetic logs, ingested, classified and measured by the stages' own functions."""
-    from pipeline.classify.run import run_classify
-    from pipeline.ingest.ingest import ingest_manifest
-    from pipeline.metrics.stage import run_metrics
+    from pipeline.classify.tables import run_classify
+    from pipeline.ingest.canonical import ingest_manifest
+    from pipeline.metrics.tables import run_metrics
     from pipeline.road.geometry import road_from_config
     from pipeline.synth.generate import generate_experiment
 
@@ -222,7 +222,7 @@ def experiment(tmp_path_factory):
     run_classify(processed / "runs", processed / "curves.csv", params.classify, params.segment, road, params.road)
     run_metrics(processed / "runs", processed / "curve_metrics.parquet", params.metrics, params.segment, params.road,
                 params.metrics.conflict_definition, workers=2)
-    from pipeline.sensitivity.stage import sensitivity_table
+    from pipeline.sensitivity.readings import sensitivity_table
 
     table = sensitivity_table(processed / "runs", params, processed)
     return params, root, processed, table
@@ -280,7 +280,7 @@ def test_default_reading_reproduces_the_stages_tables(experiment):
 
 
 def test_a_classification_reading_equals_the_classify_stage_with_that_option(experiment, tmp_path):
-    from pipeline.classify.run import run_classify
+    from pipeline.classify.tables import run_classify
     from pipeline.road.geometry import road_from_config
 
     params, _, processed, table = experiment
@@ -299,7 +299,7 @@ def test_a_classification_reading_equals_the_classify_stage_with_that_option(exp
 
 
 def test_a_metrics_reading_equals_the_metrics_stage_with_that_option(experiment, tmp_path):
-    from pipeline.metrics.stage import run_metrics
+    from pipeline.metrics.tables import run_metrics
 
     params, _, processed, table = experiment
     cfg = params.metrics.model_copy(update={"conflict_max_window": "run"})
@@ -332,7 +332,7 @@ def test_day2_runs_reading_aggregates_the_last_trial(experiment):
 
 
 def test_a_second_run_reuses_every_run_and_gives_the_same_table(experiment, capfd, monkeypatch):
-    from pipeline.sensitivity.stage import sensitivity_table
+    from pipeline.sensitivity.readings import sensitivity_table
 
     params, root, processed, table = experiment
     monkeypatch.setenv("HSC_CACHE_DIR", str(root / "cache"))

@@ -18,7 +18,7 @@ from pipeline.experiment import DesignConfig
 from pipeline.subjective import analysis, figures
 from pipeline.subjective.config import Config
 from pipeline.subjective.questionnaire import participants_per_group, read_questionnaires, score_van_der_laan
-from pipeline.subjective.run import run_subjective
+from pipeline.subjective.tables import run_subjective
 
 CFG = Config()
 ITEMS = [f"q{i}" for i in range(1, 10)]

@@ -13,7 +13,7 @@ from statsmodels.stats.multitest import multipletests
 from ._data import DEMO_DESIGN, small_table
 from .test_subjective_design import CFG, THREE, lab_table
 
-from pipeline.subjective.run import run_subjective
+from pipeline.subjective.tables import run_subjective
 
 SATISFACTION = ["q2", "q4", "q6", "q8"]
 

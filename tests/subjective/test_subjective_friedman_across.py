@@ -17,7 +17,7 @@ from pipeline.experiment import DesignConfig, level_text
 from pipeline.subjective import analysis, figures
 from pipeline.subjective.config import Config, friedman_across
 from pipeline.subjective.questionnaire import read_questionnaires, score_van_der_laan
-from pipeline.subjective.run import run_subjective
+from pipeline.subjective.tables import run_subjective
 
 ITEMS = [f"q{i}" for i in range(1, 10)]
 USEFULNESS = ["q1", "q3", "q5", "q7", "q9"]

@@ -10,10 +10,10 @@ from pipeline.config import parse_params
 from pipeline.hcr.hcr import Profile, road_reference
 from pipeline.metrics.conflict import thesis_conflict_mask
 from pipeline.road.geometry import default_road
-from pipeline.segment.segment import segment_run
+from pipeline.segment.curves import segment_run
 from pipeline.synth.driver import CLASS_SHAPES, class_driver, class_shape, knot_profile
 from pipeline.synth.generate import allocate, draw_population, latin_square_order, run_driver_params
-from pipeline.synth.run import Controller, Loop, simulate_run
+from pipeline.synth.run_log import Controller, Loop, simulate_run
 
 PARAMS = parse_params({})
 ROAD = default_road("LRRL")

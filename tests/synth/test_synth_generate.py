@@ -10,7 +10,7 @@ from pipeline.config import parse_params
 from pipeline.errors import PipelineError
 from pipeline.road.geometry import default_road
 from pipeline.schema import read_run, read_run_meta
-from pipeline.segment.segment import segment_run
+from pipeline.segment.curves import segment_run
 from pipeline.synth.generate import generate_experiment
 
 TINY = {"synth": {"scale": "tiny", "scales": {

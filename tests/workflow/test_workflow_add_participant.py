@@ -16,7 +16,7 @@ import scipy.stats
 from pipeline.errors import PipelineError
 from pipeline.experiment import DesignConfig
 from pipeline.ingest.config import Config as IngestConfig
-from pipeline.ingest.ingest import find_manifests, ingest_manifest
+from pipeline.ingest.canonical import find_manifests, ingest_manifest
 from pipeline.ingest.manifest import read_manifest
 from pipeline.road.config import Config as RoadConfig
 from pipeline.workflow.add_participant import add_participant, existing_participants, staging_folder

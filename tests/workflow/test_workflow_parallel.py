@@ -107,7 +107,7 @@ def test_a_stage_on_a_local_dask_cluster_equals_local_processes(tmp_path):
 
     from pipeline import parallel
     from pipeline.config import parse_params
-    from pipeline.metrics.stage import run_metrics
+    from pipeline.metrics.tables import run_metrics
 
     spec = importlib.util.spec_from_file_location("synthetic_runs", Path(__file__).parents[1] / "metrics" / "synthetic_runs.py")
     runs_mod = importlib.util.module_from_spec(spec)

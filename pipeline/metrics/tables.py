@@ -34,17 +34,11 @@ def metrics_of_runs(paths: list[str | Path], cfg: Any, segment_cfg: Any, road: A
                     car_width_m: float, definition: str | None = None,
                     entropy_alphas_deg: list[float | None] | None = None) -> list[tuple[dict, dict]]:
     """:func:`metrics_of_run` of several run files, their metrics computed together
-    (:func:`~pipeline.metrics.curves.curve_metric_columns_of_runs`: the same values, ~15 %
+    (:func:`~pipeline.metrics.batch.curve_metric_columns_of_runs`: the same values, ~15 %
     cheaper per run). An error names the file it comes from."""
-    from pipeline.metrics.curves import (
-        CHANNELS_USED,
-        CONTROLLER_CHANNELS,
-        MetricRun,
-        RunsEndToEnd,
-        curve_metric_columns_of_runs,
-        median_time_step_s,
-    )
-    from pipeline.schema import read_runs_end_to_end
+    from pipeline.metrics.batch import MetricRun, RunsEndToEnd, curve_metric_columns_of_runs
+    from pipeline.metrics.phase_metrics import CHANNELS_USED, CONTROLLER_CHANNELS
+    from pipeline.schema import median_time_step_s, read_runs_end_to_end
     from pipeline.segment import segment_columns, segment_run
 
     alphas = entropy_alphas_deg if entropy_alphas_deg is not None else [None] * len(paths)
@@ -88,7 +82,7 @@ def _participant_alpha(paths: list[Path], shared: tuple) -> float | None:
     """alpha [deg] of one participant's pooled baseline runs (None without a usable run)."""
     import numpy as np
 
-    from pipeline.metrics.curves import sample_rate_hz
+    from pipeline.metrics.phase_metrics import sample_rate_hz
     from pipeline.metrics.driving import entropy_alpha, steering_prediction_errors
     from pipeline.schema import read_run_arrays
 

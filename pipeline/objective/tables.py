@@ -228,7 +228,8 @@ def run_figures(conditions: pd.DataFrame, cfg: Any, figures_dir: str | Path, *, 
 def _driver_runs(paths: list[Path], metrics_cfg: Any, segment_cfg: Any, road: Any) -> tuple[list, pd.DataFrame]:
     """Per run: (condition, run, conflict indicator); and the curve-window samples of all runs
     (a column per within factor of the run's condition, as its metadata names them)."""
-    from pipeline.metrics.curves import conflict_indicator, curve_windows
+    from pipeline.metrics.phase_metrics import conflict_indicator
+    from pipeline.metrics.layout import curve_windows
     from pipeline.schema import read_run
     from pipeline.segment import segment_run
 

@@ -2,8 +2,8 @@
 
 For the default parameters and then for each reading of ``sensitivity.readings`` (one option
 changed at a time, ``model_copy(update=...)`` of its section), the stages' own functions are
-called on the canonical runs -- :func:`pipeline.classify.run.classify_runs` and
-:func:`~pipeline.classify.run.summarise`, :func:`pipeline.metrics.stage.compute_metrics` and
+called on the canonical runs -- :func:`pipeline.classify.tables.classify_runs` and
+:func:`~pipeline.classify.tables.summarise`, :func:`pipeline.metrics.tables.compute_metrics` and
 :func:`~pipeline.metrics.aggregate.aggregate_conditions`, and
 :func:`pipeline.objective.anova.objective_anovas` -- and only what the option changes is
 recomputed (:func:`plan`): a classification option needs no metrics, a metrics option no
@@ -108,7 +108,7 @@ class Analysis:
     def curves(self, setting: Setting, cache: str | None) -> pd.DataFrame:
         """The classify stage's per-curve table (``cache``: this reading's file stem; None = the stage's own curves.csv)."""
         from pipeline.cache import read_previous
-        from pipeline.classify.run import classify_runs, read_curves
+        from pipeline.classify.tables import classify_runs, read_curves
         from pipeline.io import write_parquet
 
         if cache is None:
@@ -126,7 +126,7 @@ class Analysis:
         """The metrics stage's curve table (``cache`` as :meth:`curves`)."""
         from pipeline.cache import read_previous
         from pipeline.io import write_parquet
-        from pipeline.metrics.stage import compute_metrics
+        from pipeline.metrics.tables import compute_metrics
 
         if cache is None:
             paths = (self.processed / "curve_metrics.parquet", self.processed / "curve_conflict_definitions.parquet")
@@ -144,7 +144,7 @@ class Analysis:
 
     # -- headline quantities ---------------------------------------------------------------------
     def class_rows(self, curves: pd.DataFrame, setting: Setting) -> pd.DataFrame:
-        from pipeline.classify.run import summarise
+        from pipeline.classify.tables import summarise
 
         tables = summarise(curves, setting.classify.dominant_tie, setting.metrics.day2_runs, design=self.params.design)
         return class_quantities(tables["driver_classes"], tables["driver_labels"], list(self.params.sensitivity.labels))

@@ -217,7 +217,7 @@ def earlier_day1_source(folder: str | Path, grid: np.ndarray, segment_cfg: Any, 
     ``segment`` and ``classify`` sections, as the current day 1 is.
     """
     from pipeline.classify.drivers import driver_classes
-    from pipeline.classify.run import classify_runs
+    from pipeline.classify.tables import classify_runs
     from pipeline.schema import list_runs
 
     folder = Path(folder)
@@ -255,7 +255,7 @@ def run_hcr(curves_file: str | Path, runs_dir: str | Path, out_dir: str | Path, 
     every reference (:func:`optimality_table`; TLC capped at ``tlc_cap_s``, metrics.tlc_cap_s).
     """
     from pipeline.cache import OutputRecord, content_key, read_previous, stage_cache, value_key, write_rows
-    from pipeline.classify.run import read_curves, write_notes
+    from pipeline.classify.tables import read_curves, write_notes
     from pipeline.experiment import DesignConfig
     from pipeline.io import write_csv
     from pipeline.schema import list_runs
