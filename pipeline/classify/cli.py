@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-
-from pipeline.cli import add_runs_option, runs_folder
+from pipeline.cli import add_runs_option
 
 DEFAULT_OUT = "data/processed/curves.csv"
 DEFAULT_FIGURES = "reports/figures"
@@ -29,25 +27,13 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.classify.tables import run_classify
-    from pipeline.road.geometry import road_from_config
+    from pipeline.classify.stage import run
 
-    runs_dir = runs_folder(args, params)
-    tables = run_classify(runs_dir, args.out, params.classify, params.segment, road_from_config(params.road, params.ingest.frame), params.road,
-                          reuse=not args.recompute, day2_runs=params.metrics.day2_runs, design=params.design)
-    curves = tables["curves"]
-    reasons = curves.loc[curves["class"] == 0, "reason"].value_counts()
-    print(f"hsc classify: {len(curves)} curves of {curves['run_id'].nunique()} runs -> {args.out}; "
-          f"{len(tables['driver_labels'])} drivers labelled"
-          + (f"; unclassified: {', '.join(f'{n} {r}' for r, n in reasons.items())}" if len(reasons) else ""),
-          file=sys.stderr)
-    for note in tables["notes"]:
-        print(f"hsc classify: {note}", file=sys.stderr)
-    if not args.no_figures:
-        from pipeline.classify.figures import write_figures
+    return run(params, paths(args), figures=not args.no_figures, recompute=args.recompute)
 
-        synthetic = bool(curves["synthetic"].astype(bool).any()) if len(curves) else False
-        files = write_figures(tables, args.figures_dir, synthetic, force=args.recompute, cfg=params.figures,
-                              design=params.design)
-        print(f"hsc classify: {len(files)} figure files -> {args.figures_dir}", file=sys.stderr)
-    return 0
+
+def paths(args):
+    """The stage's :class:`~pipeline.classify.stage.Paths` from the parsed options."""
+    from pipeline.classify.stage import Paths
+
+    return Paths(runs=args.runs, out=args.out, figures_dir=args.figures_dir)

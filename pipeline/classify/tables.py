@@ -7,7 +7,7 @@ from typing import Any
 
 import pandas as pd
 
-from pipeline.classify.classify import classify_columns, off_road_limit_m
+from pipeline.classify.rules import classify_columns, off_road_limit_m
 from pipeline.classify.drivers import (
     consistency_by_group,
     driver_classes,

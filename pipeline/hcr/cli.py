@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-
-from pipeline.cli import add_runs_option, runs_folder
+from pipeline.cli import add_runs_option
 
 DEFAULT_CURVES = "data/processed/curves.csv"
 DEFAULT_OUT_DIR = "data/processed/hcr"
@@ -39,29 +37,14 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.hcr.references import run_hcr
-    from pipeline.road.geometry import road_from_config
+    from pipeline.hcr.stage import run
 
-    runs_dir = runs_folder(args, params)
-    result = run_hcr(args.curves, runs_dir, args.out_dir, params.hcr, params.segment, road_from_config(params.road, params.ingest.frame),
-                     params.road, params.sim.vehicle, profiles_cache=args.profiles_cache, reuse=not args.recompute,
-                     classify_cfg=params.classify, sim_cfg=params.sim,
-                     optimality_out=args.optimality, tlc_cap_s=params.metrics.tlc_cap_s,
-                     design=params.design)
-    for note in result["notes"]:
-        print(f"hsc hcr: {note}", file=sys.stderr)
-    if result["notes"]:
-        return 0
-    index = result["index"]
-    reference = params.design.reference_factor
-    ok = index[index["status"] == "ok"]
-    print(f"hsc hcr: {len(ok)} reference trajectories -> {args.out_dir}", file=sys.stderr)
-    for level, participant, status in index.loc[index["status"] != "ok", [reference, "participant", "status"]].itertuples(index=False):
-        print(f"hsc hcr: warning: {level} {participant}: not built: {status}", file=sys.stderr)
-    if not args.no_figures:
-        from pipeline.hcr.figures import write_figures
+    return run(params, paths(args), figures=not args.no_figures, recompute=args.recompute)
 
-        profiles = result["profiles"]
-        write_figures(profiles, args.figures_dir, params.classify.band_m, bool(profiles["synthetic"].any()), force=args.recompute,
-                      cfg=params.figures, design=params.design)
-    return 0
+
+def paths(args):
+    """The stage's :class:`~pipeline.hcr.stage.Paths` from the parsed options."""
+    from pipeline.hcr.stage import Paths
+
+    return Paths(curves=args.curves, runs=args.runs, out_dir=args.out_dir, figures_dir=args.figures_dir,
+                 profiles_cache=args.profiles_cache, optimality=args.optimality)

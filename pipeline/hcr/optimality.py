@@ -8,7 +8,7 @@ acceleration. Both are computed from the reference path over the windows its pro
 * TLC: :func:`pipeline.metrics.driving.time_to_line_crossing` (the metrics' definition) of the
   reference's lateral offset l, its heading relative to the road psi_e = atan2(l', 1 - kappa l)
   (l' = dl/ds, kappa the road curvature; the angle of the path's tangent to the road, as
-  :func:`pipeline.hcr.hcr.road_reference` computes it) and psi_e's rate V dpsi_e/ds.
+  :func:`pipeline.hcr.profiles.road_reference` computes it) and psi_e's rate V dpsi_e/ds.
 * lateral acceleration: V^2 |kappa_P| with kappa_P the path curvature of the reference file.
 """
 

@@ -16,7 +16,7 @@ import pandas as pd
 
 from pipeline.errors import PipelineError
 from pipeline.experiment import level_text
-from pipeline.hcr.hcr import (
+from pipeline.hcr.profiles import (
     DIRECTIONS,
     CurveProfiles,
     Profile,

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-
-
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "ingest",
@@ -23,19 +20,13 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.ingest.canonical import find_manifests, ingest_manifest
+    from pipeline.ingest.stage import run
 
-    manifests = [args.runs or params.experiment.manifest]
-    if args.extra_manifests:
-        manifests += find_manifests(args.extra_manifests)
-    summary = ingest_manifest(
-        manifests,
-        args.participants,
-        args.out or params.ingest.out_dir,
-        params.ingest,
-        params.road,
-        progress=not args.no_progress,
-        design=params.design,
-    )
-    print(summary.text(), file=sys.stdout if summary.ok else sys.stderr)
-    return 0 if summary.ok else 1
+    return run(params, paths(args), progress=not args.no_progress)
+
+
+def paths(args):
+    """The stage's :class:`~pipeline.ingest.stage.Paths` from the parsed options."""
+    from pipeline.ingest.stage import Paths
+
+    return Paths(runs=args.runs, participants=args.participants, out=args.out, extra_manifests=args.extra_manifests)

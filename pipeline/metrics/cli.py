@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-
-from pipeline.cli import add_runs_option, runs_folder
+from pipeline.cli import add_runs_option
 
 DEFAULT_OUT = "data/processed/curve_metrics.parquet"
 
@@ -29,18 +27,13 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    import pandas as pd
+    from pipeline.metrics.stage import run
 
-    from pipeline.metrics.conflict import get_definition
-    from pipeline.metrics.tables import run_metrics
+    return run(params, paths(args), definition=args.definition, workers=args.workers, recompute=args.recompute)
 
-    definition = args.definition or params.metrics.conflict_definition
-    get_definition(definition)
-    written = run_metrics(runs_folder(args, params), args.out, params.metrics, params.segment, params.road, definition,
-                          args.conditions_out, args.workers, reuse=not args.recompute, frame=params.ingest.frame)
-    table = pd.read_parquet(written["curve_metrics"], columns=["run_id"])
-    print(f"hsc metrics: {len(table)} curve-phase rows from {table['run_id'].nunique()} runs "
-          f"(conflict definition {definition}) -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
-    if "condition_metrics" not in written:
-        print("hsc metrics: no measured day-2 haptic curves; condition table not written", file=sys.stderr)
-    return 0
+
+def paths(args):
+    """The stage's :class:`~pipeline.metrics.stage.Paths` from the parsed options."""
+    from pipeline.metrics.stage import Paths
+
+    return Paths(runs=args.runs, out=args.out, conditions_out=args.conditions_out)

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 DEFAULTS = {
     "conditions": "data/processed/condition_metrics.csv",
     "conflicts": "data/processed/curve_conflict_definitions.parquet",
@@ -32,28 +29,13 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    import pandas as pd
+    from pipeline.objective.stage import run
 
-    from pipeline.objective.tables import left_out, read_conditions, run_figures, run_tables
-    from pipeline.road.geometry import road_from_config
+    return run(params, paths(args), figures=not args.no_figures, recompute=args.recompute)
 
-    conditions = read_conditions(args.conditions)
-    conflicts = pd.read_parquet(args.conflicts) if Path(args.conflicts).exists() else None
-    if conflicts is None:
-        print(f"hsc objective: {args.conflicts} not found; conflict definitions not compared", file=sys.stderr)
-    written = run_tables(conditions, params.objective, params.stats, args.tables, args.conditions, conflicts,
-                         params.metrics.aggregate, force=args.recompute, design=params.design)
-    for why in left_out(params.design).values():
-        print(f"hsc objective: {why}", file=sys.stderr)
-    n = len(params.objective.measures) * 4
-    print(f"hsc objective: {n} ANOVAs and their pairwise comparisons -> " + ", ".join(str(p) for p in written.values()), file=sys.stderr)
-    if not args.no_figures:
-        from pipeline.objective.posthoc import figure_pairwise, figure_specs
 
-        pairwise = pd.read_csv(written["pairwise"]) if "pairwise" in written else None
-        figs = run_figures(conditions, params.objective, args.figures, runs_dir=args.runs, labels_path=args.labels,
-                           metrics_cfg=params.metrics, segment_cfg=params.segment, road=road_from_config(params.road, params.ingest.frame),
-                           force=args.recompute, design=params.design, figures_cfg=params.figures,
-                           pairwise=figure_pairwise(pairwise, figure_specs(params.objective, params.design)))
-        print(f"hsc objective: {len(figs)} figure files -> {args.figures}", file=sys.stderr)
-    return 0
+def paths(args):
+    """The stage's :class:`~pipeline.objective.stage.Paths` from the parsed options."""
+    from pipeline.objective.stage import Paths
+
+    return Paths(**{key: getattr(args, key) for key in DEFAULTS})

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 def register(sub) -> None:
     p = sub.add_parser("report", help="assemble reports/index.html from the tables and figures")
     p.add_argument("--out", default="reports/index.html")
@@ -11,18 +10,13 @@ def register(sub) -> None:
 
 
 def _report(args, params) -> int:
-    from pathlib import Path
+    from pipeline.report.stage import run
 
-    from pipeline.io import write_text
-    from pipeline.report.build import build_report
-    from pipeline.report.hypotheses import evaluate_hypotheses
-    from pipeline.report.metrics import write_metrics_and_plots
+    return run(params, paths(args))
 
-    root = Path(args.root)
-    out = root / args.out
-    verdicts = evaluate_hypotheses(params.report.hypotheses, root, params.design)  # once, for both outputs
-    text = build_report(root, params, out, verdicts)
-    write_text(text, out)
-    write_metrics_and_plots(root, params, verdicts)  # reports/metrics.json and reports/plots/ (DVC metrics and plots)
-    print(f"wrote {out} ({len(text) / 1e6:.1f} MB)")
-    return 0
+
+def paths(args):
+    """The stage's :class:`~pipeline.report.stage.Paths` from the parsed options."""
+    from pipeline.report.stage import Paths
+
+    return Paths(out=args.out, root=args.root)

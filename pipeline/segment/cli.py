@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-
-from pipeline.cli import add_runs_option, runs_folder
+from pipeline.cli import add_runs_option
 
 DEFAULT_OUT = "data/processed/segments.csv"
 
@@ -24,13 +22,13 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.road.geometry import road_from_config
-    from pipeline.segment.curves import run_segment
+    from pipeline.segment.stage import run
 
-    runs_dir = runs_folder(args, params)
-    table = run_segment(runs_dir, args.out, params.segment, road_from_config(params.road, params.ingest.frame), reuse=not args.recompute)
-    n_runs = table["run_id"].nunique() if len(table) else 0
-    n_incomplete = int((~table["complete"].astype(bool)).sum()) if len(table) else 0
-    print(f"hsc segment: {len(table)} curves from {n_runs} runs -> {args.out}"
-          + (f" ({n_incomplete} incomplete)" if n_incomplete else ""), file=sys.stderr)
-    return 0
+    return run(params, paths(args), recompute=args.recompute)
+
+
+def paths(args):
+    """The stage's :class:`~pipeline.segment.stage.Paths` from the parsed options."""
+    from pipeline.segment.stage import Paths
+
+    return Paths(runs=args.runs, out=args.out)

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import sys
-
-from pipeline.cli import add_runs_option, runs_folder
+from pipeline.cli import add_runs_option
 
 DEFAULT_OUT = "reports/tables/sensitivity.csv"
 DEFAULT_FIGURES = "reports/figures/sensitivity"
@@ -29,16 +27,13 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.io import write_csv
-    from pipeline.sensitivity.figures import write_figures
-    from pipeline.sensitivity.readings import sensitivity_table
+    from pipeline.sensitivity.stage import run
 
-    table = sensitivity_table(runs_folder(args, params), params, args.processed, workers=args.workers,
-                              reuse=not args.recompute)
-    write_csv(table, args.out)
-    synthetic = bool(table["synthetic"].any()) if len(table) else False
-    files = write_figures(table, args.figures_dir, params.stats.alpha, synthetic, params.figures, force=args.recompute)
-    n_readings = table["reading"].nunique() - 1
-    print(f"hsc sensitivity: {len(table)} rows ({n_readings} readings) -> {args.out}; {len(files)} figure file(s) -> "
-          f"{args.figures_dir}", file=sys.stderr)
-    return 0
+    return run(params, paths(args), workers=args.workers, recompute=args.recompute)
+
+
+def paths(args):
+    """The stage's :class:`~pipeline.sensitivity.stage.Paths` from the parsed options."""
+    from pipeline.sensitivity.stage import Paths
+
+    return Paths(runs=args.runs, out=args.out, figures_dir=args.figures_dir, processed=args.processed)

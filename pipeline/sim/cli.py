@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-
-
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "simulate",
@@ -21,10 +18,13 @@ def register(subparsers) -> None:
 
 
 def handle(args, params) -> int:
-    from pipeline.sim.grid import describe_grid, run_simulation_grid
+    from pipeline.sim.stage import run
 
-    table = run_simulation_grid(params.sim, args.out_dir, figures=not args.no_figures,
-                                figures_cfg=getattr(params, "figures", None), force=args.recompute)
-    print(describe_grid(table))
-    print(f"hsc simulate: {len(table)} scenarios -> {args.out_dir}/tables/simulation_conflicts.csv", file=sys.stderr)
-    return 0
+    return run(params, paths(args), figures=not args.no_figures, recompute=args.recompute)
+
+
+def paths(args):
+    """The stage's :class:`~pipeline.sim.stage.Paths` from the parsed options."""
+    from pipeline.sim.stage import Paths
+
+    return Paths(out_dir=args.out_dir)

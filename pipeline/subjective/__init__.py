@@ -3,8 +3,8 @@
 Modules, in pipeline order: :mod:`.sources` (the one reader of the experiment's participants
 and answers, those added with ``hsc add-participant`` included), :mod:`.questionnaire` (read,
 validate, score one file), :mod:`.config` (the section and the Friedman factor), :mod:`.analysis`
-(tests and descriptives), :mod:`.figures`, :mod:`.run` (``run_subjective``, the file edge) and
-:mod:`.cli` (``hsc subjective``).
+(tests and descriptives), :mod:`.figures`, :mod:`.tables` (``run_subjective``, the file edge),
+:mod:`.stage` (``run(params, paths)``, the entry) and :mod:`.cli` (``hsc subjective``: options only).
 """
 
 

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "subjective",
@@ -29,28 +26,14 @@ def register(subparsers) -> None:
 
 
 def _handle(args, params) -> int:
-    from pipeline.subjective.tables import run_subjective
-    from pipeline.workflow.paths import ADDED
+    from pipeline.subjective.stage import run
 
-    data = args.data if args.data is not None else params.experiment.questionnaires
-    if data is None:
-        from pipeline.errors import PipelineError
-
-        raise PipelineError("no questionnaire file: experiment.questionnaires is null", hint="pass --data FILE or set experiment.questionnaires")
-    out = Path(args.out_dir)
-    written = run_subjective(params.subjective, params.design, Path(data), out / "tables", out / "figures",
-                             participants=_participants_file(args, params), figures_cfg=params.figures,
-                             added_dir=Path(args.added_dir if args.added_dir is not None else ADDED))
-    for path in written.values():
-        print(path)
-    return 0
+    return run(params, paths(args))
 
 
-def _participants_file(args, params) -> Path | None:
-    """participants.csv to count the groups from; none for the demo (synthetic manifest, real questionnaires)."""
-    if args.participants is not None:
-        return Path(args.participants)
-    if params.experiment.source != "manifest":
-        return None
-    beside = Path(params.experiment.manifest).with_name("participants.csv")
-    return beside if beside.exists() else None
+def paths(args):
+    """The stage's :class:`~pipeline.subjective.stage.Paths` from the parsed options."""
+    from pipeline.subjective.stage import Paths
+
+    given = {"data": args.data, "participants": args.participants, "added_dir": args.added_dir, "out_dir": args.out_dir}
+    return Paths(**{key: value for key, value in given.items() if value is not None})

@@ -21,16 +21,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace, params) -> int:
-    import time
+    from pipeline.synth.stage import run
 
-    from pipeline.synth.generate import generate_experiment
+    return run(params, paths(args), seed=args.seed, scale=args.scale, workers=args.workers)
 
-    out = args.out or params.synth.out_dir
-    t0 = time.perf_counter()
-    runs = generate_experiment(params, out, scale=args.scale, seed=args.seed, workers=args.workers)
-    dt = time.perf_counter() - t0
-    print(f"hsc synth: wrote {len(runs)} SYNTHETIC runs ({runs.attrs['n_samples']:,} samples, "
-          f"{runs['participant'].nunique()} participants) to {out} in {dt:.1f} s")
-    for w in runs.attrs["warnings"]:
-        print(f"hsc synth: warning: {w}")
-    return 0
+
+def paths(args: argparse.Namespace):
+    """The stage's :class:`~pipeline.synth.stage.Paths` from the parsed options."""
+    from pipeline.synth.stage import Paths
+
+    return Paths(out=args.out)

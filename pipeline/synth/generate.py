@@ -14,7 +14,7 @@ Steps (METHOD.md sections 1, 4, 5):
 3. classification with the classify stage (dominant class per driver and direction) and the
    day-2 groups chosen by the CLASSIFIED label;
 4. HCRs with the hcr stage: class averages of the classified day-1 drivers, personalised
-   profiles, centreline, placed on the road (:func:`pipeline.hcr.hcr.road_reference`);
+   profiles, centreline, placed on the road (:func:`pipeline.hcr.profiles.road_reference`);
 5. day 2: per driver a manual and an R4L4-0.92 training run, then the 8 conditions in an
    order from a 4x4 Latin square over the HCRs (both gains of an HCR in a row).
 
@@ -107,7 +107,7 @@ def allocate(mix: dict[str, float], n: int) -> list[str]:
 
 
 def _pair(label: str) -> tuple[int, int]:
-    from pipeline.hcr.hcr import parse_pair
+    from pipeline.hcr.profiles import parse_pair
 
     p = parse_pair(label)
     return p["right"], p["left"]
@@ -194,8 +194,8 @@ def _init_worker(params_dict: dict, road_directions: str | None) -> None:
 
 def _simulate_task(task: dict) -> dict:
     """Simulate, write, and (day 1) classify one run; returns small tables only."""
-    from pipeline.classify.classify import classify_run, off_road_limit_m
-    from pipeline.hcr.hcr import curve_profiles, profile_grid
+    from pipeline.classify.rules import classify_run, off_road_limit_m
+    from pipeline.hcr.profiles import curve_profiles, profile_grid
     from pipeline.schema import RunMeta, write_run
     from pipeline.segment.curves import segment_run
     from pipeline.synth.run_log import Controller, Loop, simulate_run
@@ -291,7 +291,7 @@ def build_references(profiles, classes: pd.DataFrame, hcrs: list[str], participa
     class averages come from the generated day 1 or, with ``hcr.class_average_source: PATH``,
     from the earlier day-1 runs in PATH.
     """
-    from pipeline.hcr.hcr import centreline_profiles, class_average_profile, parse_pair, personalised_profile, road_reference
+    from pipeline.hcr.profiles import centreline_profiles, class_average_profile, parse_pair, personalised_profile, road_reference
 
     hcfg = params.hcr
     refs = {}
@@ -346,7 +346,7 @@ def generate_experiment(params: Any, out_dir: str | Path, scale: str | None = No
         ``params.design`` lacks the reference or the gain role (:func:`condition_factors`).
     """
     from pipeline.classify.drivers import driver_classes, driver_labels
-    from pipeline.hcr.hcr import CurveProfiles
+    from pipeline.hcr.profiles import CurveProfiles
     from pipeline.io import write_csv, write_text
 
     cfg = params.synth

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 def register(sub) -> None:
     register_run(sub)
     p = sub.add_parser("add-participant", help="validate and add one participant's logs, then re-run what changed")

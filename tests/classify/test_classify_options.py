@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.classify.classify import classify_curve, classify_run
+from pipeline.classify.rules import classify_curve, classify_run
 from pipeline.classify.config import Config
 from pipeline.classify.drivers import consistency_by_group, dominant_class, driver_classes, driver_labels
 from pipeline.config import parse_params

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.classify.classify import (
+from pipeline.classify.rules import (
     band_states,
     classify_curve,
     classify_run,

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from pipeline.hcr.config import Config
-from pipeline.hcr.hcr import centreline_profile, profile_grid, road_reference
+from pipeline.hcr.profiles import centreline_profile, profile_grid, road_reference
 from pipeline.road.geometry import Road, default_road
 from pipeline.sim.config import Config as SimConfig
 from pipeline.sim.scenario import simulate_from_config

@@ -8,7 +8,7 @@ from pipeline.classify.config import Config as ClassifyConfig
 from pipeline.config import parse_params
 from pipeline.errors import PipelineError
 from pipeline.hcr.config import Config
-from pipeline.hcr.hcr import CurveProfiles, driver_model_centreline_profile, profile_grid
+from pipeline.hcr.profiles import CurveProfiles, driver_model_centreline_profile, profile_grid
 from pipeline.hcr.references import build_references, day1_profiles, earlier_day1_source
 from pipeline.classify.drivers import driver_classes
 from pipeline.classify.tables import classify_runs

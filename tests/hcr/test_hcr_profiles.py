@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from pipeline.hcr.config import Config
-from pipeline.hcr.hcr import (
+from pipeline.hcr.profiles import (
     CurveProfiles,
     Profile,
     centreline_profile,

@@ -10,7 +10,7 @@ from pipeline.classify.tables import run_classify
 from pipeline.config import parse_params
 from pipeline.experiment import DesignConfig
 from pipeline.hcr.config import Config as HcrConfig
-from pipeline.hcr.hcr import CurveProfiles, profile_grid
+from pipeline.hcr.profiles import CurveProfiles, profile_grid
 from pipeline.hcr.references import NOTES_NAME, build_references, derived_class_pairs, run_hcr
 from pipeline.road.config import Config as RoadConfig
 from pipeline.road.geometry import road_from_config

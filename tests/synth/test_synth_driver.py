@@ -5,9 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pipeline.classify.classify import classify_run
+from pipeline.classify.rules import classify_run
 from pipeline.config import parse_params
-from pipeline.hcr.hcr import Profile, road_reference
+from pipeline.hcr.profiles import Profile, road_reference
 from pipeline.metrics.conflict import thesis_conflict_mask
 from pipeline.road.geometry import default_road
 from pipeline.segment.curves import segment_run

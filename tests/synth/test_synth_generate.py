@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.classify.classify import classify_run
+from pipeline.classify.rules import classify_run
 from pipeline.classify.drivers import driver_classes, driver_labels
 from pipeline.config import parse_params
 from pipeline.errors import PipelineError
