@@ -223,18 +223,16 @@ def test_without_the_gain_role_no_gain_table_and_one_reason(tmp_path):
     assert any(o.endswith("objective_ff_change.csv") for o in with_gain)  # the legacy copy, one release
 
 
-def test_the_cli_prints_why_the_gain_table_is_left_out(tmp_path, capsys):
-    import argparse
-
+def test_the_stage_prints_why_the_gain_table_is_left_out(tmp_path, capsys):
     from pipeline.config import parse_params
-    from pipeline.objective.cli import handle
+    from pipeline.objective.stage import Paths, run
 
     design = DesignConfig(groups=list(GROUPS), within={"reference": REFERENCES, "gain": GAINS}, training=[])
     lab_conditions().to_csv(tmp_path / "conditions.csv", index=False)
     params = parse_params({"design": design.model_dump(), "objective": {"measures": ["conflict_time_pct"]}})
-    args = argparse.Namespace(conditions=str(tmp_path / "conditions.csv"), conflicts=str(tmp_path / "none.parquet"),
-                              labels=str(tmp_path / "none.csv"), runs=str(tmp_path / "runs"), tables=str(tmp_path / "t"),
-                              figures=str(tmp_path / "f"), no_figures=True, recompute=False)
-    assert handle(args, params) == 0
+    paths = Paths(conditions=str(tmp_path / "conditions.csv"), conflicts=str(tmp_path / "none.parquet"),
+                  labels=str(tmp_path / "none.csv"), runs=str(tmp_path / "runs"), tables=str(tmp_path / "t"),
+                  figures=str(tmp_path / "f"))
+    assert run(params, paths, figures=False) == 0
     err = capsys.readouterr().err
     assert err.count("no gain-change table: design.roles.gain is null") == 1
