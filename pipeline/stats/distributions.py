@@ -1,10 +1,19 @@
 """Tail probabilities and quantiles from ``scipy.special`` (no ``scipy.stats`` import).
 
-``scipy.stats`` takes about 0.7 s to import, ``scipy.special`` a small fraction of it; ``hsc
-anova`` only needs these few functions, so they are written on the special functions that
-``scipy.stats`` itself calls (F: ``fdtrc``, Student t: ``stdtr`` / ``stdtrit``, chi-square:
-``chdtrc``, normal: ``ndtr``). All accept non-integer degrees of freedom (corrected df) and
-return NaN for NaN input. Tests compare each with its ``scipy.stats`` counterpart.
+Why this module exists: ``scipy.stats`` is slow to import and ``hsc anova`` needs only these
+few functions, so they are written on the special functions that ``scipy.stats`` itself calls
+(F: ``fdtrc``, Student t: ``stdtr`` / ``stdtrit``, chi-square: ``chdtrc``, normal: ``ndtr``).
+
+Measured 2026-12-18 on the shared 2-core AMD EPYC build machine (Python 3.11.7, load average
+~6), ``hsc anova`` on ``tests/fixtures/anova/mixed_4x2_data.csv`` with ``--pairwise hcr
+--pairwise "hcr|ff"``, median of 7 fresh interpreters: 1.50 s as is (fastest 1.26 s), 2.32 s
+(fastest 2.08 s) with ``scipy.stats`` and ``statsmodels.stats.multitest`` imported, i.e. what
+the command pays without this module and :mod:`pipeline.stats.multitest`: +0.8 s of a 1.3-1.5 s
+command (issue 25 had ~0.7 s of ~1.1 s on a quieter machine). Either replacement alone
+costs the same: ``statsmodels.stats.multitest`` imports ``scipy.stats`` itself.
+
+All accept non-integer degrees of freedom (corrected df) and return NaN for NaN input. Tests
+compare each with its ``scipy.stats`` counterpart.
 """
 
 from __future__ import annotations

@@ -1,8 +1,18 @@
 """p-value adjustment for a family of tests: Holm, Bonferroni, none (as R ``p.adjust``).
 
-Written in numpy rather than calling ``statsmodels.stats.multitest.multipletests`` because
-importing statsmodels costs about 0.5 s, more than the whole ``hsc anova`` budget; the tests
-compare with both ``multipletests`` and R ``p.adjust``.
+Why this module exists: it is written in numpy rather than calling
+``statsmodels.stats.multitest.multipletests`` because importing that module (which imports
+``scipy.stats``) is most of an ``hsc anova``'s time.
+
+Measured 2026-12-18 on the shared 2-core AMD EPYC build machine (Python 3.11.7, load average
+~6), ``hsc anova`` on ``tests/fixtures/anova/mixed_4x2_data.csv`` with ``--pairwise hcr
+--pairwise "hcr|ff"``, median of 7 fresh interpreters: 1.50 s as is (fastest 1.26 s), 2.32 s
+(fastest 2.08 s) with ``scipy.stats`` and ``statsmodels.stats.multitest`` imported, i.e. what
+the command pays without this module and :mod:`pipeline.stats.distributions`: +0.8 s of a 1.3-1.5 s
+command (issue 25 had ~0.7 s of ~1.1 s on a quieter machine). Either replacement alone
+costs the same: ``statsmodels.stats.multitest`` imports ``scipy.stats`` itself.
+
+The tests compare with both ``multipletests`` and R ``p.adjust``.
 """
 
 from __future__ import annotations
