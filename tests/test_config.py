@@ -180,7 +180,7 @@ def test_a_factor_named_like_a_table_column_is_refused_with_the_reserved_names()
     """Issue 23: a factor may not take the name of a column the tables have for something else
     (no table gets two columns of one name); `reference` and `gain` stay free for a lab's factors."""
     from pipeline.experiment import RESERVED_COLUMNS
-    from pipeline.metrics.curves import METRIC_COLUMNS
+    from pipeline.metrics.phase_metrics import METRIC_COLUMNS
 
     assert set(METRIC_COLUMNS) <= set(RESERVED_COLUMNS)
     assert not {"reference", "gain", "hcr", "ff"} & set(RESERVED_COLUMNS)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 def register(sub) -> None:
     register_run(sub)
     p = sub.add_parser("add-participant", help="validate and add one participant's logs, then re-run what changed")
@@ -52,7 +51,7 @@ def _schedule(args, params) -> int:
     start: dict[str, int] = {}
     existing: list[str] = []
     if args.manifest:
-        from pipeline.ingest.ingest import find_manifests
+        from pipeline.ingest.canonical import find_manifests
         from pipeline.ingest.manifest import read_manifest
         from pipeline.subjective.sources import read_all_participants
         from pipeline.workflow.paths import ADDED

@@ -4,13 +4,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.classify.classify import classify_run
+from pipeline.classify.rules import classify_run
 from pipeline.classify.drivers import driver_classes, driver_labels
 from pipeline.config import parse_params
 from pipeline.errors import PipelineError
 from pipeline.road.geometry import default_road
 from pipeline.schema import read_run, read_run_meta
-from pipeline.segment.segment import segment_run
+from pipeline.segment.curves import segment_run
 from pipeline.synth.generate import generate_experiment
 
 TINY = {"synth": {"scale": "tiny", "scales": {
