@@ -5,28 +5,17 @@ stages:
     desc: record the installed package version and a digest of each stage's code (a change re-runs that stage)
     cmd: hsc code-stamps
     outs:
-    - .hsc/code/synth.json:
-        cache: false
-    - .hsc/code/ingest.json:
-        cache: false
-    - .hsc/code/segment.json:
-        cache: false
-    - .hsc/code/classify.json:
-        cache: false
-    - .hsc/code/hcr.json:
-        cache: false
-    - .hsc/code/metrics.json:
-        cache: false
-    - .hsc/code/objective.json:
-        cache: false
-    - .hsc/code/subjective.json:
-        cache: false
-    - .hsc/code/simulate.json:
-        cache: false
-    - .hsc/code/sensitivity.json:
-        cache: false
-    - .hsc/code/report.json:
-        cache: false
+    - .hsc/code/synth.json
+    - .hsc/code/ingest.json
+    - .hsc/code/segment.json
+    - .hsc/code/classify.json
+    - .hsc/code/hcr.json
+    - .hsc/code/metrics.json
+    - .hsc/code/objective.json
+    - .hsc/code/subjective.json
+    - .hsc/code/simulate.json
+    - .hsc/code/sensitivity.json
+    - .hsc/code/report.json
     always_changed: true
   synth:
     desc: generate the labelled SYNTHETIC demo experiment (raw logs + manifest)
@@ -70,8 +59,7 @@ stages:
     - road
     - ingest
     outs:
-    - data/processed/segments.csv:
-        cache: false
+    - data/processed/segments.csv
   classify:
     desc: 7-class trajectory classification, dominant class and consistency, haptic-session reclassification
     cmd: hsc classify --runs data/processed/runs --out data/processed/curves.csv --figures-dir reports/figures/classify
@@ -87,24 +75,15 @@ stages:
     - metrics
     - figures
     outs:
-    - data/processed/curves.csv:
-        cache: false
-    - data/processed/driver_classes.csv:
-        cache: false
-    - data/processed/driver_labels.csv:
-        cache: false
-    - data/processed/reclassification.csv:
-        cache: false
-    - data/processed/reclassification_drivers.csv:
-        cache: false
-    - data/processed/consistency_by_group.csv:
-        cache: false
-    - data/processed/classification_table_xv.csv:
-        cache: false
-    - data/processed/reclassification_shares.csv:
-        cache: false
-    - reports/figures/classify:
-        cache: false
+    - data/processed/curves.csv
+    - data/processed/driver_classes.csv
+    - data/processed/driver_labels.csv
+    - data/processed/reclassification.csv
+    - data/processed/reclassification_drivers.csv
+    - data/processed/consistency_by_group.csv
+    - data/processed/classification_table_xv.csv
+    - data/processed/reclassification_shares.csv
+    - reports/figures/classify
   hcr:
     desc: class-average, personalised and centreline reference trajectories; their minimum TLC and maximum lateral acceleration
     cmd: hsc hcr --curves data/processed/curves.csv --runs data/processed/runs --out-dir data/processed/hcr --figures-dir
@@ -127,10 +106,8 @@ stages:
     outs:
     - data/processed/hcr:
         cache: false
-    - reports/figures/hcr:
-        cache: false
-    - reports/tables/hcr_optimality.csv:
-        cache: false
+    - reports/figures/hcr
+    - reports/tables/hcr_optimality.csv
   metrics:
     desc: torques, conflicts and driving metrics per curve and phase; per-condition aggregates
     cmd: hsc metrics --runs data/processed/runs --out data/processed/curve_metrics.parquet
@@ -144,12 +121,9 @@ stages:
     - ingest
     - design
     outs:
-    - data/processed/curve_metrics.parquet:
-        cache: false
-    - data/processed/curve_conflict_definitions.parquet:
-        cache: false
-    - data/processed/condition_metrics.csv:
-        cache: false
+    - data/processed/curve_metrics.parquet
+    - data/processed/curve_conflict_definitions.parquet
+    - data/processed/condition_metrics.csv
   objective:
     desc: mixed ANOVAs of the objective measures; comparison of conflict definitions; figures
     cmd: hsc objective
@@ -169,28 +143,17 @@ stages:
     - design
     - figures
     outs:
-    - reports/tables/objective_anova.csv:
-        cache: false
-    - reports/tables/objective_normality.csv:
-        cache: false
-    - reports/tables/objective_anova_thesis.csv:
-        cache: false
-    - reports/tables/objective_anova_thesis.md:
-        cache: false
-    - reports/tables/conflict_definitions.csv:
-        cache: false
-    - reports/tables/objective_pairwise.csv:
-        cache: false
-    - reports/tables/objective_emmeans.csv:
-        cache: false
-    - reports/tables/objective_descriptives.csv:
-        cache: false
-    - reports/tables/objective_gain_change.csv:
-        cache: false
-    - reports/tables/objective_ff_change.csv:
-        cache: false
-    - reports/figures/objective:
-        cache: false
+    - reports/tables/objective_anova.csv
+    - reports/tables/objective_normality.csv
+    - reports/tables/objective_anova_thesis.csv
+    - reports/tables/objective_anova_thesis.md
+    - reports/tables/conflict_definitions.csv
+    - reports/tables/objective_pairwise.csv
+    - reports/tables/objective_emmeans.csv
+    - reports/tables/objective_descriptives.csv
+    - reports/tables/objective_gain_change.csv
+    - reports/tables/objective_ff_change.csv
+    - reports/figures/objective
   subjective:
     desc: 'CARS and Van der Laan: Kruskal-Wallis (Holm over the table), Friedman, pairwise Wilcoxon, Dunn, reliability, figures'
     cmd: hsc subjective --data data/raw/questionnaires.csv --out-dir reports
@@ -204,20 +167,13 @@ stages:
     - experiment
     - figures
     outs:
-    - reports/tables/subjective_kruskal.csv:
-        cache: false
-    - reports/tables/subjective_friedman.csv:
-        cache: false
-    - reports/tables/subjective_descriptives.csv:
-        cache: false
-    - reports/tables/subjective_reliability.csv:
-        cache: false
-    - reports/tables/subjective_wilcoxon.csv:
-        cache: false
-    - reports/figures/cars.png:
-        cache: false
-    - reports/figures/satisfaction_usefulness.png:
-        cache: false
+    - reports/tables/subjective_kruskal.csv
+    - reports/tables/subjective_friedman.csv
+    - reports/tables/subjective_descriptives.csv
+    - reports/tables/subjective_reliability.csv
+    - reports/tables/subjective_wilcoxon.csv
+    - reports/figures/cars.png
+    - reports/figures/satisfaction_usefulness.png
   simulate:
     desc: the thesis's 18-scenario offline simulation grid
     cmd: hsc simulate --out-dir reports
@@ -227,10 +183,8 @@ stages:
     - sim
     - figures
     outs:
-    - reports/tables/simulation_conflicts.csv:
-        cache: false
-    - reports/figures/simulation:
-        cache: false
+    - reports/tables/simulation_conflicts.csv
+    - reports/figures/simulation
   sensitivity:
     desc: headline quantities recomputed under each alternative analysis reading, one at a time
     cmd: hsc sensitivity --runs data/processed/runs --out reports/tables/sensitivity.csv --figures-dir reports/figures/sensitivity
@@ -251,10 +205,8 @@ stages:
     - stats
     - figures
     outs:
-    - reports/tables/sensitivity.csv:
-        cache: false
-    - reports/figures/sensitivity:
-        cache: false
+    - reports/tables/sensitivity.csv
+    - reports/figures/sensitivity
   report:
     desc: self-contained HTML report
     cmd: hsc report --out reports/index.html
@@ -283,8 +235,7 @@ stages:
     - synth
     - report
     outs:
-    - reports/index.html:
-        cache: false
+    - reports/index.html
     metrics:
     - reports/metrics.json:
         cache: false

@@ -68,7 +68,7 @@ sys.exit(rc)
 
 
 def remove_outputs(proj: Path) -> None:
-    for rel in ("data/processed", "data/cache", "reports", ".hsc/complete", ".hsc/runplan.json"):
+    for rel in ("data/processed", "data/cache", "reports", ".hsc/lock.yaml", ".hsc/md5.json"):
         path = proj / rel
         if path.is_dir():
             shutil.rmtree(path)

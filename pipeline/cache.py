@@ -40,7 +40,15 @@ def stage_cache(stage: str, cache_dir: str | Path | None = None) -> Path:
 
 def file_digest(path: str | Path) -> str:
     """BLAKE2b digest of a file's bytes."""
-    h = hashlib.blake2b(digest_size=16)
+    return _file_hash(path, hashlib.blake2b(digest_size=16))
+
+
+def file_md5(path: str | Path) -> str:
+    """MD5 of a file's bytes: what DVC 3 records in dvc.lock (``hash: md5``)."""
+    return _file_hash(path, hashlib.md5())
+
+
+def _file_hash(path: str | Path, h) -> str:
     with open(path, "rb") as f:
         while chunk := f.read(_CHUNK):
             h.update(chunk)
@@ -57,8 +65,9 @@ class DigestRecord:
     One record serves many files; entries of files that no longer exist are dropped on save.
     """
 
-    def __init__(self, record: str | Path):
+    def __init__(self, record: str | Path, hasher=file_digest):
         self.path = Path(record)
+        self.hasher = hasher
         try:
             self.known: dict[str, list] = json.loads(self.path.read_text()) if self.path.exists() else {}
         except (OSError, ValueError):
@@ -72,7 +81,7 @@ class DigestRecord:
         entry = self.known.get(name)
         if entry and entry[0] == st.st_size and entry[1] == st.st_mtime_ns:
             return entry[2]
-        digest = file_digest(path)
+        digest = self.hasher(path)
         self.known[name] = [st.st_size, st.st_mtime_ns, digest]
         self.changed = True
         return digest

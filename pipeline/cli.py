@@ -62,13 +62,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, params=None) -> int:
     """Run one ``hsc`` command; returns the exit status.
 
     0 = done; 2 = an error of the inputs, the parameters or the machine (one line: where, what,
     what to do); 130 / 143 / 129 = stopped by SIGINT / SIGTERM / SIGHUP (the worker pool is
-    stopped and unfinished files removed). Called again by ``hsc run`` for each stage: an
-    inner call reports its own errors but lets a stop signal reach the outermost one.
+    stopped and unfinished files removed). Called again by ``hsc run`` for each stage with the
+    :class:`~pipeline.config.Params` it loaded once (``params``: the file is not read again):
+    an inner call reports its own errors but lets a stop signal reach the outermost one.
+
+    A stage command that fails leaves its marker (:mod:`pipeline.workflow.failed`) and one that
+    succeeds removes it. Run on its own (as ``dvc repro`` runs it) a stage command fails when
+    the params file no longer holds the values of the sections it read: DVC, which records the
+    params after the command, would otherwise record values the stage did not use.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -80,19 +86,22 @@ def main(argv: list[str] | None = None) -> int:
     outermost = not RUNNING_COMMANDS
     undo = install_stop_handlers() if outermost else (lambda: None)
     RUNNING_COMMANDS.append(args.command)
+    status = None
     try:
-        params = None
-        if getattr(args, "needs_params", True):  # not imported otherwise: pydantic costs ~0.2 s (a no-op `hsc run`)
+        if params is None and getattr(args, "needs_params", True):  # not imported otherwise: pydantic costs ~0.2 s
             from pipeline.config import load_params
 
             params = load_params(args.params)
         result = args.handler(args, params)
+        if outermost and params is not None:
+            _check_params_unchanged(args, params)
+        status = int(result or 0)
     except PipelineError as err:
         print(f"hsc {args.command}: error: {err}", file=sys.stderr)
-        return 2
+        status = 2
     except OSError as err:
         print(f"hsc {args.command}: error: {os_error_text(err)}", file=sys.stderr)
-        return 2
+        status = 2
     except KeyboardInterrupt as err:
         if not outermost:
             if not hasattr(err, "hsc_command"):
@@ -106,10 +115,62 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hsc {args.command}: stopped by {signal.Signals(signum).name}{during}: worker processes stopped, "
               f"unfinished files removed; run it again to finish", file=sys.stderr)
         return 128 + signum
+    except BaseException:
+        _stage_outcome(args, params, ok=False, outermost=outermost)
+        raise
     finally:
         RUNNING_COMMANDS.pop()
         undo()
-    return int(result or 0)
+    _stage_outcome(args, params, ok=status == 0, outermost=outermost)
+    return status
+
+
+#: The stage commands (the stage names) when params.yaml cannot be read to assemble the graph.
+_STAGE_COMMANDS = ("synth", "ingest", "segment", "classify", "hcr", "metrics", "objective", "subjective",
+                   "simulate", "sensitivity", "report")
+
+
+def _stage(args, params):
+    """The stage whose command ``args`` is, else None."""
+    if args.command in ("run", "code-stamps"):
+        return None
+    try:
+        from pipeline.workflow.stages import stages_for
+
+        found = {s.name: s for s in stages_for(params)} if params is not None else {}
+    except Exception:  # noqa: BLE001 - a broken declaration: the marker still names the command
+        found = {}
+    return found.get(args.command) or (args.command if args.command in _STAGE_COMMANDS else None)
+
+
+def _stage_outcome(args, params, ok: bool, outermost: bool) -> None:
+    """Leave (failed) or remove (succeeded) the stage's marker; never an error of its own."""
+    stage = _stage(args, params)
+    if stage is None:
+        return
+    name = stage if isinstance(stage, str) else stage.name
+    try:
+        from pipeline.workflow.failed import clear_failed, mark_failed
+
+        if ok:
+            clear_failed(name)
+        else:
+            mark_failed(name, "hsc run" if not outermost else f"hsc {name}, then hsc run (or dvc repro)")
+    except Exception as err:  # noqa: BLE001
+        print(f"hsc {args.command}: note: the failed-stage marker could not be written: {err}", file=sys.stderr)
+
+
+def _check_params_unchanged(args, params) -> None:
+    """A stage run on its own: the params file must still hold the sections the stage read."""
+    stage = _stage(args, params)
+    if stage is None or isinstance(stage, str) or not stage.params or params.source is None:
+        return
+    from pipeline.workflow.record import file_sections, raw_sections, same_params
+
+    if not same_params(file_sections(params.source, stage.params), raw_sections(params, stage.params)):
+        raise PipelineError(f"{params.source} changed while the stage ran: its results were computed with the earlier "
+                            f"values of {', '.join(stage.params)}", file=params.source,
+                            hint="run the stage again (dvc repro / hsc run) so that its record holds the values it used")
 
 
 if __name__ == "__main__":  # pragma: no cover

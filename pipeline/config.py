@@ -147,6 +147,7 @@ def parse_params(raw: dict[str, Any] | None, source: str = "params") -> Params:
         except ValidationError as err:
             raise PipelineError(_format_validation_error(err, name, source)) from None
     params = Params(sections, on_defaults=tuple(name for name in models if not raw.get(name)))
+    params.raw = raw  # the sections as written (what dvc.lock records: pipeline.workflow.record)
     _check_across_sections(params, source)
     return params
 

@@ -22,7 +22,7 @@ def declare(params) -> Stage | None:
         f"--optimality {OPTIMALITY}",
         deps=(RUNS, f"{PROCESSED}/curves.csv", f"{PROCESSED}/driver_classes.csv"),
         params=("hcr", "segment", "road", "ingest", "sim", "classify", "design", "metrics", "figures"),
-        outs=outs,
+        outs=outs, uncached=(OUT_DIR,),
         code=("pipeline.hcr", "pipeline.sim", "pipeline.figures", "pipeline.schema"),
         description="class-average, personalised and centreline reference trajectories; their minimum TLC and maximum lateral acceleration",
     )

@@ -10,6 +10,6 @@ def declare(params) -> Stage:
     manifest = params.experiment.manifest
     return Stage(
         "ingest", f"hsc ingest {manifest} --extra-manifests {ADDED} --out {RUNS}",
-        deps=(manifest_folder(params), ADDED), params=("ingest", "road", "experiment", "design"), outs=(RUNS,), code=("pipeline.ingest", "pipeline.schema", "pipeline.road", "pipeline.experiment"),
+        deps=(manifest_folder(params), ADDED), params=("ingest", "road", "experiment", "design"), outs=(RUNS,), uncached=(RUNS,), code=("pipeline.ingest", "pipeline.schema", "pipeline.road", "pipeline.experiment"),
         description="validate raw logs and convert them to canonical Parquet runs",
     )

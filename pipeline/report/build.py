@@ -17,8 +17,9 @@ The generic template cites no study; the demo's template adds the thesis's wordi
 The report never presents stale numbers as current: every table and figure carries the time it
 was computed and the inputs of the stage that made it (from the stage graph), and is flagged
 STALE when any of those inputs is newer than it. Whether the logs are synthetic comes from the
-ingested run index's ``synthetic`` column; a failing stage marks an existing report with
-:func:`mark_report_failed`.
+ingested run index's ``synthetic`` column; a failing stage marks an existing report at once with
+:func:`mark_report_failed` and leaves a marker (``.hsc/failed/<stage>.json``) from which every
+report built before it succeeds again carries the banner (:func:`with_failure_banner`).
 """
 
 from __future__ import annotations
@@ -722,7 +723,18 @@ def build_report(root: Path, params, out: Path, verdicts: list | None = None) ->
                             hint="set report.template to a file in the project (copy pipeline/report/templates/report.html.j2), or null for the generic one")
     env = _environment(root, template)
     name = Path(template).name if template is not None else GENERIC_TEMPLATE
-    return env.get_template(name).render(**build_context(root, params, Path(out), verdicts))
+    text = env.get_template(name).render(**build_context(root, params, Path(out), verdicts))
+    return with_failure_banner(text, root)
+
+
+def with_failure_banner(text: str, root: Path) -> str:
+    """``text`` with the banner of a failed stage when one left its marker (``.hsc/failed/<stage>.json``,
+    written by ``hsc <stage>`` under ``hsc run`` and ``dvc repro`` alike, removed when it succeeds)."""
+    from pipeline.workflow.failed import failed_stages
+
+    for marker in failed_stages(Path(root)):
+        text = _banner_into(text, marker["stage"], marker["when"], marker["hint"])
+    return text
 
 
 # -- a failed stage -------------------------------------------------------------------------------
@@ -734,15 +746,19 @@ def mark_report_failed(report_path: Path, stage: str, when: datetime | str, comm
 
     The banner goes right after ``<body>`` (a previous failure banner is replaced, so there is
     at most one), and the file is rewritten atomically. Returns False, doing nothing, when there
-    is no report at ``report_path``. The next successful ``hsc report`` writes a fresh report
-    without it.
+    is no report at ``report_path``. The next ``hsc report`` carries it too while the stage's
+    marker (``.hsc/failed/<stage>.json``) is there, and is without it once the stage succeeded.
     """
     from pipeline.io import write_text
 
     report_path = Path(report_path)
     if not report_path.is_file():
         return False
-    text = report_path.read_text(encoding="utf-8")
+    write_text(_banner_into(report_path.read_text(encoding="utf-8"), stage, when, command_hint), report_path)
+    return True
+
+
+def _banner_into(text: str, stage: str, when: datetime | str, command_hint: str) -> str:
     when_text = when.isoformat(timespec="seconds") if isinstance(when, datetime) else str(when)
     banner = (f"{FAILED_BEGIN}<div class='failed' role='alert' id='failed-stage' style='border:3px solid #b00000;"
               f"background:#ffe9e9;padding:.6em 1em;margin:1em 0;font-weight:bold'>Stage <code>{html.escape(stage)}</code> "
@@ -755,5 +771,4 @@ def mark_report_failed(report_path: Path, stage: str, when: datetime | str, comm
         m = re.search(r"<body[^>]*>", text, flags=re.IGNORECASE)
         at = m.end() if m else 0
         text = text[:at] + banner + text[at:]
-    write_text(text, report_path)
-    return True
+    return text

@@ -14,7 +14,7 @@ def declare(params) -> Stage | None:
     out = params.synth.out_dir
     return Stage(
         "synth", f"hsc synth --out {out}", deps=(),
-        params=("synth", "design", "sim", "road", "segment", "classify", "hcr"), outs=(out,),
+        params=("synth", "design", "sim", "road", "segment", "classify", "hcr"), outs=(out,), uncached=(out,),
         code=("pipeline.synth", "pipeline.sim", "pipeline.classify", "pipeline.hcr", "pipeline.road", "pipeline.segment",
               "pipeline.schema"),
         description="generate the labelled SYNTHETIC demo experiment (raw logs + manifest)",

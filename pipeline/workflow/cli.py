@@ -95,7 +95,7 @@ def register_run(sub) -> None:
     p.add_argument("stages", nargs="*", help="stage names (default: all): " )
     p.add_argument("--force", action="store_true", help="re-run even up-to-date stages")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address for per-run stages (default: local processes)")
-    p.set_defaults(handler=_run, needs_params=False)  # loaded by _run unless the kept run plan shows nothing to do
+    p.set_defaults(handler=_run)
 
     p = sub.add_parser("code-stamps", help="record the package version and each stage's code digest in .hsc/code (the first DVC stage)")
     p.set_defaults(handler=_code_stamps)
@@ -112,32 +112,20 @@ def register_run(sub) -> None:
 
 
 def _run(args, params) -> int:
-    from pipeline.workflow.fastpath import try_noop_run
-
-    if not args.force and not args.scheduler and try_noop_run(args.params, args.stages or None):
-        return 0  # everything up to date, checked without loading params.yaml (pipeline/workflow/fastpath.py)
     from pipeline import parallel
-    from pipeline.config import load_params
-    from pipeline.workflow.fastpath import save_plan
-    from pipeline.workflow.stages import DIGESTS, run_pipeline, stage_by_name, stages_for
+    from pipeline.config import defaults_note, load_params
+    from pipeline.workflow.stages import run_pipeline, stage_by_name, stages_for
 
-    params = load_params(args.params) if params is None else params
+    params = load_params(args.params) if params is None else params  # read once: every stage runs on these values
     for name in args.stages:
         stage_by_name(name, params)  # unknown names are an error before anything runs
     if args.scheduler:
         parallel.set_scheduler(args.scheduler)
-    from pipeline.config import defaults_note
-
     note = defaults_note(params)
     if note:
         print(f"hsc run: {note}")
     _refresh_dvc_yaml(params)
     ran = run_pipeline(params, args.params, only=args.stages or None, force=args.force)
-    from pipeline.cache import DigestRecord
-
-    digests = DigestRecord(DIGESTS)
-    save_plan(params, args.params, digests, note)
-    digests.save()
     total = len(args.stages) or len(stages_for(params)) - 1
     print(f"hsc run: {len(ran)} of {total} stage(s) ran: {', '.join(ran) or 'nothing to do'}")
     return 0

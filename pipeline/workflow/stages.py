@@ -21,7 +21,6 @@ import hashlib
 import importlib
 import importlib.util
 import json
-import os
 import shlex
 import time
 from dataclasses import dataclass
@@ -29,9 +28,8 @@ from pathlib import Path
 
 import yaml
 
-from pipeline.cache import DigestRecord, content_key, file_digest
+from pipeline.cache import DigestRecord, file_digest
 from pipeline.errors import PipelineError
-from pipeline.io import write_json
 from pipeline.workflow.paths import CODE_STAMPS
 
 #: Stage packages in pipeline order; each has a ``step.py`` with ``declare(params)``.
@@ -52,6 +50,9 @@ class Stage:
     # plots: (path, {x:, y:, template:, title:...}) pairs
     metrics: tuple[str, ...] = ()
     plots: tuple[tuple[str, dict], ...] = ()
+    # outputs DVC does not cache (`cache: false`): large per-run intermediates, rebuilt from the
+    # raw data by the stage (docs/DEVELOPING.md); every other output is cached by DVC
+    uncached: tuple[str, ...] = ()
 
     @property
     def code_stamp(self) -> str:
@@ -146,7 +147,9 @@ def stage_by_name(name: str, params) -> Stage:
 
 # -- dvc.yaml ---------------------------------------------------------------------------------
 def dvc_yaml(params) -> str:
-    """The text of dvc.yaml for the experiment (outputs not cached: they are rebuilt, not versioned)."""
+    """The text of dvc.yaml for the experiment: outputs cached by DVC (a revision's tables, figures and
+    report come back with ``dvc checkout`` / ``dvc exp apply``) except a stage's ``uncached`` ones;
+    metrics and plots files ``cache: false``, kept by git (``dvc metrics diff`` reads them from a revision)."""
     stages = {}
     for s in stages_for(params):
         entry: dict = {"desc": s.description, "cmd": s.cmd}
@@ -155,7 +158,7 @@ def dvc_yaml(params) -> str:
             entry["deps"] = deps
         if s.params:
             entry["params"] = list(s.params)
-        entry["outs"] = [{o: {"cache": False}} for o in s.outs]
+        entry["outs"] = [{o: {"cache": False}} if o in s.uncached else o for o in s.outs]
         if s.metrics:
             entry["metrics"] = [{m: {"cache": False}} for m in s.metrics]
         if s.plots:
@@ -172,190 +175,72 @@ def dvc_yaml(params) -> str:
 
 # -- hsc run ----------------------------------------------------------------------------------
 #
-# A stage is complete only when it says so: when its command succeeds, the runner writes its
-# completion record (``.hsc/complete/<stage>.json``) last, with the stage's input key and the
-# digest of every output file. The record is deleted before the stage starts, so a run killed
-# (SIGKILL, Ctrl-C, power loss) in the middle of a stage leaves no record, and the next
-# ``hsc run`` re-runs that stage instead of trusting what it had written so far. A stage is up
-# to date only when its record holds the current key and every output is as the record says:
-# a truncated, edited, removed or added output file is named and the stage re-runs.
+# The record of what ran is dvc.lock in a DVC project, .hsc/lock.yaml elsewhere
+# (pipeline.workflow.record): a stage is up to date when its entry holds its command, the params
+# it reads and the MD5 of every dependency and output as they are now. A stage's entry is dropped
+# before it starts and written only when it succeeded, so a run killed (SIGKILL, Ctrl-C, power
+# loss) in the middle of a stage leaves it unrecorded and the next ``hsc run`` re-runs it; a
+# truncated, edited, removed or added output file is named and its stage re-runs.
 
-COMPLETE = Path(".hsc") / "complete"
-DIGESTS = Path(".hsc") / "digests.json"
-RECORD_VERSION = 1
-
-
-def record_path(stage: Stage) -> Path:
-    return COMPLETE / f"{stage.name}.json"
-
-
-def _visible_files(folder: str) -> list[tuple[str, os.stat_result]]:
-    """The files of an output folder (paths under ``folder``, sorted, with their stat), without
-    hidden ones (a stage's own bookkeeping, a temporary file of an unfinished write).
-    ``os.scandir`` and plain strings: a no-op run lists every run file of the project."""
-    found = []
-    with os.scandir(folder) as entries:
-        for entry in entries:
-            if entry.name.startswith("."):
-                continue
-            if entry.is_dir():
-                found += _visible_files(entry.path)
-            elif entry.is_file():
-                found.append((entry.path, entry.stat()))
-    return sorted(found)
-
-
-class _Digests:
-    """Digests of files and folders for one ``hsc run`` (folders listed once until a stage runs)."""
-
-    def __init__(self):
-        self.files = DigestRecord(DIGESTS)
-        self.folders: dict[str, str] = {}
-        self.listed: dict[str, list[tuple[str, os.stat_result]]] = {}
-
-    def _list(self, folder: str) -> list[tuple[str, os.stat_result]]:
-        if folder not in self.listed:
-            self.listed[folder] = _visible_files(folder)
-        return self.listed[folder]
-
-    def path(self, path: Path) -> str:
-        """Content digest of a file or a folder (its files' names and digests); "absent"."""
-        name = str(path)
-        if name in self.folders:
-            return self.folders[name]
-        if os.path.isfile(name):
-            digest = self.files.digest(name)
-        elif os.path.isdir(name):
-            cut = len(name.rstrip("/")) + 1
-            digest = content_key([(f[cut:], self.files.digest(f, st)) for f, st in self._list(name)])
-        else:
-            digest = "absent"
-        self.folders[name] = digest
-        return digest
-
-    def outputs(self, stage: Stage) -> dict[str, str]:
-        """The digest of every output file of ``stage`` (the files of an output folder one by
-        one), and "absent" for a declared output that does not exist."""
-        found: dict[str, str] = {}
-        for out in stage.outs:
-            if os.path.isdir(out):
-                for f, st in self._list(out):
-                    found[f] = self.files.digest(f, st)
-            elif os.path.isfile(out):
-                found[out] = self.files.digest(out)
-            else:
-                found[out] = "absent"
-        return found
-
-    def forget(self) -> None:
-        """A stage ran: the folders it wrote must be listed anew."""
-        self.folders.clear()
-        self.listed.clear()
-
-
-def stage_key(stage: Stage, params, digests: _Digests | None = None) -> str:
-    """The stage's input key: its command, its params sections and the content of its dependencies."""
-    sections = {name: getattr(params, name).model_dump(mode="json") for name in stage.params}
-    if stage.always_changed:
-        return f"always {time.time_ns()}"
-    digests = digests or _Digests()
-    deps = {d: digests.path(Path(d)) for d in stage.all_deps()}
-    return content_key(stage.cmd, sections, deps)
-
-
-def read_record(stage: Stage) -> dict | None:
-    """The completion record of ``stage``, None if absent or unreadable."""
-    try:
-        record = json.loads(record_path(stage).read_text())
-    except (OSError, ValueError):
-        return None
-    return record if isinstance(record, dict) and record.get("version") == RECORD_VERSION else None
-
-
-def outputs_changed(record: dict, current: dict[str, str]) -> list[str]:
-    """One phrase per output file that is not as the stage wrote it, e.g.
-    ``data/processed/condition_metrics.csv changed since the stage wrote it``."""
-    written = record.get("outputs", {})
-    problems = []
-    for name, digest in written.items():
-        now = current.get(name)
-        if now == digest:
-            continue
-        if now is None or now == "absent":
-            problems.append(f"{name} missing since the stage wrote it")
-        elif digest == "absent":
-            problems.append(f"{name} appeared since the stage ran")
-        else:
-            problems.append(f"{name} changed since the stage wrote it")
-    problems += [f"{name} appeared since the stage ran" for name, d in current.items() if name not in written and d != "absent"]
-    return problems
-
-
-def write_record(stage: Stage, key: str, outputs: dict[str, str]) -> Path:
-    """Write the completion record of ``stage`` (atomically; the last thing the stage does)."""
-    from datetime import datetime, timezone
-
-    record = {"version": RECORD_VERSION, "stage": stage.name, "key": key,
-              "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"), "outputs": outputs}
-    return write_json(record, record_path(stage))
+DIGESTS = Path(".hsc") / "digests.json"  # blake2b digests of the package's code files (code stamps)
 
 
 def run_pipeline(params, params_path: str, only: list[str] | None = None, force: bool = False,
                  log=print) -> list[str]:
     """Run the stages in order (all, or ``only`` those named); returns the names that ran.
 
-    A stage is skipped when its completion record holds its current key (dependencies'
-    content incl. its code stamp, its params sections, its command) and every output file
-    has the digest the record gives it. Otherwise the record is deleted, the stage runs and,
-    only if it succeeds, a new record is written. A failing stage stops the run and leaves
-    every earlier output in place; its own outputs are the previous ones (all writes are
-    atomic) and it has no record, so the next run tries it again.
+    ``params`` is read once, by the caller, and handed to every stage: each stage runs on
+    those values and is recorded under them (never under a params file changed meanwhile).
+    A stage is skipped when :func:`pipeline.workflow.record.problems` finds nothing. Otherwise
+    its entry is dropped, the stage runs and, only if it succeeds, it is recorded. A failing
+    stage stops the run and leaves every earlier output in place; its own outputs are the
+    previous ones (all writes are atomic) and it has no entry, so the next run tries it again.
     """
-    digests = _Digests()
+    from pipeline.workflow import record as rec
+    from pipeline.workflow.failed import clear_failed
+
+    hashes = rec.Hashes()
+    lock = rec.lock_path(params_path)
+    entries = rec.read_lock(lock)
     ran = []
     selected = [s for s in stages_for(params) if not only or s.name in only or s.name == "code"]
+    code_digests = DigestRecord(DIGESTS)
     try:
         for stage in selected:
+            used = rec.used_sections(params, stage.params)
             if stage.name == "code":
-                write_code_stamps(params, digests.files)  # a stamp is rewritten only when that stage's code changed
+                write_code_stamps(params, code_digests)  # a stamp is rewritten only when that stage's code changed
+                if rec.problems(stage, entries.get("code"), used, params_path, hashes):
+                    rec.record(stage, params, params_path, hashes, log)
                 continue
-            key = stage_key(stage, params, digests)
-            record = None if force else read_record(stage)
-            if record is not None and record.get("key") == key:
-                problems = outputs_changed(record, digests.outputs(stage))
-                if not problems:
-                    log(f"[{stage.name}] up to date")
-                    continue
+            problems = [] if not force else ["--force"]
+            problems = problems or rec.problems(stage, entries.get(stage.name), used, params_path, hashes)
+            if not problems:
+                log(f"[{stage.name}] up to date")
+                clear_failed(stage.name)
+                continue
+            if entries.get(stage.name) is not None and not force:
                 more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
                 log(f"[{stage.name}] {problems[0]}{more}: re-running")
-            _run_stage(stage, params_path, log)
-            digests.forget()
-            write_record(stage, key, digests.outputs(stage))
+            rec.drop_entry(lock, stage.name)  # not complete until it says so again
+            _run_stage(stage, params, params_path, log)
+            hashes.forget()
+            rec.record(stage, params, params_path, hashes, log)
             ran.append(stage.name)
     finally:
-        digests.files.save()
+        hashes.save()
+        code_digests.save()
     return ran
 
 
-def _run_stage(stage: Stage, params_path: str, log) -> None:
+def _run_stage(stage: Stage, params, params_path: str, log) -> None:
     from pipeline.cli import main as hsc_main
 
-    record_path(stage).unlink(missing_ok=True)  # not complete until it says so again
     log(f"[{stage.name}] {stage.cmd}")
     t0 = time.perf_counter()
-    status = hsc_main(["--params", params_path, *shlex.split(stage.cmd)[1:]])
+    # the params loaded once for the whole run, not the file again (it may have changed since)
+    status = hsc_main(["--params", params_path, *shlex.split(stage.cmd)[1:]], params=params)
     if status != 0:
-        _flag_report(stage.name)
         raise PipelineError(f"stage '{stage.name}' failed (exit status {status}); earlier outputs are intact",
                             hint="fix the error above and run `hsc run` again: finished stages are not redone")
     log(f"[{stage.name}] done in {time.perf_counter() - t0:.1f} s")
-
-
-def _flag_report(stage: str, report: str = "reports/index.html") -> None:
-    """A failed stage at once puts a banner on the existing report: its numbers are no longer current."""
-    from datetime import datetime, timezone
-
-    from pipeline.report.build import mark_report_failed
-
-    mark_report_failed(Path(report), stage, datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                       f"fix the error of `hsc {stage}` and run `hsc run`")

@@ -1,7 +1,8 @@
 """A stage is complete only when it says so (issue 14, item 1).
 
-``hsc run`` writes ``.hsc/complete/<stage>.json`` (the stage's input key and every output's
-digest) after the stage succeeded, and deletes it before the stage starts. Killed runs
+``hsc run`` writes the stage's entry in its record (``.hsc/lock.yaml`` here, no DVC project: the
+command, params and every dependency's and output's MD5, as in dvc.lock) after the stage
+succeeded, and drops it before the stage starts. Killed runs
 (SIGKILL and SIGINT, by the pid of ``hsc run``) during ingest and during metrics, and damaged
 intermediate outputs (a truncated run, a truncated condition_metrics.csv), must end, after the
 next ``hsc run``, in tables identical to those of one uninterrupted run of the same raw data.
@@ -46,6 +47,12 @@ def _tables(proj: Path) -> dict[str, bytes]:
     root = proj / "data/processed"
     return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*"))
             if p.is_file() and not any(part.startswith(".") for part in p.relative_to(root).parts)}
+
+
+def _entries(proj: Path) -> dict:
+    from pipeline.workflow.record import OWN_LOCK, read_lock
+
+    return read_lock(proj / OWN_LOCK)
 
 
 @pytest.fixture(scope="module")
@@ -112,14 +119,14 @@ def _interrupt(proj: Path, started: list, stage: str, signame: str) -> None:
     if stage == "ingest":  # the first runs are in the output folder, the stage is far from done
         _wait_for(lambda: len(list((proj / "data/processed/runs").glob("*.parquet"))) >= 2, what="ingested runs")
     else:  # ingest has its record, metrics' worker pool is working
-        _wait_for(lambda: (proj / ".hsc/complete/ingest.json").exists(), what="ingest complete")
+        _wait_for(lambda: "ingest" in _entries(proj), what="ingest complete")
         _wait_for(lambda: len(parent.children()) >= 2, what="metrics workers")
     started += parent.children(recursive=True)
     proc.send_signal(getattr(signal, signame))
     proc.communicate(timeout=30)
     assert proc.returncode == (-9 if signame == "SIGKILL" else 130)
     # the kill came in the middle of the stage: it has no completion record
-    assert not (proj / f".hsc/complete/{stage}.json").exists()
+    assert stage not in _entries(proj)
 
 
 @pytest.mark.parametrize("stage", ["ingest", "metrics"])
@@ -170,7 +177,7 @@ def test_a_truncated_condition_table_is_named_and_recomputed(raw_experiment, bas
     assert "[ingest] up to date" in proc.stdout
     assert "[metrics] data/processed/condition_metrics.csv changed since the stage wrote it: re-running" in proc.stdout
     assert _tables(proj) == base_tables
-    record = json.loads((proj / ".hsc/complete/metrics.json").read_text())
-    from pipeline.cache import file_digest
+    from pipeline.cache import file_md5
 
-    assert record["outputs"]["data/processed/condition_metrics.csv"] == file_digest(table)
+    outs = {o["path"]: o["md5"] for o in _entries(proj)["metrics"]["outs"]}
+    assert outs["data/processed/condition_metrics.csv"] == file_md5(table)

@@ -55,18 +55,38 @@ def test_failing_stage_keeps_earlier_outputs_and_its_previous_output(toy_graph):
         run_pipeline(params, "params.yaml", log=lambda *_: None)
 
 
-def test_completion_record_holds_the_key_and_every_outputs_digest(toy_graph):
+def test_the_record_holds_what_dvc_lock_would_hold(toy_graph):
+    """Without DVC the record is .hsc/lock.yaml, in dvc.lock's format: the command, the params
+    sections and the MD5 of every dependency and output (a folder: DVC's ``.dir`` hash)."""
+    import hashlib
     import json
 
-    from pipeline.cache import file_digest
+    import yaml
 
     root, q = toy_graph
     params = parse_params({})
     lines: list[str] = []
     run_pipeline(params, "params.yaml", log=lines.append)
-    record = json.loads((root / ".hsc/complete/plan.json").read_text())
-    assert record["stage"] == "plan" and len(record["key"]) == 32
-    assert record["outputs"] == {"plan.csv": file_digest(root / "plan.csv")}
+    lock = yaml.safe_load((root / ".hsc/lock.yaml").read_text())
+    assert lock["schema"] == "2.0"
+    plan = lock["stages"]["plan"]
+    md5 = hashlib.md5((root / "plan.csv").read_bytes()).hexdigest()
+    assert plan == {"cmd": graph_cmd(), "outs": [{"path": "plan.csv", "hash": "md5", "md5": md5,
+                                                  "size": (root / "plan.csv").stat().st_size}]}
+    subjective = lock["stages"]["subjective"]
+    assert subjective["deps"][1]["md5"] == md5
+    assert subjective["params"]["params.yaml"]["subjective"] == params.subjective.model_dump(mode="json")
+    # a folder: the MD5 of DVC's JSON list of its files, ".dir" appended
+    stages.stages_for(params).append(Stage("folder", "hsc schedule --participants 2 --group R3L5 --out p.csv",
+                                           deps=("out/tables",), params=(), outs=("p.csv",)))
+    run_pipeline(params, "params.yaml", log=lambda *_: None)
+    folder = root / "out/tables"
+    listing = [{"md5": hashlib.md5(f.read_bytes()).hexdigest(), "relpath": f.name}
+               for f in sorted(folder.iterdir())]
+    dep = yaml.safe_load((root / ".hsc/lock.yaml").read_text())["stages"]["folder"]["deps"][0]
+    assert dep["md5"] == hashlib.md5(json.dumps(listing, sort_keys=True).encode()).hexdigest() + ".dir"
+    assert dep["nfiles"] == len(listing)
+    stages.stages_for(params).pop()
     # an edited output is named and its stage re-run (the same content again: the next stage is up to date)
     plan = (root / "plan.csv").read_bytes()
     (root / "plan.csv").write_bytes(plan[: len(plan) // 2])
@@ -74,6 +94,12 @@ def test_completion_record_holds_the_key_and_every_outputs_digest(toy_graph):
     assert run_pipeline(params, "params.yaml", log=lines.append) == ["plan"]
     assert "[plan] plan.csv changed since the stage wrote it: re-running" in lines
     assert (root / "plan.csv").read_bytes() == plan
-    # a missing record (a stage killed before it finished) re-runs that stage only
-    (root / ".hsc/complete/subjective.json").unlink()
+    # a missing entry (a stage killed before it finished) re-runs that stage only
+    from pipeline.workflow.record import OWN_LOCK, drop_entry
+
+    drop_entry(root / OWN_LOCK, "subjective")
     assert run_pipeline(params, "params.yaml", log=lambda *_: None) == ["subjective"]
+
+
+def graph_cmd() -> str:
+    return "hsc schedule --participants 4 --group R3L5 --out plan.csv"
