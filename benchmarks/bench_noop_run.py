@@ -1,21 +1,19 @@
 """Benchmark: a no-op `hsc run` (everything up to date) against the interpreter's own start-up, in one run.
 
-Run it in a project whose pipeline has been run once (`hsc run`, e.g. the demo: about three
-minutes). Measures, each as the median of --repeat fresh interpreters (as a user's shell starts
-them), in this order and interleaved so that machine load affects all alike:
+Run it in a project whose pipeline has been run once (`hsc run` or `dvc repro`, e.g. the demo:
+about five minutes). Measures, each as the median of --repeat fresh interpreters (as a user's
+shell starts them), in this order and interleaved so that machine load affects all alike:
 
 * `python -c pass` (the floor);
 * `hsc --version` (`python -m pipeline.cli --version`: the CLI's imports);
-* `hsc run` with nothing to do (`python -m pipeline.cli run`; target <= 0.5 s, issue 15): it
-  reads the run plan kept in .hsc/runplan.json (pipeline/workflow/fastpath.py: no params.yaml
-  validation while params.yaml and the code are unchanged), checks the code stamps, computes
-  every stage's key from the digests of its dependencies (by size and modification time,
-  :class:`pipeline.cache.DigestRecord`) and checks every output against the stage's
-  completion record;
-* the same with `HSC_RUN_PLAN=0` (the baseline: params.yaml loaded and validated, the stage
-  graph assembled from the declarations).
+* `hsc run` with nothing to do (`python -m pipeline.cli run`; target <= 1 s, issue 25): it
+  loads and validates params.yaml once, assembles the stage graph, checks the code stamps,
+  reads the record (dvc.lock in a DVC project, else .hsc/lock.yaml: pipeline/workflow/record.py)
+  and compares every stage's command, params sections and the MD5 of its dependencies and
+  outputs (by size and modification time, :class:`pipeline.cache.DigestRecord`) with it.
 
-The run must end with "nothing to do", else the numbers would time real work (the script stops).
+The run must end with "nothing to do", else the numbers would time real work (the script
+stops); and it must not import dvc (checked once with `python -X importtime`).
 
     python benchmarks/bench_noop_run.py [--project .] [--repeat 7] [--code CHECKOUT]
 """
@@ -54,12 +52,13 @@ def main() -> None:
         "python -c pass": [sys.executable, "-c", "pass"],
         "hsc --version": [sys.executable, "-m", "pipeline.cli", "--version"],
         "hsc run (no-op)": [sys.executable, "-m", "pipeline.cli", "run"],
-        "hsc run, no plan": ["env", "HSC_RUN_PLAN=0", sys.executable, "-m", "pipeline.cli", "run"],
     }
-    for name in ["hsc run, no plan", "hsc run (no-op)"]:  # warm the OS caches, keep the plan, check it is a no-op
-        _, out = _time(commands[name], project, env)
-        if "nothing to do" not in out:
-            sys.exit(f"`hsc run` in {project} had work to do; run it once first:\n{out}")
+    _, out = _time(commands["hsc run (no-op)"], project, env)  # warm the OS caches and the MD5 record
+    if "nothing to do" not in out:
+        sys.exit(f"`hsc run` in {project} had work to do; run it once first:\n{out}")
+    _, out = _time([sys.executable, "-X", "importtime", "-m", "pipeline.cli", "run"], project, env)
+    imported = {line.rsplit("|", 1)[-1].strip().split(".")[0] for line in out.splitlines() if line.startswith("import time:")}
+    print(f"dvc imported by the no-op run: {'yes' if 'dvc' in imported else 'no'}")
     times: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(args.repeat):
         for name, cmd in commands.items():
@@ -69,7 +68,7 @@ def main() -> None:
         print(f"  {name:<18} {statistics.median(values):6.3f} s  (min {min(values):.3f} s)")
     noop = statistics.median(times["hsc run (no-op)"])
     print(f"  no-op run beyond `python -c pass`: {noop - statistics.median(times['python -c pass']):.3f} s; "
-          f"target <= 0.5 s: {'met' if noop <= 0.5 else 'NOT met'}")
+          f"target <= 1 s: {'met' if noop <= 1.0 else 'NOT met'}")
 
 
 if __name__ == "__main__":

@@ -87,13 +87,14 @@ def main(argv: list[str] | None = None, params=None) -> int:
     undo = install_stop_handlers() if outermost else (lambda: None)
     RUNNING_COMMANDS.append(args.command)
     status = None
+    read_here = params is None and getattr(args, "needs_params", True)  # not imported otherwise: pydantic costs ~0.2 s
     try:
-        if params is None and getattr(args, "needs_params", True):  # not imported otherwise: pydantic costs ~0.2 s
+        if read_here:
             from pipeline.config import load_params
 
             params = load_params(args.params)
         result = args.handler(args, params)
-        if outermost and params is not None:
+        if read_here:  # params handed over (hsc run): the caller records the values it handed
             _check_params_unchanged(args, params)
         status = int(result or 0)
     except PipelineError as err:
