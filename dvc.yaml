@@ -5,17 +5,28 @@ stages:
     desc: record the installed package version and a digest of each stage's code (a change re-runs that stage)
     cmd: hsc code-stamps
     outs:
-    - .hsc/code/synth.json
-    - .hsc/code/ingest.json
-    - .hsc/code/segment.json
-    - .hsc/code/classify.json
-    - .hsc/code/hcr.json
-    - .hsc/code/metrics.json
-    - .hsc/code/objective.json
-    - .hsc/code/subjective.json
-    - .hsc/code/simulate.json
-    - .hsc/code/sensitivity.json
-    - .hsc/code/report.json
+    - .hsc/code/synth.json:
+        cache: false
+    - .hsc/code/ingest.json:
+        cache: false
+    - .hsc/code/segment.json:
+        cache: false
+    - .hsc/code/classify.json:
+        cache: false
+    - .hsc/code/hcr.json:
+        cache: false
+    - .hsc/code/metrics.json:
+        cache: false
+    - .hsc/code/objective.json:
+        cache: false
+    - .hsc/code/subjective.json:
+        cache: false
+    - .hsc/code/simulate.json:
+        cache: false
+    - .hsc/code/sensitivity.json:
+        cache: false
+    - .hsc/code/report.json:
+        cache: false
     always_changed: true
   synth:
     desc: generate the labelled SYNTHETIC demo experiment (raw logs + manifest)

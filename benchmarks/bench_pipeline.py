@@ -123,7 +123,7 @@ def main() -> None:
     print(f"raw logs -> report, hsc run (cold):       {t_run:6.1f} s   (target <= 45 s)")
     print(f"    each stage: {stage_times(log)}")
 
-    # hsc's own completion records of every stage (synth ran under DVC, which leaves none): an
+    # the record of every stage (dvc.lock in a DVC project, shared with dvc repro): an
     # add-participant then re-runs only what the participant changes. That run regenerates the
     # synthetic logs (new modification times, same bytes): ingesting once more re-records their
     # digests, as a lab's logs, written once, are

@@ -98,8 +98,9 @@ def code_digest(modules: tuple[str, ...], digests: DigestRecord | None = None) -
 
 
 def _code_stage(stages: list[Stage]) -> Stage:
+    stamps = tuple(s.code_stamp for s in stages if s.code)
     return Stage(
-        "code", "hsc code-stamps", deps=(), params=(), outs=tuple(s.code_stamp for s in stages if s.code),
+        "code", "hsc code-stamps", deps=(), params=(), outs=stamps, uncached=stamps,
         description="record the installed package version and a digest of each stage's code (a change re-runs that stage)",
         always_changed=True,
     )

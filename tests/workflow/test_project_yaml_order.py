@@ -147,6 +147,7 @@ def test_dvc_yaml_stages_in_graph_order_keys_as_written(project):
             entry = stages[stage.name]
             assert list(entry) == [k for k in STAGE_KEYS if k in entry], stage.name
             assert entry["deps"] == list(stage.all_deps()) if stage.all_deps() else "deps" not in entry
-            assert [next(iter(o)) for o in entry["outs"]] == list(stage.outs)
+            assert [o if isinstance(o, str) else next(iter(o)) for o in entry["outs"]] == list(stage.outs)
+            assert [o for o in entry["outs"] if isinstance(o, dict)] == [{o: {"cache": False}} for o in stage.uncached]
             for written, (path, props) in zip(entry.get("plots", []), stage.plots):
                 assert list(written[path]) == ["cache", *props], stage.name

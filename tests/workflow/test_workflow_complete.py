@@ -125,7 +125,7 @@ def _interrupt(proj: Path, started: list, stage: str, signame: str) -> None:
     proc.send_signal(getattr(signal, signame))
     proc.communicate(timeout=30)
     assert proc.returncode == (-9 if signame == "SIGKILL" else 130)
-    # the kill came in the middle of the stage: it has no completion record
+    # the kill came in the middle of the stage: it is not recorded
     assert stage not in _entries(proj)
 
 
