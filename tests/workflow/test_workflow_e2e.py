@@ -157,8 +157,10 @@ def test_a_code_change_reruns_the_stage_that_runs_it(project, tmp_path):
     env_path = {"PYTHONPATH": str(overlay)}
     log = _run(["dvc", "repro"], proj, env=env_path)
     assert re.findall(r"Running stage '([^']+)'", log) == ["code", "report"]
-    log = _run(["dvc", "repro"], proj)  # back to the installed code: the report stage again
-    assert re.findall(r"Running stage '([^']+)'", log) == ["code", "report"]
+    log = _run(["dvc", "repro"], proj)  # back to the installed code: the report stage again,
+    # run, or (its outputs DVC-cached) restored from DVC's run-cache: that code has made them before
+    assert re.findall(r"Running stage '([^']+)'", log) == ["code", "report"] or (
+        re.findall(r"Running stage '([^']+)'", log) == ["code"] and "Stage 'report' is cached" in log), log
 
 
 def test_adding_a_participant_reruns_only_its_runs_and_the_aggregates(project):
