@@ -17,8 +17,9 @@ The generic template cites no study; the demo's template adds the thesis's wordi
 The report never presents stale numbers as current: every table and figure carries the time it
 was computed and the inputs of the stage that made it (from the stage graph), and is flagged
 STALE when any of those inputs is newer than it. Whether the logs are synthetic comes from the
-ingested run index's ``synthetic`` column; a failing stage marks an existing report with
-:func:`pipeline.report.banner.mark_report_failed`.
+ingested run index's ``synthetic`` column; a failing stage marks an existing report at once with
+:func:`pipeline.report.banner.mark_report_failed` and leaves a marker (``.hsc/failed/<stage>.json``)
+from which every report built before it succeeds again carries the banner (:func:`with_failure_banner`).
 """
 
 from __future__ import annotations
@@ -750,4 +751,16 @@ def build_report(root: Path, params, out: Path, verdicts: list | None = None) ->
                             hint="set report.template to a file in the project (copy pipeline/report/templates/report.html.j2), or null for the generic one")
     env = _environment(root, template)
     name = Path(template).name if template is not None else GENERIC_TEMPLATE
-    return env.get_template(name).render(**build_context(root, params, Path(out), verdicts))
+    text = env.get_template(name).render(**build_context(root, params, Path(out), verdicts))
+    return with_failure_banner(text, root)
+
+
+def with_failure_banner(text: str, root: Path) -> str:
+    """``text`` with the banner of a failed stage when one left its marker (``.hsc/failed/<stage>.json``,
+    written by ``hsc <stage>`` under ``hsc run`` and ``dvc repro`` alike, removed when it succeeds)."""
+    from pipeline.report.banner import banner_into
+    from pipeline.workflow.failed import failed_stages
+
+    for marker in failed_stages(Path(root)):
+        text = banner_into(text, marker["stage"], marker["when"], marker["hint"])
+    return text
