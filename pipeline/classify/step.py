@@ -19,6 +19,6 @@ def declare(params) -> Stage | None:
         "classify", f"hsc classify --runs {RUNS} --out {OUT} --figures-dir {FIGURES_DIR}",
         deps=(RUNS,), params=("classify", "segment", "road", "ingest", "design", "metrics", "figures"),
         outs=(OUT, *(f"{PROCESSED}/{name}" for name in TABLES), FIGURES_DIR),
-        code=("pipeline.classify", "pipeline.segment", "pipeline.figures", "pipeline.schema"),
+        code=("pipeline.classify", "pipeline.segment", "pipeline.road", "pipeline.figures", "pipeline.schema"),
         description="7-class trajectory classification, dominant class and consistency, haptic-session reclassification",
     )

@@ -14,6 +14,6 @@ def declare(params) -> Stage:
     return Stage(
         "metrics", f"hsc metrics --runs {RUNS} --out {OUT}",
         deps=(RUNS,), params=("metrics", "segment", "road", "ingest", "design"), outs=(OUT, CONFLICTS, CONDITIONS),
-        code=("pipeline.metrics", "pipeline.segment", "pipeline.schema"),
+        code=("pipeline.metrics", "pipeline.segment", "pipeline.road", "pipeline.schema"),
         description="torques, conflicts and driving metrics per curve and phase; per-condition aggregates",
     )

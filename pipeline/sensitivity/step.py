@@ -20,7 +20,7 @@ def declare(params) -> Stage | None:
         "sensitivity", f"hsc sensitivity --runs {RUNS} --out {OUT} --figures-dir {FIGURES_DIR}", deps=tuple(deps),
         params=("sensitivity", "classify", "segment", "metrics", "road", "ingest", "design", "stats", "figures"),
         outs=(OUT, FIGURES_DIR),
-        code=("pipeline.sensitivity", "pipeline.classify", "pipeline.metrics", "pipeline.segment", "pipeline.objective",
+        code=("pipeline.sensitivity", "pipeline.classify", "pipeline.metrics", "pipeline.segment", "pipeline.road", "pipeline.objective",
               "pipeline.stats", "pipeline.figures", "pipeline.schema"),
         description="headline quantities recomputed under each alternative analysis reading, one at a time",
     )
