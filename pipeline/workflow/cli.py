@@ -113,7 +113,8 @@ def register_run(sub) -> None:
 def _run(args, params) -> int:
     from pipeline import parallel
     from pipeline.config import defaults_note, load_params
-    from pipeline.workflow.stages import run_pipeline, stage_by_name, stages_for
+    from pipeline.workflow.runner import run_pipeline
+    from pipeline.workflow.stages import stage_by_name, stages_for
 
     params = load_params(args.params) if params is None else params  # read once: every stage runs on these values
     for name in args.stages:
@@ -187,7 +188,7 @@ def _add_participant(args, params) -> int:
 
     from pipeline.errors import PipelineError
     from pipeline.workflow.add_participant import add_participant
-    from pipeline.workflow.stages import run_pipeline
+    from pipeline.workflow.runner import run_pipeline
 
     info = {}
     for item in args.info:

@@ -7,7 +7,8 @@ import pytest
 import pipeline.workflow.stages as stages
 from pipeline.config import parse_params
 from pipeline.errors import PipelineError
-from pipeline.workflow.stages import Stage, run_pipeline
+from pipeline.workflow.runner import run_pipeline
+from pipeline.workflow.stages import Stage
 
 ROOT = Path(__file__).resolve().parents[2]
 
