@@ -16,15 +16,11 @@ from __future__ import annotations
 
 import shlex
 import time
-from pathlib import Path
 
 from pipeline.cache import DigestRecord
 from pipeline.errors import PipelineError
 from pipeline.workflow import stages as graph
-from pipeline.workflow.stages import Stage, write_code_stamps
-
-DIGESTS = Path(".hsc") / "digests.json"  # blake2b digests of the package's code files (code stamps)
-
+from pipeline.workflow.stages import DIGESTS, Stage, write_code_stamps
 
 def run_pipeline(params, params_path: str, only: list[str] | None = None, force: bool = False,
                  log=print) -> list[str]:

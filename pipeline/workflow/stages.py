@@ -30,6 +30,8 @@ from pipeline.cache import DigestRecord, file_digest
 from pipeline.errors import PipelineError
 from pipeline.workflow.paths import CODE_STAMPS
 
+DIGESTS = Path(".hsc") / "digests.json"  # blake2b digests of the package's code files (code stamps)
+
 #: Stage packages in pipeline order; each has a ``step.py`` with ``declare(params)``.
 STAGE_PACKAGES = ["synth", "ingest", "segment", "classify", "hcr", "metrics", "objective", "subjective", "sim", "sensitivity", "report"]
 

@@ -18,7 +18,7 @@ import yaml
 
 from pipeline.config import load_params
 from pipeline.workflow.record import OWN_LOCK, read_lock
-from pipeline.workflow.stages import run_pipeline
+from pipeline.workflow.runner import run_pipeline
 
 from ._tiny import tiny_params
 
