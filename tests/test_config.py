@@ -198,3 +198,19 @@ def test_roles_must_name_declared_factors():
         parse_params({"design": {"within": {"t": ["a", "b"]}, "training": [], "roles": {"reference": "t", "gain": "t"}}})
     with pytest.raises(PipelineError, match="1 to 3"):
         parse_params({"design": {"within": {f"f{i}": ["a", "b"] for i in range(4)}, "training": []}})
+
+
+@pytest.mark.parametrize("section, key, value", [("ingest", "sample_rate_hz", float("inf")),
+                                                 ("metrics", "weber_fraction", float("nan")),
+                                                 ("road", "lane_width_m", float("-inf"))])
+def test_n19_a_non_finite_float_is_refused_naming_the_key(section, key, value):
+    """Issue 26, N19: `sample_rate_hz: .inf` was accepted (and disabled the rate check)."""
+    with pytest.raises(PipelineError, match=rf"'{section}\.{key}': Input should be a finite number"):
+        parse_params({section: {key: value}})
+
+
+def test_n19_non_finite_floats_from_the_yaml_text_are_refused(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("ingest:\n  sample_rate_hz: .inf\n")
+    with pytest.raises(PipelineError, match=r"'ingest\.sample_rate_hz': Input should be a finite number"):
+        load_params(path)

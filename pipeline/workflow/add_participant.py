@@ -209,6 +209,10 @@ def _remove(folder: Path) -> None:
         shutil.rmtree(folder)
 
 
+#: Longest participant id: it is part of the participant's folder and every run's file name.
+MAX_ID_LENGTH = 64
+
+
 def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: str | Path, added_dir: str | Path,
                     ingest_cfg, road_cfg, info: dict[str, str] | None = None, runs_file: str | Path | None = None,
                     design=None, questionnaires: str | Path | None | bool = None,
@@ -247,7 +251,20 @@ def add_participant(pid: str, group: str, logs: str | Path, *, main_manifest: st
     pid = str(pid).strip()
     if not pid or pid.startswith(".") or any(c in pid for c in "/\\ ,"):
         raise PipelineError(f"participant id {pid!r} must be non-empty without spaces, commas or slashes, not starting with '.'")
+    if len(pid) > MAX_ID_LENGTH:
+        # the id names the participant's folder and every run file: a file system's name limit
+        # (255 bytes) would make every later run fail, so it is refused before anything is written
+        raise PipelineError(f"participant id of {len(pid)} characters: at most {MAX_ID_LENGTH}",
+                            hint="give a shorter id (it is part of every run's file name)")
     group = check_group(group, design)
+    clash = {k: v for k, v in (info or {}).items() if k in ("participant", "group")}
+    if "participant" in clash and str(clash["participant"]).strip() != pid:
+        raise PipelineError(f"--info participant={clash['participant']} contradicts --id {pid}",
+                            hint="give the id once, with --id")
+    if "group" in clash and str(clash["group"]).strip() != group:
+        raise PipelineError(f"--info group={clash['group']} contradicts --group {group}",
+                            hint="give the group once, with --group (as declared in design.groups)")
+    info = {k: v for k, v in (info or {}).items() if k not in ("participant", "group")}
     logs = Path(logs)
     added_dir = Path(added_dir)
     main_manifest = Path(main_manifest)

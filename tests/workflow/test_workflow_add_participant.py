@@ -357,3 +357,28 @@ def test_questionnaires_refused_when_the_experiment_has_none(lab, monkeypatch):
     assert main(["add-participant", "--id", "900", "--group", "late", "--logs", "incoming", "--questionnaires", "answers.csv",
                  "--no-run"]) == 2
     _nothing_added(lab)
+
+
+def test_n12_an_id_longer_than_64_characters_is_refused_before_anything_is_written(project):
+    """Issue 26, N12: a 230-character id used to be added, then every run failed (ENAMETOOLONG)."""
+    with pytest.raises(PipelineError, match="230 characters: at most 64"):
+        _add(project, pid="9" * 230)
+    _nothing_added(project, pid="9" * 230)
+    assert _add(project, pid="9" * 64).name == "9" * 64  # the limit itself is fine
+
+
+def test_n13_info_group_contradicting_group_is_an_error(project):
+    """Issue 26, N13: `--group R3L5 --info group=R3l5` printed "added (R3L5)" but wrote R3l5."""
+    def add(info):
+        return add_participant("900", "R3L5", project / "incoming", main_manifest=project / "data/raw/runs.csv",
+                               added_dir=project / "data/raw/added", ingest_cfg=IngestConfig(workers=1),
+                               road_cfg=RoadConfig(directions="L"), info=info)
+
+    with pytest.raises(PipelineError, match="--info group=R3l5 contradicts --group R3L5"):
+        add({"group": "R3l5", "age": "31"})
+    _nothing_added(project)
+    with pytest.raises(PipelineError, match="--info participant=901 contradicts --id 900"):
+        add({"participant": "901"})
+    folder = add({"group": "R3L5", "age": "31"})  # the same group said twice: one group column
+    written = pd.read_csv(folder / "participants.csv", dtype=str)
+    assert list(written.columns) == ["participant", "group", "age"] and written["group"].tolist() == ["R3L5"]
