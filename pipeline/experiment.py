@@ -159,25 +159,9 @@ class DesignConfig(StageConfig):
         """The within factor of the feedforward gains (``roles.gain``), or None."""
         return self.roles.gain
 
-    def condition_text(self, condition: dict) -> str:
-        """A haptic condition as one short text, levels in factor order: ``{hcr: R4L4, ff: 0.92}`` -> ``'R4L4-0.92'``."""
-        return "-".join(level_text(condition[f]) for f in self.factors)
-
     def is_numeric(self, factor: str) -> bool:
         """Whether every level of ``factor`` is a number (a gain 0.5 / 0.92): then it is numeric in the tables."""
         return all(_as_number(v) is not None for v in self.within[factor])
-
-    def typed_levels(self, frame, factors: list[str] | None = None):
-        """``frame`` (a table read from CSV) with its factor columns typed as declared: numeric
-        factors as float, the others as text (missing stays missing)."""
-        import pandas as pd
-
-        for factor in factors if factors is not None else self.factors:
-            if factor in frame:
-                column = frame[factor]
-                frame[factor] = (pd.to_numeric(column) if self.is_numeric(factor)
-                                 else column.map(lambda v: v if v is None or (isinstance(v, float) and math.isnan(v)) else level_text(v)))
-        return frame
 
     def level(self, factor: str, value) -> Level | None:
         """The declared level of ``factor`` that ``value`` names, or None."""

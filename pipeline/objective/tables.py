@@ -24,9 +24,6 @@ TABLES = {
     # mean_high), kept for one release so that scripts reading it keep working; then removed
     "ff_change": "objective_ff_change.csv",
 }
-#: Tables written only as a copy of another one under a former name (file -> the table it copies);
-#: a report lists the table once, under its current name.
-LEGACY_TABLES = {"objective_ff_change.csv": "objective_gain_change.csv"}
 #: Tables that need a role of ``design.roles``: key of :data:`TABLES` -> the role.
 ROLE_TABLES = {"gain_change": "gain", "ff_change": "gain"}
 
